@@ -1,0 +1,58 @@
+"""The ``transpath`` command line.
+
+Each concept keeps its commands in its own module; this file only assembles
+them. Errors meant for users (``TranspathError``, ``ValueError``,
+``FileNotFoundError``) are printed on one line and exit with status 2.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import typer
+
+app = typer.Typer(
+    name="transpath",
+    help="Grid pathfinding with learned heuristics (TransPath and beyond).",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+
+@app.callback()
+def _root() -> None:
+    """Grid pathfinding with learned heuristics (TransPath and beyond)."""
+
+
+# --- command registration (one line per module; keep it this way) -----------
+# e.g.: from transpath.cli_solve import solve; app.command("solve")(solve)
+# -----------------------------------------------------------------------------
+
+
+def main() -> None:
+    """Console entry point: run the app, turn user errors into one-line messages."""
+    try:
+        app(standalone_mode=False)
+    except typer.Exit as e:
+        sys.exit(e.exit_code)
+    except typer.Abort:
+        print("Aborted.", file=sys.stderr)
+        sys.exit(130)
+    except KeyboardInterrupt:
+        print("Interrupted.", file=sys.stderr)
+        sys.exit(130)
+    except (ValueError, FileNotFoundError, IsADirectoryError, PermissionError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        sys.exit(2)
+    except Exception as e:  # click usage errors and the like
+        import click
+
+        if isinstance(e, click.ClickException):
+            e.show()
+            sys.exit(e.exit_code)
+        raise
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,12 @@
+"""Exceptions raised by transpath.
+
+Every error meant for a user is a :class:`TranspathError` (a ``ValueError``) whose
+message names the file, line or argument at fault. The CLI prints it on one line
+and exits non-zero, without a traceback.
+"""
+
+from __future__ import annotations
+
+
+class TranspathError(ValueError):
+    """A user-facing error (bad input file, bad argument, corrupted weights...)."""

@@ -1,0 +1,139 @@
+"""The grid and move model.
+
+A grid is a 2-D numpy array of ``bool`` indexed ``(row, col)``; ``True`` marks a
+blocked cell. Moves are 8-connected: the four cardinal moves cost 1, the four
+diagonal moves cost sqrt(2).
+
+Two corner-cutting rules are supported everywhere through the
+``corner_cutting`` flag:
+
+* ``corner_cutting=True`` (the TransPath paper's rule, the library default):
+  a diagonal move only needs its target cell free; it may pass between two
+  blocked cells.
+* ``corner_cutting=False`` (the MovingAI / GPPC rule): a diagonal move also
+  needs both orthogonally adjacent cells free.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+SQRT2 = math.sqrt(2.0)
+
+#: The 8 moves as (d_row, d_col), cardinal first; index order is used by kernels.
+MOVES = np.array(
+    [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (-1, 1), (1, -1), (1, 1)], dtype=np.int64
+)
+#: Cost of each move in :data:`MOVES`.
+MOVE_COSTS = np.array([1.0, 1.0, 1.0, 1.0, SQRT2, SQRT2, SQRT2, SQRT2], dtype=np.float64)
+
+Cell = tuple[int, int]
+
+
+def validate_grid(grid: np.ndarray, name: str = "grid") -> np.ndarray:
+    """Check and normalize a grid: returns a C-contiguous 2-D ``bool`` array.
+
+    Accepts any 2-D array whose values are 0/1 (or bool); raises ``ValueError``
+    naming ``name`` otherwise.
+    """
+    arr = np.asarray(grid)
+    if arr.ndim != 2:
+        raise ValueError(f"{name}: expected a 2-D array, got shape {arr.shape}")
+    if arr.shape[0] == 0 or arr.shape[1] == 0:
+        raise ValueError(f"{name}: empty grid of shape {arr.shape}")
+    if arr.dtype != np.bool_:
+        if not np.issubdtype(arr.dtype, np.number):
+            raise ValueError(f"{name}: expected a bool or numeric array, got dtype {arr.dtype}")
+        if not np.all((arr == 0) | (arr == 1)):
+            raise ValueError(f"{name}: numeric grids must hold only 0 (free) and 1 (blocked)")
+        arr = arr.astype(np.bool_)
+    return np.ascontiguousarray(arr)
+
+
+def validate_cell(grid: np.ndarray, cell: Sequence[int], name: str) -> Cell:
+    """Check that ``cell`` = (row, col) lies inside ``grid`` and is free.
+
+    Returns it as a tuple of Python ints; raises ``ValueError`` naming ``name``.
+    """
+    try:
+        r, c = (int(v) for v in cell)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: expected (row, col), got {cell!r}") from None
+    h, w = grid.shape
+    if not (0 <= r < h and 0 <= c < w):
+        raise ValueError(f"{name} {(r, c)} is out of bounds for a grid of shape {grid.shape}")
+    if grid[r, c]:
+        raise ValueError(f"{name} {(r, c)} is a blocked cell")
+    return r, c
+
+
+def validate_cell_map(arr: np.ndarray, shape: tuple[int, int], name: str,
+                      *, low: float | None = 0.0, high: float | None = None) -> np.ndarray:
+    """Check a per-cell array (heuristic, cf, PPM): shape, finite, within [low, high].
+
+    Returns a C-contiguous float64 copy-or-view. Raises ``ValueError`` naming ``name``.
+    """
+    a = np.asarray(arr)
+    if a.shape != tuple(shape):
+        raise ValueError(f"{name}: expected shape {tuple(shape)}, got {a.shape}")
+    a = np.ascontiguousarray(a, dtype=np.float64)
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name}: contains NaN or infinite values")
+    if low is not None and a.min() < low:
+        raise ValueError(f"{name}: contains values below {low} (min {a.min():g})")
+    if high is not None and a.max() > high:
+        raise ValueError(f"{name}: contains values above {high} (max {a.max():g})")
+    return a
+
+
+def octile(a: Sequence[int], b: Sequence[int]) -> float:
+    """Octile distance between cells ``a`` and ``b`` given as (row, col)."""
+    dr = abs(int(a[0]) - int(b[0]))
+    dc = abs(int(a[1]) - int(b[1]))
+    return (SQRT2 - 1.0) * min(dr, dc) + max(dr, dc)
+
+
+def octile_map(shape: tuple[int, int], goal: Sequence[int]) -> np.ndarray:
+    """Octile distance from every cell of a ``shape`` grid to ``goal``; float64 (H, W)."""
+    rows = np.abs(np.arange(shape[0])[:, None] - int(goal[0]))
+    cols = np.abs(np.arange(shape[1])[None, :] - int(goal[1]))
+    lo = np.minimum(rows, cols)
+    hi = np.maximum(rows, cols)
+    return (SQRT2 - 1.0) * lo + hi
+
+
+def can_move(grid: np.ndarray, a: Cell, b: Cell, corner_cutting: bool) -> bool:
+    """Whether the single 8-connected step a → b is legal on ``grid``."""
+    dr, dc = b[0] - a[0], b[1] - a[1]
+    if max(abs(dr), abs(dc)) != 1:
+        return False
+    h, w = grid.shape
+    if not (0 <= b[0] < h and 0 <= b[1] < w) or grid[b]:
+        return False
+    if dr != 0 and dc != 0 and not corner_cutting:
+        if grid[a[0] + dr, a[1]] or grid[a[0], a[1] + dc]:
+            return False
+    return True
+
+
+def path_cost(grid: np.ndarray, path: np.ndarray, corner_cutting: bool) -> float:
+    """Cost of an 8-connected path given as (K, 2) (row, col) cells.
+
+    Raises ``ValueError`` if a step is not a legal move or a cell is blocked.
+    """
+    p = np.asarray(path, dtype=np.int64)
+    if p.ndim != 2 or p.shape[1] != 2 or len(p) == 0:
+        raise ValueError(f"path: expected a non-empty (K, 2) array, got shape {p.shape}")
+    if grid[p[0, 0], p[0, 1]]:
+        raise ValueError(f"path: first cell {tuple(p[0])} is blocked")
+    total = 0.0
+    for i in range(1, len(p)):
+        a = (int(p[i - 1, 0]), int(p[i - 1, 1]))
+        b = (int(p[i, 0]), int(p[i, 1]))
+        if not can_move(grid, a, b, corner_cutting):
+            raise ValueError(f"path: illegal step {i}: {a} -> {b}")
+        total += SQRT2 if (a[0] != b[0] and a[1] != b[1]) else 1.0
+    return total

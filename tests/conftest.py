@@ -1,0 +1,24 @@
+"""Shared test fixtures.
+
+``SHARED_DATA`` points at the read-only development data (``../shared/data``
+relative to the project root, or ``$TRANSPATH_SHARED_DATA``). Tests that need
+it call :func:`require_shared` and skip cleanly with a message when it is absent.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SHARED_DATA = Path(os.environ.get("TRANSPATH_SHARED_DATA", ROOT.parent / "shared" / "data"))
+
+
+def require_shared(*parts: str) -> Path:
+    """Path under the shared data folder; skip the test if it does not exist."""
+    p = SHARED_DATA.joinpath(*parts)
+    if not p.exists():
+        pytest.skip(f"shared data not found: {p} (set TRANSPATH_SHARED_DATA)")
+    return p
