@@ -27,6 +27,8 @@ def _root() -> None:
 
 # --- command registration (one line per module; keep it this way) -----------
 # e.g.: from transpath.cli_solve import solve; app.command("solve")(solve)
+from transpath.cli_solve import solve; app.command("solve")(solve)  # noqa: E402, E702, I001
+from transpath.cli_weights import weights_app; app.add_typer(weights_app, name="weights")  # noqa: E402, E702, I001
 # -----------------------------------------------------------------------------
 
 

@@ -1,0 +1,382 @@
+"""``transpath solve``: plan on a MovingAI map, for one task or a whole ``.scen`` file.
+
+Orchestration only: reading files (:mod:`transpath.io`), calling the search engine
+(:mod:`transpath.search`), printing a table or JSON Lines, drawing a plot
+(:mod:`transpath.plot`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from enum import Enum
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+import typer
+
+from transpath.errors import TranspathError
+from transpath.grid import MOVE_COSTS, MOVES, can_move, octile_map, validate_cell
+from transpath.io import ScenEntry, read_map, read_scen
+
+if TYPE_CHECKING:
+    from transpath.search import SearchResult
+
+
+class Algorithm(str, Enum):
+    """Search algorithms offered by ``transpath solve``."""
+
+    astar = "astar"
+    wastar = "wastar"
+    focal = "focal"
+    gbfs = "gbfs"
+    dijkstra = "dijkstra"
+    theta = "theta"
+
+
+#: Default suboptimality weight of WA* and Focal Search (the paper's w = 2).
+DEFAULT_WEIGHT = 2.0
+#: Relative tolerance of a scen match (see :meth:`ScenEntry.matches`).
+MATCH_REL_TOL = 1e-4
+#: The keys of one ``--json`` line, in order.
+JSON_KEYS = ("start", "goal", "found", "cost", "expansions", "path_len", "scen_optimal")
+
+
+def goal_closeness(shape: tuple[int, int], goal: tuple[int, int]) -> np.ndarray:
+    """Stand-in secondary score for focal/gbfs without a learned model.
+
+    The negated octile distance to ``goal``: float64 (H, W), highest (0) at the
+    goal. With it GBFS is plain greedy best-first search, and Focal Search prefers,
+    among the open nodes with ``f <= w * f_min``, the one closest to the goal.
+    """
+    return -octile_map(shape, goal)
+
+
+def path_from_distances(grid: np.ndarray, dist: np.ndarray, source: tuple[int, int],
+                        target: tuple[int, int], corner_cutting: bool) -> np.ndarray:
+    """Shortest path source -> target read off a Dijkstra distance field from ``source``.
+
+    Walks back from ``target`` to the neighbour minimising ``dist[n] + step cost``;
+    returns (K, 2) int64 (row, col), empty if ``target`` is unreachable.
+    """
+    if not math.isfinite(dist[target]):
+        return np.zeros((0, 2), dtype=np.int64)
+    h, w = grid.shape
+    cells = [target]
+    cur = target
+    for _ in range(h * w):
+        if cur == source:
+            break
+        best, best_d = None, math.inf
+        for k in range(8):
+            n = (cur[0] - int(MOVES[k, 0]), cur[1] - int(MOVES[k, 1]))
+            if 0 <= n[0] < h and 0 <= n[1] < w and can_move(grid, n, cur, corner_cutting):
+                d = dist[n] + MOVE_COSTS[k]
+                if d < best_d:
+                    best, best_d = n, d
+        if best is None or not dist[best] < dist[cur]:
+            raise RuntimeError(f"inconsistent distance field at {cur}")
+        cur = best
+        cells.append(cur)
+    return np.array(cells[::-1], dtype=np.int64)
+
+
+def solve_task(grid: np.ndarray, start: tuple[int, int], goal: tuple[int, int],
+               algorithm: Algorithm | str = Algorithm.astar, *, weight: float | None = None,
+               corner_cutting: bool = True, return_expanded: bool = False,
+               score: np.ndarray | None = None) -> SearchResult:
+    """Run one ``transpath solve`` algorithm on ``grid`` ((H, W) bool, True = blocked).
+
+    ``start``/``goal`` are (row, col). ``weight``: WA* / Focal weight (default 2).
+    ``score``: the focal/gbfs secondary score (higher = better); defaults to
+    :func:`goal_closeness` (a learned PPM map plugs in here).
+
+    ``dijkstra`` runs a full single-source Dijkstra from ``start``: cost is the
+    distance to ``goal``, expansions the number of settled cells (every cell
+    reachable from ``start``), the path is read off the distance field. ``theta``
+    (Theta*, any-angle) returns the path's turning points and its Euclidean length.
+    """
+    from transpath import search  # compiled kernels: imported when first needed
+
+    alg = Algorithm(algorithm)
+    w = DEFAULT_WEIGHT if weight is None else float(weight)
+    if alg is Algorithm.astar:
+        return search.astar(grid, start, goal, weight=1.0, corner_cutting=corner_cutting,
+                            return_expanded=return_expanded)
+    if alg is Algorithm.wastar:
+        return search.astar(grid, start, goal, weight=w, corner_cutting=corner_cutting,
+                            return_expanded=return_expanded)
+    if alg in (Algorithm.focal, Algorithm.gbfs):
+        s = goal_closeness(grid.shape, goal) if score is None else score
+        if alg is Algorithm.focal:
+            return search.focal_search(grid, start, goal, s, weight=w,
+                                       corner_cutting=corner_cutting,
+                                       return_expanded=return_expanded)
+        return search.gbfs(grid, start, goal, s, corner_cutting=corner_cutting,
+                           return_expanded=return_expanded)
+    if alg is Algorithm.theta:
+        return search.theta_star(grid, start, goal, corner_cutting=corner_cutting,
+                                 return_expanded=return_expanded)
+    dist = search.dijkstra(grid, start, corner_cutting=corner_cutting)
+    settled = np.isfinite(dist)
+    path = path_from_distances(grid, dist, start, goal, corner_cutting)
+    return search.SearchResult(found=bool(len(path)), path=path, cost=float(dist[goal]),
+                               expansions=int(settled.sum()),
+                               expanded=settled if return_expanded else None)
+
+
+# --- argument handling -------------------------------------------------------
+
+
+def _parse_cell(text: str, option: str) -> tuple[int, int]:
+    parts = text.replace(" ", "").split(",")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        return int(parts[0]), int(parts[1])
+    except ValueError:
+        raise TranspathError(f"{option}: expected R,C (row,col integers), got {text!r}") from None
+
+
+def _check_cell(grid: np.ndarray, cell: tuple[int, int], what: str) -> tuple[int, int]:
+    try:
+        return validate_cell(grid, cell, what)
+    except ValueError as e:
+        raise TranspathError(str(e)) from None
+
+
+def _resolve(arg: str, kind: str) -> tuple[Path, str | None]:
+    """A file path, or a built-in example name -> (path, example name or None)."""
+    from transpath import assets
+
+    p = Path(arg)
+    if p.exists():
+        return p, None
+    if arg in assets.EXAMPLES:
+        path = assets.example_map(arg) if kind == "MAP" else assets.example_scen(arg)
+        return path, arg
+    raise TranspathError(f"{kind}: no such file {arg!r} (built-in examples: "
+                         f"{', '.join(assets.example_names())})")
+
+
+def _check_plot_path(plot: Path) -> None:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    fmt = plot.suffix.lstrip(".").lower()
+    supported = FigureCanvasAgg.get_supported_filetypes()
+    if fmt not in supported:
+        raise TranspathError(f"--plot {plot}: unsupported image format {plot.suffix!r} "
+                             f"(use .png, .pdf or .svg)")
+    folder = plot.parent if str(plot.parent) else Path(".")
+    if not folder.is_dir():
+        raise TranspathError(f"--plot {plot}: folder {folder} does not exist")
+
+
+def _tasks_from_scen(scen_path: Path, grid: np.ndarray, map_path: Path,
+                     limit: int | None) -> list[ScenEntry]:
+    entries = read_scen(scen_path)
+    if not entries:
+        raise TranspathError(f"{scen_path}: no tasks in the scen file")
+    h, w = grid.shape
+    for i, e in enumerate(entries, start=1):
+        if (e.height, e.width) != (h, w):
+            raise TranspathError(
+                f"{scen_path}: task {i} is for a {e.width} x {e.height} (width x height) map, "
+                f"but {map_path} is {w} x {h}")
+    entries = entries[:limit] if limit is not None else entries
+    for i, e in enumerate(entries, start=1):
+        for tag, cell in (("start", e.start), ("goal", e.goal)):
+            if grid[cell]:
+                raise TranspathError(f"{scen_path}: task {i}: {tag} {cell} (row, col) is a "
+                                     f"blocked cell of {map_path}")
+    return entries
+
+
+def _weight_for(algorithm: Algorithm, weight: float | None) -> float | None:
+    if weight is None:
+        return None
+    if algorithm in (Algorithm.wastar, Algorithm.focal):
+        if not (math.isfinite(weight) and weight >= 1.0):
+            raise TranspathError(f"--weight: must be a number >= 1, got {weight}")
+        return weight
+    if algorithm is Algorithm.astar and weight == 1.0:
+        return None
+    raise TranspathError(f"--weight applies to wastar and focal only, not {algorithm.value}")
+
+
+# --- the command -------------------------------------------------------------
+
+
+def solve(
+    map_arg: str = typer.Argument(
+        ..., metavar="MAP",
+        help="MovingAI .map file, or the name of a built-in example map ('example')."),
+    scen: str | None = typer.Option(
+        None, "--scen", metavar="FILE.scen",
+        help="MovingAI .scen file: solve its tasks (x = column, y = row in the file)."),
+    start: str | None = typer.Option(None, "--start", metavar="R,C",
+                                     help="Start cell as row,col (0-based, row 0 at the top)."),
+    goal: str | None = typer.Option(None, "--goal", metavar="R,C", help="Goal cell as row,col."),
+    limit: int | None = typer.Option(None, "--limit", min=1, metavar="N",
+                                     help="Solve only the first N tasks of the scen file."),
+    algorithm: Algorithm = typer.Option(
+        Algorithm.astar, "--algorithm", "-a", case_sensitive=False,
+        help="Search algorithm (see below)."),
+    weight: float | None = typer.Option(
+        None, "--weight", "-w", help=f"Weight of wastar / focal (default {DEFAULT_WEIGHT})."),
+    corner_cutting: bool | None = typer.Option(
+        None, "--corner-cutting/--no-corner-cutting",
+        help="Allow a diagonal move between two blocked cells (only its target must be "
+             "free; the TransPath paper's rule) or forbid it (both orthogonal neighbours "
+             "must be free too; the MovingAI rule). Default: forbidden with a scen file "
+             "(its optimal lengths assume the MovingAI rule), allowed otherwise (the "
+             "library default)."),
+    json_out: bool = typer.Option(
+        False, "--json",
+        help="Print JSON Lines, one object per task: start and goal (row, col pairs), found, "
+             "cost (null if not found), expansions, path_len (cells), scen_optimal (or null)."),
+    plot: Path | None = typer.Option(
+        None, "--plot", metavar="OUT.png",
+        help="Draw the map, expanded cells, path, start and goal (first task with a scen)."),
+) -> None:
+    """Find paths on a MovingAI map: one --start/--goal task or the tasks of a .scen file.
+
+    Algorithms: astar; wastar (weighted A*, f = g + w*h); focal (Focal Search,
+    FOCAL = open nodes with f <= w*f_min); gbfs (greedy best-first); dijkstra
+    (cost = distance to the goal, expansions = cells settled by a full
+    single-source search); theta (Theta*, any-angle: the path lists turning
+    points, cost is its Euclidean length). Without a learned model, focal and
+    gbfs use the negated octile distance to the goal as their secondary score:
+    gbfs is then plain greedy search.
+
+    Expansions: nodes taken off the open list and expanded (see the README).
+
+    Examples:
+
+      transpath solve example
+
+      transpath solve city.map --scen city.map.scen --limit 20 --json
+
+      transpath solve city.map --start 10,3 --goal 200,180 --plot path.png
+    """
+    from rich.console import Console
+
+    map_path, example = _resolve(map_arg, "MAP")
+    if (start is None) != (goal is None):
+        raise TranspathError("--start and --goal must be given together")
+    if scen is not None and start is not None:
+        raise TranspathError("give either --scen or --start/--goal, not both")
+    if scen is None and start is None:
+        if example is None:
+            raise TranspathError("give a task: --scen FILE.scen, or --start R,C --goal R,C")
+        scen = example  # a built-in example comes with its own scen file
+    if limit is not None and scen is None:
+        raise TranspathError("--limit applies to --scen only")
+    w = _weight_for(algorithm, weight)
+    if plot is not None:
+        _check_plot_path(plot)
+
+    grid = read_map(map_path)
+    entries: list[ScenEntry] | None = None
+    if scen is not None:
+        scen_path, _ = _resolve(scen, "--scen")
+        entries = _tasks_from_scen(scen_path, grid, map_path, limit)
+        tasks = [(e.start, e.goal) for e in entries]
+    else:
+        s = _check_cell(grid, _parse_cell(start, "--start"), "--start")
+        t = _check_cell(grid, _parse_cell(goal, "--goal"), "--goal")
+        tasks = [(s, t)]
+
+    out = Console(highlight=False, soft_wrap=False)
+    if not out.is_terminal:  # piped or captured: no terminal width to respect
+        out = Console(highlight=False, soft_wrap=False, width=120)
+    err = Console(stderr=True, highlight=False)
+    note = out if not json_out else err
+    if corner_cutting is None:
+        corner_cutting = entries is None
+        if entries is not None:
+            note.print("note: corner cutting forbidden (MovingAI rule, assumed by scen optimal "
+                       "lengths);\n      pass --corner-cutting to allow it")
+    if entries is not None and any(Path(e.map).name != map_path.name for e in entries[:1]):
+        err.print(f"warning: the scen tasks name map {entries[0].map!r}, "
+                  f"solving them on {map_path}")
+
+    results = []
+    for i, (s, t) in enumerate(tasks):
+        want_mask = plot is not None and i == 0
+        results.append(solve_task(grid, s, t, algorithm, weight=w, corner_cutting=corner_cutting,
+                                  return_expanded=want_mask))
+
+    rows = []
+    for i, ((s, t), r) in enumerate(zip(tasks, results, strict=True)):
+        found = bool(r.found)
+        rows.append({
+            "start": [int(s[0]), int(s[1])],
+            "goal": [int(t[0]), int(t[1])],
+            "found": found,
+            "cost": float(r.cost) if found else None,
+            "expansions": int(r.expansions),
+            "path_len": int(len(r.path)) if found else 0,
+            "scen_optimal": float(entries[i].optimal_length) if entries is not None else None,
+        })
+
+    if json_out:
+        for row in rows:
+            typer.echo(json.dumps({k: row[k] for k in JSON_KEYS}))
+    else:
+        _print_table(out, rows, entries, algorithm, corner_cutting, map_path)
+
+    if plot is not None:
+        from transpath.plot import plot_search, save_figure
+
+        title = f"{algorithm.value} on {map_path.name}: " + (
+            f"cost {rows[0]['cost']:.4f}, {rows[0]['expansions']} expansions"
+            if rows[0]["found"] else f"no path, {rows[0]['expansions']} expansions")
+        fig = plot_search(grid, results[0], title=title, start=tasks[0][0], goal=tasks[0][1])
+        save_figure(fig, plot)
+        note.print(f"plot written to {plot}")
+
+
+def _print_table(out, rows: list[dict], entries: list[ScenEntry] | None, algorithm: Algorithm,
+                 corner_cutting: bool, map_path: Path) -> None:
+    from rich import box
+    from rich.table import Table
+
+    rule = "allowed" if corner_cutting else "forbidden"
+    table = Table(title=f"{algorithm.value} on {map_path.name} (corner cutting {rule})",
+                  box=box.SIMPLE_HEAD, title_justify="left")
+    for name in ("#", "start", "goal", "found", "cost", "expansions", "path_len"):
+        table.add_column(name, justify="right" if name not in ("start", "goal") else "left")
+    if entries is not None:
+        table.add_column("optimal", justify="right")
+        table.add_column("diff", justify="right")
+        table.add_column("match", justify="center")
+    matched, worst, unfound = 0, 0.0, 0
+    for i, row in enumerate(rows):
+        cells = [str(i + 1), f"{row['start'][0]},{row['start'][1]}",
+                 f"{row['goal'][0]},{row['goal'][1]}", "yes" if row["found"] else "no",
+                 f"{row['cost']:.4f}" if row["found"] else "-", str(row["expansions"]),
+                 str(row["path_len"])]
+        if entries is not None:
+            e = entries[i]
+            if row["found"]:
+                diff = row["cost"] - e.optimal_length
+                ok = e.matches(row["cost"], MATCH_REL_TOL)
+                worst = max(worst, abs(diff))
+                cells += [f"{e.optimal_length:.4f}", f"{diff:+.2e}", "yes" if ok else "NO"]
+            else:
+                ok = False
+                unfound += 1
+                cells += [f"{e.optimal_length:.4f}", "-", "NO"]
+            matched += ok
+        table.add_row(*cells)
+    out.print(table)
+    if entries is not None:
+        extra = f"; {unfound} not found" if unfound else ""
+        tol = f"|cost - optimal| <= {MATCH_REL_TOL:g} x optimal"
+        places = entries[0].optimal_decimals
+        if places is not None and places <= 3:
+            tol += f" or <= {0.5 * 10.0 ** -places:g} (the file rounds to {places} decimals)"
+        out.print(f"matched {matched} / {len(rows)} scen optimal lengths ({tol}); "
+                  f"largest |cost - optimal| {worst:.3g}{extra}")

@@ -1,0 +1,390 @@
+"""Build a TMP dataset: 64x64 maps, tasks and stored PPM targets, on disk.
+
+Layout of a dataset folder (every array a memory-mappable ``.npy``)::
+
+    manifest.json               written last, atomically: the build is complete
+    <split>/maps.npy            (M, 64, 64) bool, True = blocked; map m is variant
+                                m % 16 of base map m // 16
+    <split>/tasks.npy           (T,) structured, see TASK_DTYPE; tasks of map m are
+                                rows m * tasks_per_map ... (m + 1) * tasks_per_map - 1
+    <split>/ppm_index.npy       (P,) uint16 flat cell index (r * 64 + c) of the PPM
+                                target's nonzero cells, task by task
+    <split>/ppm_value.npy       (P,) float16 their values (>= 0.95; 1 on the path)
+    <split>/base_sources.npy    (B, 4, 2) int32 (class index, map index) of each
+                                base map's quadrants in the source split
+    <split>/variants.npy        (B, 16, 4) int8 quadrant transforms of each variant
+
+Work is cut into chunks of :data:`CHUNK_BASE_MAPS` base maps; each chunk's
+result is written atomically to ``.parts/`` so a killed build resumes where it
+stopped. Every random draw is seeded from (seed, split, base map), so the bytes
+do not depend on chunking or on the number of worker processes.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import hashlib
+import json
+import math
+import multiprocessing
+import os
+import shutil
+import signal
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from transpath.data import _gt_kernels as K
+from transpath.data import groundtruth as G
+from transpath.data.tmp import N_VARIANTS, make_variant, tile, variant_transforms
+from transpath.errors import TranspathError
+from transpath.io.atomic import atomic_path, atomic_write_bytes
+
+FORMAT_VERSION = 1
+SPLITS = ("train", "val", "test")
+_SPLIT_ID = {"train": 0, "val": 1, "test": 2}
+SOURCES = ("mp", "procedural")
+CHUNK_BASE_MAPS = 8
+MAP_SIZE = 64
+QUAD = 32
+MANIFEST = "manifest.json"
+_PARTS = ".parts"
+#: env hook for tests: kill the build process (SIGKILL) after this many chunks
+CRASH_ENV = "TRANSPATH_BUILD_CRASH_AFTER"
+
+TASK_DTYPE = np.dtype([
+    ("map", "<i4"),            # row of maps.npy
+    ("start", "<i2", (2,)),    # (row, col)
+    ("goal", "<i2", (2,)),     # (row, col)
+    ("optimal_cost", "<f8"),   # 8-connected optimal cost (= h*(start))
+    ("hardness", "<f8"),       # optimal_cost / octile(start, goal)
+    ("theta_cost", "<f8"),     # Theta* path cost start -> goal
+    ("ppm_offset", "<i8"),     # first entry in ppm_index / ppm_value
+    ("ppm_count", "<i4"),      # number of entries
+])
+
+
+@dataclass(frozen=True)
+class BuildConfig:
+    """Everything that determines a dataset's bytes (stored in the manifest)."""
+
+    source: str = "mp"
+    base_maps: int = 4000
+    tasks_per_map: int = 10
+    seed: int = 0
+    corner_cutting: bool = True
+    ppm_costs: str = G.DEFAULT_PPM_COSTS
+    min_component: int = G.MIN_COMPONENT
+
+    def split_sizes(self) -> dict[str, int]:
+        """Base maps per split, 8:1:1 (val and test get floor(N/10), at least 1)."""
+        n_val = max(1, self.base_maps // 10)
+        return {"train": self.base_maps - 2 * n_val, "val": n_val, "test": n_val}
+
+    def validate(self) -> None:
+        if self.source not in SOURCES:
+            raise TranspathError(f"--source: expected one of {', '.join(SOURCES)}, got {self.source!r}")
+        if self.base_maps < 3:
+            raise TranspathError(f"--base-maps: need at least 3 (one per split), got {self.base_maps}")
+        if self.tasks_per_map < 1:
+            raise TranspathError(f"--tasks-per-map: need at least 1, got {self.tasks_per_map}")
+        if self.min_component < 2:
+            raise TranspathError(f"min_component: need at least 2, got {self.min_component}")
+        G.check_ppm_costs(self.ppm_costs)
+
+
+# --------------------------------------------------------------------------- sources
+
+
+def load_source_pool(config: BuildConfig, split: str, mp_dir: Path | None
+                     ) -> tuple[np.ndarray, np.ndarray, dict[str, str]]:
+    """The split's 32x32 maps pooled over classes.
+
+    Returns ``(maps (P, 32, 32) bool, ids (P, 2) int32 (class index, index), checksums)``.
+    """
+    if config.source == "mp":
+        from transpath.data.mp import MP_CLASSES, load_mp, mp_source_checksums
+
+        by_class = load_mp(mp_dir, split)
+        checks = mp_source_checksums(mp_dir)
+        classes = list(MP_CLASSES)
+    else:
+        from transpath.data.mp import MP_CLASSES
+        from transpath.data.procedural import generate_split
+
+        n_base = config.split_sizes()[split]
+        per_class = max(1, math.ceil(4 * n_base / len(MP_CLASSES)))
+        by_class = generate_split(split, per_class, seed=config.seed)
+        classes = [c for c in MP_CLASSES if c in by_class]
+        checks = {}
+    maps, ids = [], []
+    for ci, cls in enumerate(classes):
+        arr = np.ascontiguousarray(by_class[cls], dtype=bool)
+        if arr.ndim != 3 or arr.shape[1:] != (QUAD, QUAD):
+            raise TranspathError(f"source {config.source}: class {cls} maps have shape {arr.shape}")
+        maps.append(arr)
+        ids.append(np.stack([np.full(len(arr), ci), np.arange(len(arr))], axis=1))
+    pool = np.concatenate(maps)
+    if config.source == "procedural":
+        checks = {f"procedural-{split}": hashlib.sha256(pool.tobytes()).hexdigest()}
+    return pool, np.concatenate(ids).astype(np.int32), checks
+
+
+def assign_quadrants(n_base: int, pool_size: int, seed: int, split: str) -> np.ndarray:
+    """Pool indices of each base map's four quadrants, (n_base, 4) int64.
+
+    Concatenated random permutations of the pool, cut into groups of four: every
+    32x32 map is used floor or ceil(4 * n_base / pool_size) times.
+    """
+    rng = np.random.default_rng([seed, _SPLIT_ID[split], 0])
+    need = 4 * n_base
+    reps = math.ceil(need / pool_size)
+    order = np.concatenate([rng.permutation(pool_size) for _ in range(reps)])[:need]
+    return order.reshape(n_base, 4)
+
+
+# --------------------------------------------------------------------------- one chunk
+
+
+def build_chunk(config: BuildConfig, split: str, first_base: int,
+                quadrants: np.ndarray) -> dict[str, np.ndarray]:
+    """Maps, tasks and sparse PPM of base maps ``first_base ...`` (quadrants: (b, 4, 32, 32)).
+
+    Task ``map`` indices and ``ppm_offset`` are local to the chunk.
+    """
+    cc = config.corner_cutting
+    n_base = len(quadrants)
+    maps = np.empty((n_base * N_VARIANTS, MAP_SIZE, MAP_SIZE), dtype=bool)
+    variants = np.empty((n_base, N_VARIANTS, 4), dtype=np.int8)
+    tasks = np.zeros(n_base * N_VARIANTS * config.tasks_per_map, dtype=TASK_DTYPE)
+    idx_parts: list[np.ndarray] = []
+    val_parts: list[np.ndarray] = []
+    offset = 0
+    ti = 0
+    for j in range(n_base):
+        rng = np.random.default_rng([config.seed, _SPLIT_ID[split], 1, first_base + j])
+        q = quadrants[j]
+        variants[j] = variant_transforms(q, rng)
+        for v in range(N_VARIANTS):
+            m = j * N_VARIANTS + v
+            grid = make_variant(q, variants[j, v]) if v else tile(q)
+            maps[m] = grid
+            flat = G._flat(grid)
+            for (sr, sc), (gr, gc), dist in G.sample_tasks(
+                    grid, config.tasks_per_map, rng, corner_cutting=cc,
+                    min_component=config.min_component):
+                si, gi = sr * MAP_SIZE + sc, gr * MAP_SIZE + gc
+                ppm, theta_cost, _ = G._ppm_flat(flat, MAP_SIZE, MAP_SIZE, si, gi,
+                                                 config.ppm_costs, cc, G.PPM_THRESHOLD, dist)
+                nz = np.flatnonzero(ppm)
+                cost = float(dist[si])
+                t = tasks[ti]
+                t["map"] = m
+                t["start"] = (sr, sc)
+                t["goal"] = (gr, gc)
+                t["optimal_cost"] = cost
+                t["hardness"] = cost / G.octile((sr, sc), (gr, gc))
+                t["theta_cost"] = theta_cost
+                t["ppm_offset"] = offset
+                t["ppm_count"] = nz.size
+                idx_parts.append(nz.astype(np.uint16))
+                val_parts.append(ppm[nz].astype(np.float16))
+                offset += nz.size
+                ti += 1
+    return {
+        "maps": maps,
+        "tasks": tasks,
+        "ppm_index": np.concatenate(idx_parts),
+        "ppm_value": np.concatenate(val_parts),
+        "variants": variants,
+    }
+
+
+def _chunk_job(args: tuple) -> tuple[str, int, int]:
+    """Worker entry: build one chunk and write it atomically to its part file."""
+    config_dict, split, chunk, first_base, quadrants, part_path = args
+    config = BuildConfig(**config_dict)
+    out = build_chunk(config, split, first_base, quadrants)
+    with atomic_path(part_path) as tmp:
+        with open(tmp, "wb") as f:
+            np.savez(f, **out)
+    return split, chunk, len(out["tasks"])
+
+
+# --------------------------------------------------------------------------- assembly
+
+
+def _save_npy(path: Path, arr: np.ndarray) -> None:
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as f:
+            np.save(f, arr, allow_pickle=False)
+
+
+def sha256_file(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def _part_name(split: str, chunk: int) -> str:
+    return f"{split}-{chunk:05d}.npz"
+
+
+def _assemble_split(out: Path, split: str, n_chunks: int, base_sources: np.ndarray) -> int:
+    parts = []
+    for c in range(n_chunks):
+        with np.load(out / _PARTS / _part_name(split, c), allow_pickle=False) as z:
+            parts.append({k: z[k] for k in z.files})
+    maps = np.concatenate([p["maps"] for p in parts])
+    tasks = np.concatenate([p["tasks"] for p in parts])
+    map_off = 0
+    ppm_off = 0
+    start = 0
+    for p in parts:
+        n = len(p["tasks"])
+        tasks["map"][start:start + n] += map_off
+        tasks["ppm_offset"][start:start + n] += ppm_off
+        map_off += len(p["maps"])
+        ppm_off += len(p["ppm_index"])
+        start += n
+    d = out / split
+    d.mkdir(exist_ok=True)
+    _save_npy(d / "maps.npy", maps)
+    _save_npy(d / "tasks.npy", tasks)
+    _save_npy(d / "ppm_index.npy", np.concatenate([p["ppm_index"] for p in parts]))
+    _save_npy(d / "ppm_value.npy", np.concatenate([p["ppm_value"] for p in parts]))
+    _save_npy(d / "variants.npy", np.concatenate([p["variants"] for p in parts]))
+    _save_npy(d / "base_sources.npy", base_sources)
+    return len(tasks)
+
+
+# --------------------------------------------------------------------------- driver
+
+
+def build_dataset(out: Path | str, config: BuildConfig | None = None, *,
+                  mp_dir: Path | str | None = None, workers: int = 1,
+                  progress: bool = True,
+                  on_chunk: Callable[[int], None] | None = None) -> Path:
+    """Build (or resume building) a TMP dataset in folder ``out``; returns its manifest path.
+
+    Same ``config`` -> byte-identical files, whatever ``workers``. An interrupted
+    build rerun with the same config reuses the finished chunks. Raises
+    ``TranspathError`` if ``out`` holds a (partial or complete) build with a
+    different config.
+    """
+    config = config or BuildConfig()
+    config.validate()
+    if workers < 1:
+        raise TranspathError(f"--workers: need at least 1, got {workers}")
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise TranspathError(f"--out {out}: exists and is not a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    cfg = asdict(config)
+    cfg_bytes = json.dumps(cfg, indent=2, sort_keys=True).encode()
+    manifest_path = out / MANIFEST
+    if manifest_path.exists():
+        try:
+            old = json.loads(manifest_path.read_text())["config"]
+        except (ValueError, KeyError):
+            raise TranspathError(f"{manifest_path}: unreadable manifest; remove {out} and rebuild") from None
+        if old == cfg:
+            return manifest_path
+        raise TranspathError(f"--out {out}: holds a complete dataset built with other settings "
+                             f"({old}); choose another folder or delete it")
+    parts_dir = out / _PARTS
+    parts_dir.mkdir(exist_ok=True)
+    cfg_file = parts_dir / "config.json"
+    if cfg_file.exists():
+        if cfg_file.read_bytes() != cfg_bytes:
+            raise TranspathError(f"--out {out}: holds an unfinished build with other settings "
+                                 f"({cfg_file}); rerun it with those settings, or delete the folder")
+    else:
+        atomic_write_bytes(cfg_file, cfg_bytes)
+    mp_dir = Path(mp_dir) if mp_dir is not None else None
+
+    sizes = config.split_sizes()
+    jobs = []
+    bases: dict[str, np.ndarray] = {}
+    checksums: dict[str, str] = {}
+    n_chunks: dict[str, int] = {}
+    for split in SPLITS:
+        pool, ids, checks = load_source_pool(config, split, mp_dir)
+        checksums.update(checks)
+        assign = assign_quadrants(sizes[split], len(pool), config.seed, split)
+        bases[split] = ids[assign]
+        n_chunks[split] = math.ceil(sizes[split] / CHUNK_BASE_MAPS)
+        for c in range(n_chunks[split]):
+            lo = c * CHUNK_BASE_MAPS
+            hi = min(lo + CHUNK_BASE_MAPS, sizes[split])
+            part = parts_dir / _part_name(split, c)
+            if part.exists():
+                continue
+            jobs.append((cfg, split, c, lo, pool[assign[lo:hi]], part,
+                         (hi - lo) * N_VARIANTS * config.tasks_per_map))
+
+    total = sum(sizes.values()) * N_VARIANTS * config.tasks_per_map
+    done_tasks = total - sum(j[-1] for j in jobs)
+    crash_after = int(os.environ.get(CRASH_ENV, "0") or 0)
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, initial=done_tasks, unit="task", desc="build", disable=not progress,
+               dynamic_ncols=True)
+    finished = 0
+
+    def _done(n_tasks: int) -> None:
+        nonlocal finished
+        bar.update(n_tasks)
+        finished += 1
+        if on_chunk is not None:
+            on_chunk(finished)
+        if crash_after and finished >= crash_after:
+            os.kill(os.getpid(), signal.SIGKILL)
+
+    try:
+        if workers == 1 or len(jobs) <= 1:
+            for j in jobs:
+                _done(_chunk_job(j[:-1])[2])
+        else:
+            ctx = multiprocessing.get_context("spawn")
+            with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
+                                        initializer=_worker_init) as ex:
+                futs = [ex.submit(_chunk_job, j[:-1]) for j in jobs]
+                for fut in cf.as_completed(futs):
+                    _done(fut.result()[2])
+    finally:
+        bar.close()
+
+    counts = {}
+    for split in SPLITS:
+        n = _assemble_split(out, split, n_chunks[split], bases[split])
+        counts[split] = {"base_maps": sizes[split], "maps": sizes[split] * N_VARIANTS, "tasks": n}
+    files = {}
+    for split in SPLITS:
+        for name in ("maps", "tasks", "ppm_index", "ppm_value", "variants", "base_sources"):
+            rel = f"{split}/{name}.npy"
+            files[rel] = {"sha256": sha256_file(out / rel), "bytes": (out / rel).stat().st_size}
+    manifest = {
+        "format": "transpath-tmp-dataset",
+        "format_version": FORMAT_VERSION,
+        "config": cfg,
+        "map_size": MAP_SIZE,
+        "variants_per_base_map": N_VARIANTS,
+        "ppm_threshold": G.PPM_THRESHOLD,
+        "counts": counts,
+        "source_checksums": checksums,
+        "files": files,
+    }
+    atomic_write_bytes(manifest_path, (json.dumps(manifest, indent=2, sort_keys=True) + "\n").encode())
+    shutil.rmtree(parts_dir, ignore_errors=True)
+    return manifest_path
+
+
+def _worker_init() -> None:
+    """Keep worker processes single-threaded (the pool provides the parallelism)."""
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    K.dijkstra8  # noqa: B018 - import the kernels (numba cache) up front

@@ -1,0 +1,250 @@
+"""Read a built TMP dataset: :func:`open_dataset` (tasks) and :class:`TorchTaskDataset`.
+
+Grids are (64, 64) ``bool`` with True = blocked; cells are (row, col). The
+stored PPM target is read from the sparse arrays; h* and cf are computed on the
+fly (one 8-connected Dijkstra from the goal, about half a millisecond).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+from typing import Any, overload
+
+import numpy as np
+
+from transpath.data import _gt_kernels as K
+from transpath.data import groundtruth as G
+from transpath.data.build import FORMAT_VERSION, MANIFEST, SPLITS, TASK_DTYPE
+from transpath.data.tmp import N_VARIANTS
+from transpath.errors import TranspathError
+
+MODES = ("ppm", "cf", "h")
+_FILES = ("maps", "tasks", "ppm_index", "ppm_value", "variants", "base_sources")
+
+
+def read_manifest(folder: Path | str) -> dict[str, Any]:
+    """The manifest of a complete dataset folder; raises ``TranspathError`` otherwise."""
+    d = Path(folder)
+    if not d.is_dir():
+        raise TranspathError(f"{d}: no such dataset folder (build one with `transpath data build`)")
+    p = d / MANIFEST
+    if not p.is_file():
+        partial = " (an unfinished build: rerun the same `transpath data build` to finish it)" \
+            if (d / ".parts").exists() else ""
+        raise TranspathError(f"{d}: not a complete dataset, {MANIFEST} is missing{partial}")
+    try:
+        man = json.loads(p.read_text())
+    except ValueError as e:
+        raise TranspathError(f"{p}: unreadable manifest ({e})") from None
+    if man.get("format") != "transpath-tmp-dataset":
+        raise TranspathError(f"{p}: not a transpath dataset manifest")
+    if man.get("format_version") != FORMAT_VERSION:
+        raise TranspathError(f"{p}: dataset format version {man.get('format_version')}, "
+                             f"this transpath reads version {FORMAT_VERSION}; rebuild it")
+    for rel, info in man["files"].items():
+        f = d / rel
+        if not f.is_file() or f.stat().st_size != info["bytes"]:
+            raise TranspathError(f"{f}: missing or of the wrong size (manifest says {info['bytes']} bytes)")
+    return man
+
+
+def manifest_sha256(folder: Path | str) -> str:
+    """sha256 of the dataset's manifest.json (identifies the data; it lists every file's hash)."""
+    import hashlib
+
+    return hashlib.sha256((Path(folder) / MANIFEST).read_bytes()).hexdigest()
+
+
+@dataclass(frozen=True, eq=False)
+class Task:
+    """One task. ``grid`` (64, 64) bool True = blocked; ``start``/``goal`` (row, col).
+
+    ``hstar`` (float64, inf on blocked/unreachable), ``cf`` and ``ppm`` (float32,
+    [0, 1]) are (H, W) maps computed on first access; ``ppm`` is the stored training
+    target (values >= 0.95, 1 on the Theta* path, else 0).
+    """
+
+    grid: np.ndarray
+    start: tuple[int, int]
+    goal: tuple[int, int]
+    optimal_cost: float
+    hardness: float
+    theta_cost: float
+    map_index: int
+    corner_cutting: bool
+    _ppm_index: np.ndarray
+    _ppm_value: np.ndarray
+
+    @cached_property
+    def hstar(self) -> np.ndarray:
+        h, w = self.grid.shape
+        g = self.goal[0] * w + self.goal[1]
+        return K.dijkstra8(G._flat(self.grid), h, w, g, self.corner_cutting).reshape(h, w)
+
+    @cached_property
+    def cf(self) -> np.ndarray:
+        h, w = self.grid.shape
+        return G._cf_flat(self.hstar.reshape(-1), h, w, self.goal[0] * w + self.goal[1]).reshape(h, w)
+
+    @cached_property
+    def ppm(self) -> np.ndarray:
+        out = np.zeros(self.grid.size, dtype=np.float32)
+        out[self._ppm_index.astype(np.int64)] = self._ppm_value
+        return out.reshape(self.grid.shape)
+
+
+class TaskDataset(Sequence[Task]):
+    """The tasks of one split of a dataset folder (memory-mapped; see :func:`open_dataset`)."""
+
+    def __init__(self, folder: Path | str, split: str):
+        if split not in SPLITS:
+            raise TranspathError(f"split: expected one of {', '.join(SPLITS)}, got {split!r}")
+        self.folder = Path(folder)
+        self.split = split
+        self.manifest = read_manifest(self.folder)
+        self.config = self.manifest["config"]
+        self.corner_cutting = bool(self.config["corner_cutting"])
+        self.tasks_per_map = int(self.config["tasks_per_map"])
+        d = self.folder / split
+        arr = {n: np.load(d / f"{n}.npy", mmap_mode="r", allow_pickle=False) for n in _FILES}
+        if arr["tasks"].dtype != TASK_DTYPE:
+            raise TranspathError(f"{d / 'tasks.npy'}: unexpected dtype {arr['tasks'].dtype}")
+        self.maps: np.ndarray = arr["maps"]
+        self.tasks: np.ndarray = arr["tasks"]
+        self.ppm_index: np.ndarray = arr["ppm_index"]
+        self.ppm_value: np.ndarray = arr["ppm_value"]
+        self.variants: np.ndarray = arr["variants"]
+        self.base_sources: np.ndarray = arr["base_sources"]
+
+    def __len__(self) -> int:
+        return len(self.tasks)
+
+    @overload
+    def __getitem__(self, i: int) -> Task: ...
+    @overload
+    def __getitem__(self, i: slice) -> list[Task]: ...
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return [self[j] for j in range(*i.indices(len(self)))]
+        n = len(self.tasks)
+        i = int(i)
+        if i < -n or i >= n:
+            raise IndexError(f"task index {i} out of range for {n} tasks")
+        t = self.tasks[i % n]
+        off, cnt = int(t["ppm_offset"]), int(t["ppm_count"])
+        return Task(
+            grid=np.array(self.maps[int(t["map"])]),
+            start=(int(t["start"][0]), int(t["start"][1])),
+            goal=(int(t["goal"][0]), int(t["goal"][1])),
+            optimal_cost=float(t["optimal_cost"]),
+            hardness=float(t["hardness"]),
+            theta_cost=float(t["theta_cost"]),
+            map_index=int(t["map"]),
+            corner_cutting=self.corner_cutting,
+            _ppm_index=np.array(self.ppm_index[off:off + cnt]),
+            _ppm_value=np.array(self.ppm_value[off:off + cnt]),
+        )
+
+    def base_map_of(self, i: int) -> int:
+        """Index of the base map task ``i`` was drawn on."""
+        return int(self.tasks[i]["map"]) // N_VARIANTS
+
+
+def open_dataset(folder: Path | str, split: str = "train") -> TaskDataset:
+    """Open split ``train``/``val``/``test`` of a built dataset as a sequence of :class:`Task`.
+
+    Refuses (``TranspathError``) a folder without a complete manifest, e.g. a killed build.
+    """
+    return TaskDataset(folder, split)
+
+
+class TorchTaskDataset:
+    """A ``torch.utils.data.Dataset`` of (x, y) training pairs, worker-safe.
+
+    ``x`` float32 (2, H, W): channel 0 = 1.0 where blocked; channel 1 = 1.0 at start
+    and goal (mode ``ppm``) or at the goal only (``cf``, ``h``). ``y`` float32
+    (1, H, W): the PPM target (values >= 0.95, else 0), cf, or h*/h_scale(H, W)
+    clipped to [0, 1] (1 on unreachable free cells, 0 on blocked ones).
+    ``source`` is a dataset folder or an open :class:`TaskDataset`; memory maps are
+    (re)opened lazily in each worker process. ``min_hardness`` keeps only tasks
+    with hardness >= it.
+    """
+
+    def __init__(self, source: Path | str | TaskDataset, split: str = "train", mode: str = "ppm",
+                 *, min_hardness: float | None = None):
+        if mode not in MODES:
+            raise TranspathError(f"mode: expected one of {', '.join(MODES)}, got {mode!r}")
+        ds = source if isinstance(source, TaskDataset) else open_dataset(source, split)
+        self.folder = ds.folder
+        self.split = ds.split
+        self.mode = mode
+        self.corner_cutting = ds.corner_cutting
+        self.min_hardness = min_hardness
+        if min_hardness is not None:
+            self.indices = np.flatnonzero(np.asarray(ds.tasks["hardness"]) >= float(min_hardness))
+        else:
+            self.indices = None
+        self._n = len(ds) if self.indices is None else len(self.indices)
+        self._ds: TaskDataset | None = None
+        self._pid = -1
+        from transpath.model import h_scale
+
+        h, w = ds.maps.shape[1:]
+        self._scale = float(h_scale(int(h), int(w)))
+
+    def __len__(self) -> int:
+        return self._n
+
+    def __getstate__(self) -> dict:
+        st = self.__dict__.copy()
+        st["_ds"] = None  # memmaps are reopened in the worker
+        st["_pid"] = -1
+        return st
+
+    def _dataset(self) -> TaskDataset:
+        if self._ds is None or self._pid != os.getpid():
+            self._ds = TaskDataset(self.folder, self.split)
+            self._pid = os.getpid()
+        return self._ds
+
+    def arrays(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        """(x, y) of sample ``i`` as numpy float32 arrays."""
+        if not -self._n <= i < self._n:
+            raise IndexError(f"sample index {i} out of range for {self._n} samples")
+        i %= self._n
+        ds = self._dataset()
+        ti = int(self.indices[i]) if self.indices is not None else i
+        t = ds.tasks[ti]
+        grid = ds.maps[int(t["map"])]
+        h, w = grid.shape
+        x = np.zeros((2, h, w), dtype=np.float32)
+        x[0] = grid
+        gr, gc = int(t["goal"][0]), int(t["goal"][1])
+        x[1, gr, gc] = 1.0
+        y = np.zeros((1, h, w), dtype=np.float32)
+        if self.mode == "ppm":
+            x[1, int(t["start"][0]), int(t["start"][1])] = 1.0
+            off, cnt = int(t["ppm_offset"]), int(t["ppm_count"])
+            y.reshape(-1)[ds.ppm_index[off:off + cnt].astype(np.int64)] = ds.ppm_value[off:off + cnt]
+        else:
+            flat = np.ascontiguousarray(grid, dtype=np.uint8).reshape(-1)
+            dist = K.dijkstra8(flat, h, w, gr * w + gc, self.corner_cutting)
+            if self.mode == "cf":
+                y[0] = G._cf_flat(dist, h, w, gr * w + gc).reshape(h, w)
+            else:
+                v = np.where(np.isfinite(dist), dist / self._scale, 1.0)
+                v[flat.astype(bool)] = 0.0
+                y[0] = np.minimum(v, 1.0).reshape(h, w)
+        return x, y
+
+    def __getitem__(self, i: int):
+        import torch
+
+        x, y = self.arrays(int(i))
+        return torch.from_numpy(x), torch.from_numpy(y)

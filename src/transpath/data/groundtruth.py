@@ -1,0 +1,291 @@
+"""Ground truth of a pathfinding task: h*, cf, PPM, optimal cost, hardness.
+
+Grids are 2-D ``bool`` arrays indexed (row, col), True = blocked; cells are
+(row, col). Moves are 8-connected (cardinal 1, diagonal sqrt(2)); the
+``corner_cutting`` flag selects the move rule (see :mod:`transpath.grid`).
+
+Definitions (docs/dataset.md gives the reasoning):
+
+* ``h*(n)``: 8-connected Dijkstra distance from ``n`` to the goal (the move rule
+  is symmetric, so a run from the goal gives cost-to-go); ``inf`` on blocked and
+  unreachable cells.
+* ``cf(n) = octile(n, goal) / h*(n)``; 1 at the goal; **0 on blocked and on
+  unreachable cells** (as the official TransPath files have it on blocked cells).
+* ``PPM``: 1 on the cells crossed by the Theta* path from start to goal;
+  elsewhere ``c(s, g) / (c(s, n) + c(n, g))`` clipped to [0, 1], kept where it is
+  ``>= threshold`` (0.95) and 0 below. Which costs are used is ``ppm_costs``:
+
+  - ``"theta"`` (default, chosen by measurement): c(s, g) is the Theta* path
+    cost; c(s, n) and c(n, g) are any-angle distance *fields* (Theta* with a zero
+    heuristic run from s and from g to every cell).
+  - ``"theta-over-8conn"``: Theta* c(s, g) over 8-connected c(s, n) + c(n, g).
+  - ``"8conn"``: 8-connected distances for all three costs.
+
+* ``optimal_cost`` = h*(start); ``hardness`` = optimal_cost / octile(start, goal).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from transpath.data import _gt_kernels as K
+from transpath.errors import TranspathError
+from transpath.grid import octile, octile_map, validate_cell, validate_grid
+
+#: Selectable PPM cost definitions (see the module docstring).
+PPM_COSTS: tuple[str, ...] = ("soft-8conn", "soft-theta", "theta", "theta-over-8conn", "8conn")
+#: The default PPM definition (the best-measured candidate, docs/dataset.md).
+DEFAULT_PPM_COSTS = "soft-theta"
+#: PPM values below this are set to 0 (the official loader's rule).
+PPM_THRESHOLD = 0.95
+#: A goal must lie in a connected free area of at least this many cells.
+MIN_COMPONENT = 32
+
+
+def check_ppm_costs(costs: str) -> str:
+    """Validate a ``ppm_costs`` name; returns it."""
+    if costs not in PPM_COSTS:
+        raise TranspathError(f"ppm_costs: unknown value {costs!r}; choose one of {', '.join(PPM_COSTS)}")
+    return costs
+
+
+@dataclass(frozen=True)
+class TaskGroundTruth:
+    """All ground truth of one task. Maps are (H, W), indexed (row, col).
+
+    ``hstar`` float64 (inf on blocked/unreachable), ``cf`` and ``ppm`` float32 in
+    [0, 1], ``theta_cells`` bool (cells crossed by the Theta* path).
+    """
+
+    hstar: np.ndarray
+    cf: np.ndarray
+    ppm: np.ndarray
+    theta_cells: np.ndarray
+    optimal_cost: float
+    theta_cost: float
+    hardness: float
+
+
+# --------------------------------------------------------------------------- flat core
+# (used by the builder and the torch dataset: no validation, flat C arrays)
+
+
+def _flat(grid: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(grid, dtype=np.uint8).reshape(-1)
+
+
+def _cf_flat(dist_g: np.ndarray, h: int, w: int, goal: int) -> np.ndarray:
+    octl = octile_map((h, w), divmod(goal, w)).reshape(-1)
+    cf = np.zeros(h * w, dtype=np.float32)
+    ok = np.isfinite(dist_g) & (dist_g > 0)
+    cf[ok] = octl[ok] / dist_g[ok]
+    cf[goal] = 1.0
+    return cf
+
+
+#: cost source of c(s, n) + c(n, g) and exponent applied to the ratio, per definition
+_PPM_SPEC: dict[str, tuple[str, str, float]] = {
+    # name: (numerator c(s,g), fields c(s,n) & c(n,g), power)
+    "theta": ("theta", "anyangle", 1.0),
+    "theta-over-8conn": ("theta", "8conn", 1.0),
+    "8conn": ("8conn", "8conn", 1.0),
+    "soft-8conn": ("8conn", "8conn", 10.0),
+    "soft-theta": ("theta", "anyangle", 10.0),
+}
+
+
+def _ppm_flat(blocked: np.ndarray, h: int, w: int, s: int, g: int, costs: str, cc: bool,
+              threshold: float, dist_g8: np.ndarray | None = None
+              ) -> tuple[np.ndarray, float, np.ndarray]:
+    """Flat float32 PPM, the Theta* cost c(s, g) (inf if unreachable), theta-cell mask."""
+    num_kind, field_kind, power = _PPM_SPEC[costs]
+    theta_cost, par_s = K.theta_star(blocked, h, w, s, g, cc)
+    out = np.zeros(h * w, dtype=np.float64)
+    mask = np.zeros(h * w, dtype=np.uint8)
+    if not math.isfinite(theta_cost):
+        return out.astype(np.float32), theta_cost, mask.astype(bool)
+    if field_kind == "anyangle":
+        d_s, _ = K.anyangle_field(blocked, h, w, s, cc)
+        d_g, _ = K.anyangle_field(blocked, h, w, g, cc)
+    else:
+        d_g = dist_g8 if dist_g8 is not None else K.dijkstra8(blocked, h, w, g, cc)
+        d_s = K.dijkstra8(blocked, h, w, s, cc)
+    num = theta_cost if num_kind == "theta" else float(d_g[s])
+    K.ppm_ratio(num, d_s, d_g, out)
+    if power != 1.0:
+        out **= power
+    if threshold > 0:
+        out[out < threshold] = 0.0
+    K.mark_path_cells(par_s, w, g, mask)
+    m = mask.astype(bool)
+    out[m] = 1.0
+    return out.astype(np.float32), theta_cost, m
+
+
+# --------------------------------------------------------------------------- public API
+
+
+def hstar_map(grid: np.ndarray, goal: Sequence[int], *, corner_cutting: bool = True) -> np.ndarray:
+    """h*: 8-connected cost-to-go to ``goal`` (row, col); float64 (H, W), inf if blocked/unreachable."""
+    g = validate_grid(grid)
+    gr, gc = validate_cell(g, goal, "goal")
+    h, w = g.shape
+    return K.dijkstra8(_flat(g), h, w, gr * w + gc, corner_cutting).reshape(h, w)
+
+
+def anyangle_distance(grid: np.ndarray, source: Sequence[int], *,
+                      corner_cutting: bool = True) -> np.ndarray:
+    """Any-angle (Theta*, zero heuristic) path cost from ``source`` to every cell.
+
+    float64 (H, W), Euclidean lengths between cell centres; inf if blocked/unreachable.
+    """
+    g = validate_grid(grid)
+    sr, sc = validate_cell(g, source, "source")
+    h, w = g.shape
+    dist, _ = K.anyangle_field(_flat(g), h, w, sr * w + sc, corner_cutting)
+    return dist.reshape(h, w)
+
+
+def theta_path_mask(grid: np.ndarray, start: Sequence[int], goal: Sequence[int], *,
+                    corner_cutting: bool = True) -> np.ndarray:
+    """Bool (H, W) mask of the cells crossed by the Theta* path start -> goal (all False if none)."""
+    g = validate_grid(grid)
+    s = validate_cell(g, start, "start")
+    t = validate_cell(g, goal, "goal")
+    h, w = g.shape
+    _, par = K.theta_star(_flat(g), h, w, s[0] * w + s[1], t[0] * w + t[1], corner_cutting)
+    mask = np.zeros(h * w, dtype=np.uint8)
+    K.mark_path_cells(par, w, t[0] * w + t[1], mask)
+    return mask.reshape(h, w).astype(bool)
+
+
+def cf_map(grid: np.ndarray, goal: Sequence[int], *, corner_cutting: bool = True) -> np.ndarray:
+    """Correction factor octile(n, goal) / h*(n); float32 (H, W) in [0, 1].
+
+    1 at the goal, 0 on blocked and unreachable cells.
+    """
+    g = validate_grid(grid)
+    gr, gc = validate_cell(g, goal, "goal")
+    h, w = g.shape
+    dist = K.dijkstra8(_flat(g), h, w, gr * w + gc, corner_cutting)
+    return _cf_flat(dist, h, w, gr * w + gc).reshape(h, w)
+
+
+def ppm_map(grid: np.ndarray, start: Sequence[int], goal: Sequence[int], *,
+            ppm_costs: str = DEFAULT_PPM_COSTS, threshold: float = PPM_THRESHOLD,
+            corner_cutting: bool = True) -> np.ndarray:
+    """Path probability map of the task; float32 (H, W) in [0, 1].
+
+    1 on the Theta* path's cells, ``c(s,g) / (c(s,n) + c(n,g))`` elsewhere where it
+    is ``>= threshold`` (``threshold=0`` keeps every value), 0 below, on blocked
+    and on unreachable cells. ``ppm_costs`` picks the costs (:data:`PPM_COSTS`).
+    """
+    check_ppm_costs(ppm_costs)
+    g = validate_grid(grid)
+    s = validate_cell(g, start, "start")
+    t = validate_cell(g, goal, "goal")
+    h, w = g.shape
+    out, _, _ = _ppm_flat(_flat(g), h, w, s[0] * w + s[1], t[0] * w + t[1], ppm_costs,
+                          corner_cutting, float(threshold))
+    return out.reshape(h, w)
+
+
+def task_ground_truth(grid: np.ndarray, start: Sequence[int], goal: Sequence[int], *,
+                      ppm_costs: str = DEFAULT_PPM_COSTS, corner_cutting: bool = True
+                      ) -> TaskGroundTruth:
+    """Every ground-truth map and number of the task (start, goal given as (row, col)).
+
+    Raises ``TranspathError`` if the goal is unreachable from the start.
+    """
+    check_ppm_costs(ppm_costs)
+    g = validate_grid(grid)
+    s = validate_cell(g, start, "start")
+    t = validate_cell(g, goal, "goal")
+    h, w = g.shape
+    b = _flat(g)
+    si, gi = s[0] * w + s[1], t[0] * w + t[1]
+    dist = K.dijkstra8(b, h, w, gi, corner_cutting)
+    cost = float(dist[si])
+    if not math.isfinite(cost):
+        raise TranspathError(f"goal {t} is not reachable from start {s}")
+    ppm, theta_cost, mask = _ppm_flat(b, h, w, si, gi, ppm_costs, corner_cutting,
+                                      PPM_THRESHOLD, dist)
+    o = octile(s, t)
+    return TaskGroundTruth(
+        hstar=dist.reshape(h, w),
+        cf=_cf_flat(dist, h, w, gi).reshape(h, w),
+        ppm=ppm.reshape(h, w),
+        theta_cells=mask.reshape(h, w),
+        optimal_cost=cost,
+        theta_cost=theta_cost,
+        hardness=cost / o if o > 0 else 1.0,
+    )
+
+
+def start_candidates(dist_to_goal: np.ndarray, goal: int) -> np.ndarray:
+    """Flat indices of the farthest third of the cells reachable from ``goal``.
+
+    ``dist_to_goal`` is the flat h* array. The reachable cells other than the goal
+    are ranked by distance; with k = ceil(count / 3), every cell at least as far as
+    the k-th farthest is a candidate (ties at the cut are all kept).
+    """
+    reach = np.flatnonzero(np.isfinite(dist_to_goal))
+    reach = reach[reach != goal]
+    if reach.size == 0:
+        return reach
+    d = dist_to_goal[reach]
+    k = math.ceil(reach.size / 3)
+    cut = np.partition(d, reach.size - k)[reach.size - k]
+    return reach[d >= cut - 1e-9]
+
+
+def goal_candidates(blocked: np.ndarray, h: int, w: int, corner_cutting: bool,
+                    min_component: int = MIN_COMPONENT) -> np.ndarray:
+    """Flat indices of free cells in connected areas of >= ``min_component`` cells.
+
+    Falls back to the largest area if none is that big; empty if no area holds
+    two cells. (Equivalent to drawing the goal uniformly among free cells and
+    redrawing while its area is too small.)
+    """
+    labels, sizes = K.components(blocked, h, w, corner_cutting)
+    if sizes.size == 0:
+        return np.zeros(0, dtype=np.int64)
+    ok = sizes >= min_component
+    if not ok.any():
+        big = int(np.argmax(sizes))
+        if sizes[big] < 2:
+            return np.zeros(0, dtype=np.int64)
+        ok = np.arange(sizes.size) == big
+    free = labels >= 0
+    cand = np.flatnonzero(free)
+    return cand[ok[labels[cand]]]
+
+
+def sample_tasks(grid: np.ndarray, n: int, rng: np.random.Generator, *,
+                 corner_cutting: bool = True, min_component: int = MIN_COMPONENT
+                 ) -> list[tuple[tuple[int, int], tuple[int, int], np.ndarray]]:
+    """Draw ``n`` tasks on ``grid`` by the dataset's rule.
+
+    Goal uniform among free cells (redrawn while its connected area has fewer than
+    ``min_component`` cells); start uniform among the farthest third of the cells
+    reachable from the goal (:func:`start_candidates`). Returns a list of
+    ``(start, goal, hstar)`` with cells as (row, col) and ``hstar`` flat float64.
+    """
+    g = validate_grid(grid)
+    h, w = g.shape
+    b = _flat(g)
+    goals = goal_candidates(b, h, w, corner_cutting, min_component)
+    if goals.size == 0:
+        raise TranspathError("grid: no two connected free cells to place a task on")
+    out = []
+    for _ in range(n):
+        gi = int(goals[rng.integers(goals.size)])
+        dist = K.dijkstra8(b, h, w, gi, corner_cutting)
+        cand = start_candidates(dist, gi)
+        si = int(cand[rng.integers(cand.size)])
+        out.append((divmod(si, w), divmod(gi, w), dist))
+    return out

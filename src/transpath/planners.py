@@ -1,0 +1,510 @@
+"""Planners: a search algorithm plus (optionally) a learned or ground-truth per-cell map.
+
+A :class:`Planner` is named like the ``transpath`` CLI names it:
+
+=====================  =======================================  ===========  ========
+name                   search                                   per-cell map bound
+=====================  =======================================  ===========  ========
+``astar``              A*, f = g + octile                       --           1x
+``wastar``             weighted A*, f = g + 2 * octile          --           2x
+``wastar-cf``          WA*+CF, f = g + octile / cf              cf (network) --
+``focal-ppm``          Focal Search w = 2, PPM as the secondary PPM          2x
+``gbfs-ppm``           GBFS: max PPM first, smaller f on ties   PPM          --
+``astar-hl``           A*+HL, f = g + h (learned h*)            h*           --
+``oracle-<learned>``   the same search on the **ground-truth** map (cf, PPM, h*)
+=====================  =======================================  ===========  ========
+
+``wastar``, ``focal-ppm`` and ``oracle-focal-ppm`` take a ``-w<weight>`` suffix
+(``focal-ppm-w4`` is Focal Search with w = 4, the paper's ablation); the bound is
+then that weight. Grids are 2-D ``bool`` arrays indexed (row, col), True = blocked;
+start and goal are (row, col) cells.
+
+Networks (:class:`transpath.model.TransPathNet`) run once per batch of tasks (on
+CUDA when available, else the CPU), the compiled search once per task through
+:func:`transpath.search.search_batch`. Grids whose size the network cannot take
+(height/width not a multiple of ``2 ** n_downsample``) are padded at the bottom and
+right with blocked cells for the network only; the padding cannot change a path,
+and the prediction is cropped back. Oracle planners compute the ground truth with
+:func:`transpath.data.groundtruth.task_ground_truth` unless it is passed in ``maps``;
+their PPM is the training target (values below 0.95 set to 0).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import re
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from transpath.errors import TranspathError
+
+#: The planners, in the order of the paper's tables (oracle rows last).
+PLANNER_NAMES: tuple[str, ...] = (
+    "astar", "wastar", "wastar-cf", "focal-ppm", "gbfs-ppm", "astar-hl",
+    "oracle-wastar-cf", "oracle-focal-ppm", "oracle-gbfs-ppm", "oracle-astar-hl",
+)
+#: Learned planners that have official TransPath weights (``weights="official"``).
+OFFICIAL_PLANNERS: tuple[str, ...] = ("wastar-cf", "focal-ppm", "gbfs-ppm")
+#: Shipped weights file name (in ``transpath/weights/``) per network mode.
+WEIGHTS_FILES: dict[str, str] = {"ppm": "ppm.safetensors", "cf": "cf.safetensors",
+                                 "h": "h.safetensors"}
+#: Relative tolerance of "optimal found" and bound checks.
+REL_TOL = 1e-6
+
+
+@dataclass(frozen=True)
+class PlannerSpec:
+    """What a planner name means.
+
+    ``algorithm``: the :func:`transpath.search.search_batch` name; ``mode``: the
+    per-cell map it needs (``'ppm'``, ``'cf'``, ``'h'``) or None; ``oracle``: the map
+    is ground truth rather than a prediction; ``weight``: the search weight
+    (weighted A*, Focal Search); ``bound``: the guaranteed cost bound as a multiple
+    of the optimal cost, or None where the algorithm has none.
+    """
+
+    name: str
+    algorithm: str
+    mode: str | None
+    oracle: bool
+    weight: float
+    bound: float | None
+
+    @property
+    def learned(self) -> bool:
+        """Whether the planner needs a network."""
+        return self.mode is not None and not self.oracle
+
+    @property
+    def base(self) -> str:
+        """The name without the ``oracle-`` prefix and the ``-w`` suffix."""
+        return re.sub(r"-w[0-9.]+$", "", self.name.removeprefix("oracle-"))
+
+
+# base name -> (algorithm, mode, default weight, weighted (bound = weight), fixed bound)
+_BASE: dict[str, tuple[str, str | None, float, bool, float | None]] = {
+    "astar": ("astar", None, 1.0, False, 1.0),
+    "wastar": ("astar", None, 2.0, True, None),
+    "wastar-cf": ("wastar_cf", "cf", 1.0, False, None),
+    "focal-ppm": ("focal_search", "ppm", 2.0, True, None),
+    "gbfs-ppm": ("gbfs", "ppm", 1.0, False, None),
+    "astar-hl": ("astar_heuristic", "h", 1.0, False, None),
+}
+
+
+def _fmt_weight(w: float) -> str:
+    return f"{w:g}"
+
+
+def planner_spec(name: str, weight: float | None = None) -> PlannerSpec:
+    """Parse a planner name (see the module docstring) into a :class:`PlannerSpec`.
+
+    ``weight`` overrides the weight of ``wastar`` / ``focal-ppm`` (and their
+    oracle); the returned spec's name then carries the ``-w`` suffix unless the
+    weight is the default. Raises :class:`TranspathError` for an unknown name.
+    """
+    if not isinstance(name, str):
+        raise TranspathError(f"planner: expected a name, got {name!r}")
+    oracle = name.startswith("oracle-")
+    rest = name.removeprefix("oracle-")
+    m = re.fullmatch(r"(.+?)-w([0-9]+(?:\.[0-9]+)?)", rest)
+    suffix_w = None
+    if m and m.group(1) in _BASE:
+        rest, suffix_w = m.group(1), float(m.group(2))
+    if rest not in _BASE or (oracle and _BASE[rest][1] is None):
+        choices = ", ".join(PLANNER_NAMES)
+        raise TranspathError(f"planner: unknown name {name!r}; choose from {choices} "
+                             "(wastar / focal-ppm take a -w<weight> suffix, e.g. focal-ppm-w4)")
+    algorithm, mode, w_default, weighted, fixed_bound = _BASE[rest]
+    if suffix_w is not None and weight is not None and suffix_w != float(weight):
+        raise TranspathError(f"planner {name!r}: weight {weight:g} contradicts the name")
+    w = suffix_w if suffix_w is not None else (w_default if weight is None else float(weight))
+    if (suffix_w is not None or weight is not None) and not weighted and w != w_default:
+        raise TranspathError(f"planner {name!r}: only wastar and focal-ppm take a weight")
+    if not (math.isfinite(w) and w >= 1.0):
+        raise TranspathError(f"planner {name!r}: weight must be a number >= 1, got {w:g}")
+    canonical = ("oracle-" if oracle else "") + rest
+    if weighted and w != w_default:
+        canonical += f"-w{_fmt_weight(w)}"
+    return PlannerSpec(canonical, algorithm, mode, oracle, w, w if weighted else fixed_bound)
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """Outcome of one planned task: the :class:`~transpath.search.SearchResult` fields
+    plus the per-cell map the search used and the time it took.
+
+    ``path``: (K, 2) int64 (row, col); ``cost``: inf if not found; ``expanded``:
+    (H, W) bool or None; ``predicted``: (H, W) float32 map (PPM, cf or h* in cost
+    units; ground truth for oracle planners) or None; ``network_ms``: this task's
+    share of the network time of its batch (0 without a network); ``search_ms``:
+    its share of the compiled batch search's CPU time.
+    """
+
+    found: bool
+    path: np.ndarray
+    cost: float
+    expansions: int
+    expanded: np.ndarray | None
+    predicted: np.ndarray | None
+    network_ms: float
+    search_ms: float
+
+
+def shipped_weights_path(mode: str) -> Path:
+    """Where the weights shipped with the package for ``mode`` live (may not exist)."""
+    if mode not in WEIGHTS_FILES:
+        raise TranspathError(f"mode: expected one of {', '.join(WEIGHTS_FILES)}, got {mode!r}")
+    return Path(str(resources.files("transpath"))) / "weights" / WEIGHTS_FILES[mode]
+
+
+def load_planner_model(mode: str, weights: str | Path | None = None
+                       ) -> tuple[Any, dict[str, Any], str]:
+    """Load the network for ``mode`` ('ppm', 'cf' or 'h').
+
+    ``weights``: None = the weights shipped with the package, ``"official"`` = the
+    official TransPath weights (after ``transpath weights fetch-official``; 'ppm' and
+    'cf' only), or a path to a transpath ``.safetensors`` file. Returns ``(model,
+    metadata, source)`` with ``source`` a short description. Raises
+    :class:`TranspathError` with a hint when the file is missing or of another mode.
+    """
+    from transpath.weights import load_weights
+
+    if weights is None:
+        path = shipped_weights_path(mode)
+        if not path.is_file():
+            raise TranspathError(
+                f"no shipped weights for mode {mode!r}: {path} is missing. Train and export "
+                f"your own (`transpath train --mode {mode} ...` then `transpath export`) and "
+                "pass --weights FILE" + (", or use --weights official after `transpath "
+                                         "weights fetch-official`" if mode != "h" else ""))
+        model, meta = load_weights(path)
+        source = f"shipped {path.name}"
+    elif str(weights) == "official":
+        if mode == "h":
+            raise TranspathError("weights 'official': the official TransPath release has no "
+                                 "h* model (only ppm and cf); pass a weights file")
+        from transpath.official import load_official
+
+        model, meta = load_official(mode)
+        source = f"official {mode}"
+    else:
+        path = Path(weights)
+        if not path.is_file():
+            raise TranspathError(f"weights: no such file {str(path)!r}")
+        model, meta = load_weights(path)
+        source = str(path)
+    got = getattr(getattr(model, "config", None), "mode", None)
+    if got != mode:
+        raise TranspathError(f"weights {source}: the network predicts {got!r} maps, but this "
+                             f"planner needs a {mode!r} network")
+    return model, dict(meta), source
+
+
+def _default_device() -> str:
+    import torch
+
+    return "cuda" if torch.cuda.is_available() else "cpu"
+
+
+def _as_cells(a: Any, n: int, name: str) -> np.ndarray:
+    arr = np.asarray(a)
+    if arr.ndim == 1 and n == 1:
+        arr = arr[None]
+    if arr.shape != (n, 2) or not np.issubdtype(arr.dtype, np.integer):
+        raise TranspathError(f"{name}: expected ({n}, 2) integer (row, col) cells, got shape "
+                             f"{arr.shape} dtype {arr.dtype}")
+    return arr.astype(np.int64)
+
+
+def _as_grids(grids: Any) -> list[np.ndarray]:
+    from transpath.grid import validate_grid
+
+    if isinstance(grids, np.ndarray) and grids.ndim == 3:
+        return [validate_grid(g, f"grids[{i}]") for i, g in enumerate(grids)]
+    if isinstance(grids, np.ndarray) and grids.ndim == 2:
+        raise TranspathError("grids: expected (N, H, W) or a list of grids; use plan() for one")
+    return [validate_grid(g, f"grids[{i}]") for i, g in enumerate(grids)]
+
+
+def ground_truth_map(mode: str, *, ppm: np.ndarray | None = None, cf: np.ndarray | None = None,
+                     hstar: np.ndarray | None = None, threshold: float = 0.95) -> np.ndarray:
+    """The oracle map of ``mode`` from ground truth, as the search gets it; float32 (H, W).
+
+    ``ppm``: values below ``threshold`` set to 0 (the training target); ``cf`` as is;
+    ``hstar``: cost-to-go, infinite values (blocked/unreachable cells, never reached
+    by a search that can reach the goal) set to 0.
+    """
+    if mode == "ppm":
+        if ppm is None:
+            raise TranspathError("ground truth: ppm map required")
+        a = np.asarray(ppm, dtype=np.float32).copy()
+        a[a < threshold] = 0.0
+        return a
+    if mode == "cf":
+        if cf is None:
+            raise TranspathError("ground truth: cf map required")
+        return np.asarray(cf, dtype=np.float32)
+    if mode == "h":
+        if hstar is None:
+            raise TranspathError("ground truth: hstar map required")
+        a = np.asarray(hstar, dtype=np.float64)
+        return np.where(np.isfinite(a), a, 0.0).astype(np.float32)
+    raise TranspathError(f"mode: expected ppm, cf or h, got {mode!r}")
+
+
+class Planner:
+    """A named planner (see the module docstring); optionally holding a network.
+
+    ``Planner(name, model=None, weight=None, corner_cutting=True, device=None,
+    precision='fp32', batch_size=64)``: ``model`` is a
+    :class:`~transpath.model.TransPathNet` of the planner's mode (required for the
+    learned planners ``wastar-cf``, ``focal-ppm``, ``gbfs-ppm``, ``astar-hl``; use
+    :meth:`from_pretrained` to load one). ``weight`` overrides the ``wastar`` /
+    ``focal-ppm`` weight. ``corner_cutting``: the move rule (True: the paper's,
+    only a diagonal move's target must be free). ``device``: torch device (None:
+    CUDA if available, else CPU). ``precision``: ``'fp32'`` or ``'bf16'`` (autocast;
+    see benchmarks/planner_inference.py). ``batch_size``: tasks per network call.
+    """
+
+    def __init__(self, name: str, model: Any = None, *, weight: float | None = None,
+                 corner_cutting: bool = True, device: str | None = None,
+                 precision: str = "fp32", batch_size: int = 64,
+                 weights_source: str | None = None,
+                 weights_metadata: dict[str, Any] | None = None):
+        self.spec = planner_spec(name, weight)
+        if precision not in ("fp32", "bf16"):
+            raise TranspathError(f"precision: expected 'fp32' or 'bf16', got {precision!r}")
+        if int(batch_size) < 1:
+            raise TranspathError(f"batch_size: must be >= 1, got {batch_size}")
+        self.corner_cutting = bool(corner_cutting)
+        self.precision = precision
+        self.batch_size = int(batch_size)
+        self.weights_source = weights_source
+        self.weights_metadata = dict(weights_metadata or {})
+        self.model = None
+        self.device = None
+        if self.spec.learned:
+            if model is None:
+                raise TranspathError(
+                    f"planner {self.spec.name!r} needs a {self.spec.mode!r} network: pass "
+                    f"model=... or use Planner.from_pretrained({self.spec.name!r}, weights=...)")
+            got = getattr(getattr(model, "config", None), "mode", None)
+            if got != self.spec.mode:
+                raise TranspathError(f"planner {self.spec.name!r} needs a {self.spec.mode!r} "
+                                     f"network, got one for {got!r}")
+            self.device = device or _default_device()
+            self.model = model.to(self.device).eval()
+        elif model is not None:
+            raise TranspathError(f"planner {self.spec.name!r} uses no network; drop the model")
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_pretrained(cls, name: str, weights: str | Path | None = None,
+                        device: str | None = None, **kwargs: Any) -> Planner:
+        """Build planner ``name`` with its network loaded.
+
+        ``weights``: None = the weights shipped with the package
+        (``transpath/weights/{ppm,cf,h}.safetensors``: focal-ppm and gbfs-ppm use
+        ppm, wastar-cf cf, astar-hl h), ``"official"`` = the official TransPath
+        weights (ppm and cf only), or a path to a ``.safetensors`` file. Planners
+        without a network ignore ``weights=None`` and reject anything else.
+        ``kwargs`` go to :class:`Planner`.
+        """
+        spec = planner_spec(name, kwargs.get("weight"))
+        if not spec.learned:
+            if weights is not None:
+                raise TranspathError(f"planner {spec.name!r} uses no network; drop --weights")
+            return cls(name, device=device, **kwargs)
+        model, meta, source = load_planner_model(spec.mode, weights)  # type: ignore[arg-type]
+        return cls(name, model, device=device, weights_source=source, weights_metadata=meta,
+                   **kwargs)
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def name(self) -> str:
+        """The canonical planner name."""
+        return self.spec.name
+
+    @property
+    def mode(self) -> str | None:
+        """Per-cell map kind the search uses ('ppm', 'cf', 'h') or None."""
+        return self.spec.mode
+
+    def __repr__(self) -> str:
+        src = f", weights={self.weights_source!r}" if self.weights_source else ""
+        return f"Planner({self.name!r}{src}, corner_cutting={self.corner_cutting})"
+
+    # ------------------------------------------------------------------ network
+    def _autocast(self) -> contextlib.AbstractContextManager:
+        import torch
+
+        if self.precision == "bf16":
+            dev = "cuda" if str(self.device).startswith("cuda") else "cpu"
+            return torch.autocast(device_type=dev, dtype=torch.bfloat16)
+        return contextlib.nullcontext()
+
+    def _predict_same_shape(self, grids: np.ndarray, starts: np.ndarray, goals: np.ndarray
+                            ) -> tuple[np.ndarray, float]:
+        """Predict for (N, H, W) grids of one shape; returns (maps, seconds)."""
+        import torch
+
+        from transpath.model import h_scale, make_input
+
+        n, h, w = grids.shape
+        div = int(self.model.config.divisor)  # type: ignore[union-attr]
+        ph, pw = -(-h // div) * div, -(-w // div) * div
+        if (ph, pw) != (h, w):
+            padded = np.ones((n, ph, pw), dtype=bool)
+            padded[:, :h, :w] = grids
+        else:
+            padded = grids
+        out = np.empty((n, h, w), dtype=np.float32)
+        seconds = 0.0
+        scale = h_scale(ph, pw) if self.mode == "h" else 1.0
+        for lo in range(0, n, self.batch_size):
+            hi = min(n, lo + self.batch_size)
+            x = make_input(padded[lo:hi], starts[lo:hi], goals[lo:hi], self.mode)
+            t0 = time.perf_counter()
+            with torch.inference_mode(), self._autocast():
+                y = self.model(x.to(self.device))  # type: ignore[misc]
+            y = y.float().cpu().numpy()[:, 0, :h, :w]
+            seconds += time.perf_counter() - t0
+            out[lo:hi] = y * scale if self.mode == "h" else y
+        return out, seconds
+
+    def _predict(self, glist: list[np.ndarray], starts: np.ndarray, goals: np.ndarray
+                 ) -> tuple[list[np.ndarray], float]:
+        groups: dict[tuple[int, int], list[int]] = {}
+        for i, g in enumerate(glist):
+            groups.setdefault(g.shape, []).append(i)
+        maps: list[np.ndarray | None] = [None] * len(glist)
+        seconds = 0.0
+        for idx in groups.values():
+            sub = np.stack([glist[i] for i in idx])
+            m, s = self._predict_same_shape(sub, starts[idx], goals[idx])
+            seconds += s
+            for j, i in enumerate(idx):
+                maps[i] = m[j]
+        return maps, seconds  # type: ignore[return-value]
+
+    def predict(self, grids: np.ndarray | Sequence[np.ndarray], starts: np.ndarray,
+                goals: np.ndarray) -> np.ndarray | list[np.ndarray]:
+        """Run the network: the per-cell maps of N tasks.
+
+        ``grids``: (N, H, W) bool (True = blocked) or a list of 2-D grids;
+        ``starts``/``goals``: (N, 2) int (row, col). Returns float32 maps aligned with
+        the grids -- PPM in [0, 1] (focal-ppm, gbfs-ppm), cf in [0, 1] (wastar-cf) or
+        h* in cost units (astar-hl: prediction times ``h_scale``) -- as an (N, H, W)
+        array for an array input, else a list. Learned planners only.
+        """
+        if not self.spec.learned:
+            raise TranspathError(f"planner {self.name!r} has no network to predict with")
+        glist = _as_grids(grids)
+        n = len(glist)
+        s = _as_cells(starts, n, "starts")
+        t = _as_cells(goals, n, "goals")
+        maps, _ = self._predict(glist, s, t)
+        if isinstance(grids, np.ndarray):
+            return np.stack(maps) if maps else np.zeros((0, *grids.shape[1:]), np.float32)
+        return maps
+
+    def ground_truth(self, grids: np.ndarray | Sequence[np.ndarray], starts: np.ndarray,
+                     goals: np.ndarray) -> list[np.ndarray]:
+        """Ground-truth maps of N tasks for this planner's mode (see :func:`ground_truth_map`).
+
+        Uses the planner's corner-cutting rule; raises if a goal is unreachable.
+        """
+        from transpath.data.groundtruth import task_ground_truth
+
+        if self.mode is None:
+            raise TranspathError(f"planner {self.name!r} uses no per-cell map")
+        glist = _as_grids(grids)
+        n = len(glist)
+        s = _as_cells(starts, n, "starts")
+        t = _as_cells(goals, n, "goals")
+        out = []
+        for i in range(n):
+            gt = task_ground_truth(glist[i], s[i], t[i], corner_cutting=self.corner_cutting)
+            out.append(ground_truth_map(self.mode, ppm=gt.ppm, cf=gt.cf, hstar=gt.hstar))
+        return out
+
+    # ------------------------------------------------------------------ planning
+    def plan_batch(self, grids: np.ndarray | Sequence[np.ndarray], starts: np.ndarray,
+                   goals: np.ndarray, maps: np.ndarray | Sequence[np.ndarray] | None = None, *,
+                   return_expanded: bool = False) -> list[PlanResult]:
+        """Plan N tasks: the network once per batch, then the compiled search per task.
+
+        ``grids``: (N, H, W) bool (True = blocked) or a list of 2-D grids (sizes may
+        differ); ``starts``/``goals``: (N, 2) int (row, col). ``maps``: optional
+        per-task maps in the planner's domain (PPM, cf, or h* in cost units) used
+        instead of the network's prediction (learned planners) or of the computed
+        ground truth (oracle planners). Returns one :class:`PlanResult` per task.
+        """
+        from transpath.search import search_batch
+
+        glist = _as_grids(grids)
+        n = len(glist)
+        if n == 0:
+            return []
+        s = _as_cells(starts, n, "starts")
+        t = _as_cells(goals, n, "goals")
+        net_s = 0.0
+        if self.mode is None:
+            mlist = None
+        elif maps is not None:
+            if len(maps) != n:
+                raise TranspathError(f"maps: expected {n} maps, got {len(maps)}")
+            mlist = [np.asarray(m, dtype=np.float32) for m in maps]
+        elif self.spec.learned:
+            mlist, net_s = self._predict(glist, s, t)
+        else:
+            mlist = self.ground_truth(glist, s, t)
+        t0 = time.process_time()
+        res = search_batch(self.spec.algorithm, glist, s, t, mlist,
+                           weight=self.spec.weight if self.spec.algorithm in (
+                               "astar", "focal_search") else None,
+                           corner_cutting=self.corner_cutting, return_expanded=return_expanded)
+        search_s = time.process_time() - t0
+        net_ms = 1000.0 * net_s / n
+        search_ms = 1000.0 * search_s / n
+        return [PlanResult(r.found, r.path, r.cost, r.expansions, r.expanded,
+                           None if mlist is None else mlist[i], net_ms, search_ms)
+                for i, r in enumerate(res)]
+
+    def plan(self, grid: np.ndarray, start: Sequence[int], goal: Sequence[int],
+             map: np.ndarray | None = None, *, return_expanded: bool = False) -> PlanResult:
+        """Plan one task on ``grid`` ((H, W) bool, True = blocked) from ``start`` to
+        ``goal`` ((row, col)); ``map`` as in :meth:`plan_batch`."""
+        from transpath.grid import validate_cell, validate_grid
+
+        g = validate_grid(grid)
+        st = validate_cell(g, start, "start")
+        gl = validate_cell(g, goal, "goal")
+        return self.plan_batch([g], np.array([st]), np.array([gl]),
+                               None if map is None else [map],
+                               return_expanded=return_expanded)[0]
+
+
+def resolve_planner(name: str, weights: str | Path | None = None, *,
+                    corner_cutting: bool = True, device: str | None = None,
+                    **kwargs: Any) -> Planner:
+    """The planner a CLI option names: ``name`` as in :data:`PLANNER_NAMES` (``-w``
+    suffixes and an ``official-`` prefix allowed, the latter meaning
+    ``weights='official'``), ``weights`` None / ``'official'`` / a file path."""
+    if name.startswith("official-"):
+        if weights not in (None, "official"):
+            raise TranspathError(f"planner {name!r} uses the official weights; drop --weights")
+        name, weights = name.removeprefix("official-"), "official"
+        if planner_spec(name).base not in OFFICIAL_PLANNERS or planner_spec(name).oracle:
+            raise TranspathError(f"planner official-{name}: official weights exist only for "
+                                 f"{', '.join(OFFICIAL_PLANNERS)}")
+    return Planner.from_pretrained(name, weights, device=device, corner_cutting=corner_cutting,
+                                   **kwargs)

@@ -1,0 +1,140 @@
+"""Pictures of grids and searches (array in, figure out).
+
+Uses matplotlib's object API (``Figure`` + Agg canvas), never ``pyplot``'s global
+state, so it works headless and inside other programs. Cells are drawn as pixels
+centred on integer ``(col, row)`` coordinates with row 0 at the top, like the grid
+array itself.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
+
+from transpath.errors import TranspathError
+from transpath.grid import validate_cell_map, validate_grid
+from transpath.io.atomic import atomic_path
+
+FREE = (1.0, 1.0, 1.0)
+BLOCKED = (0.15, 0.15, 0.18)
+EXPANDED = (1.0, 0.78, 0.45)
+OVERLAY = (0.15, 0.35, 0.95)
+PATH = (0.85, 0.1, 0.1)
+START = (0.1, 0.65, 0.2)
+GOAL = (0.85, 0.1, 0.1)
+
+
+def grid_image(grid: np.ndarray, expanded: np.ndarray | None = None,
+               overlay: np.ndarray | None = None) -> np.ndarray:
+    """RGB float image (H, W, 3) of ``grid`` ((H, W) bool, True = blocked).
+
+    ``expanded`` (bool (H, W)) tints the search's expanded cells orange;
+    ``overlay`` (float (H, W) in [0, 1], e.g. a predicted PPM or cf map) blends free
+    cells towards blue in proportion to its value.
+    """
+    g = validate_grid(grid)
+    img = np.empty(g.shape + (3,), dtype=np.float64)
+    img[:] = FREE
+    if expanded is not None:
+        e = np.asarray(expanded, dtype=bool)
+        if e.shape != g.shape:
+            raise ValueError(f"expanded: expected shape {g.shape}, got {e.shape}")
+        img[e & ~g] = EXPANDED
+    if overlay is not None:
+        a = validate_cell_map(overlay, g.shape, "overlay", low=0.0, high=1.0)
+        a = (0.85 * a)[..., None]
+        img = (1.0 - a) * img + a * np.asarray(OVERLAY)
+    img[g] = BLOCKED
+    return img
+
+
+def plot_search(grid: np.ndarray, result: object | None = None, ax: Axes | None = None,
+                overlay: np.ndarray | None = None, title: str | None = None, *,
+                start: Sequence[int] | None = None, goal: Sequence[int] | None = None) -> Figure:
+    """Draw a grid, a search's expanded cells, its path and the start/goal markers.
+
+    ``grid``: (H, W) bool, True = blocked. ``result``: a
+    :class:`transpath.search.SearchResult` (or anything with ``path`` (K, 2) int
+    (row, col) and optional ``expanded`` (H, W) bool / ``found`` / ``cost`` /
+    ``expansions``), or None for the bare map. ``overlay``: optional (H, W) map in
+    [0, 1] drawn in blue. ``start``/``goal`` ((row, col)) default to the path's
+    ends. Draws on ``ax`` if given, else on a new figure; returns the figure.
+    """
+    g = validate_grid(grid)
+    path = np.zeros((0, 2), dtype=np.int64)
+    expanded = None
+    if result is not None:
+        path = np.asarray(getattr(result, "path", path), dtype=np.int64).reshape(-1, 2)
+        expanded = getattr(result, "expanded", None)
+    if start is None and len(path):
+        start = path[0]
+    if goal is None and len(path):
+        goal = path[-1]
+
+    if ax is None:
+        h, w = g.shape
+        side = 6.0
+        fig = Figure(figsize=(side * min(1.6, max(w / h, 0.6)) + 1.5, side))
+        FigureCanvasAgg(fig)
+        ax = fig.add_subplot()
+    else:
+        fig = ax.figure
+    ax.imshow(grid_image(g, expanded, overlay), interpolation="nearest", origin="upper")
+
+    handles: list = [Patch(facecolor=BLOCKED, label="blocked")]
+    if expanded is not None:
+        handles.append(Patch(facecolor=EXPANDED, label=f"expanded ({int(np.sum(expanded))})"))
+    if overlay is not None:
+        handles.append(Patch(facecolor=OVERLAY, label="overlay"))
+    lw = max(1.0, min(3.0, 200.0 / max(g.shape)))
+    if len(path):
+        ax.plot(path[:, 1], path[:, 0], color=PATH, linewidth=lw, solid_capstyle="round")
+        handles.append(Line2D([], [], color=PATH, linewidth=lw, label="path"))
+    ms = max(5.0, min(12.0, 600.0 / max(g.shape)))
+    if start is not None:
+        ax.plot([start[1]], [start[0]], "o", color=START, markersize=ms,
+                markeredgecolor="white")
+        handles.append(Line2D([], [], marker="o", color=START, linestyle="", label="start"))
+    if goal is not None:
+        ax.plot([goal[1]], [goal[0]], "*", color=GOAL, markersize=ms * 1.5,
+                markeredgecolor="white")
+        handles.append(Line2D([], [], marker="*", color=GOAL, linestyle="", label="goal"))
+
+    if title is None and result is not None and hasattr(result, "found"):
+        if result.found:
+            title = f"cost {result.cost:.4f}, {result.expansions} expansions"
+        else:
+            title = f"no path ({getattr(result, 'expansions', 0)} expansions)"
+    if title:
+        ax.set_title(title)
+    ax.set_xlabel("col")
+    ax.set_ylabel("row")
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small",
+              frameon=False)
+    fig.tight_layout()
+    return fig
+
+
+def save_figure(fig: Figure, path: str | os.PathLike[str], *, dpi: int = 120) -> Path:
+    """Save ``fig`` to ``path`` atomically; the format comes from the suffix.
+
+    Raises :class:`~transpath.errors.TranspathError` naming ``path`` for an
+    unsupported suffix; nothing is left behind if saving fails.
+    """
+    target = Path(path)
+    fmt = target.suffix.lstrip(".").lower()
+    supported = fig.canvas.get_supported_filetypes()
+    if fmt not in supported:
+        raise TranspathError(f"{target}: unsupported image format {target.suffix!r} "
+                             f"(use one of: {', '.join('.' + k for k in sorted(supported))})")
+    with atomic_path(target) as tmp:
+        fig.savefig(tmp, format=fmt, dpi=dpi)
+    return target

@@ -1,0 +1,454 @@
+"""Compiled grid search: A*, weighted A*, A*+HL, WA*+CF, Focal Search, GBFS, Theta*.
+
+Conventions
+-----------
+* A grid is a 2-D ``bool`` array (0/1 numbers accepted), ``True`` = blocked, indexed
+  ``(row, col)``. Cells (start, goal, path rows) are ``(row, col)`` pairs.
+* Moves are 8-connected: cardinal cost 1, diagonal cost sqrt(2). With
+  ``corner_cutting=True`` (the paper's rule, default) a diagonal move only needs
+  its target free; with ``False`` (MovingAI rule) both orthogonal neighbours too.
+  Both rules are symmetric, so :func:`dijkstra` from a goal gives the cost-to-go
+  ``h*`` of every cell.
+* Per-cell maps (``h``, ``cf``, ``score``) are ``(H, W)`` float arrays aligned
+  with the grid; values on blocked cells are ignored.
+
+Definitions used by every function here
+---------------------------------------
+* **expansions**: the number of nodes taken off OPEN (or FOCAL) and expanded,
+  the goal included (a search stops when the goal is popped, and that pop
+  counts). Each node sits at most once in each queue (indexed heaps), so there
+  are no stale entries. A node re-opened after being expanded counts again when
+  it is expanded again.
+* **re-opening**: an expanded (closed) node found again with a strictly smaller
+  ``g`` (by more than 1e-9) is put back on OPEN when ``reopen=True``. Defaults:
+  on for :func:`astar`, :func:`astar_heuristic`, :func:`wastar_cf` and
+  :func:`focal_search` (this keeps Focal's bound ``cost <= weight * optimal``);
+  off for :func:`gbfs` (greedy search has no bound to keep). With the consistent
+  octile heuristic (plain A*, ``weight=1``) no node is ever re-opened.
+* **tie-breaking** (deterministic): A*, weighted A*, A*+HL, WA*+CF and Theta*
+  pop the smallest ``f``, then the largest ``g``, then the earliest inserted
+  (a re-keyed node counts as inserted anew). Focal's FOCAL and GBFS pop the
+  highest ``score``, then the smallest ``f = g + octile``, then the largest
+  ``g``, then the earliest inserted.
+* **Focal Search**: OPEN is ordered by ``f = g + octile`` (admissible and
+  consistent); FOCAL holds the OPEN nodes with ``f <= weight * f_min`` and is
+  ordered by the secondary ``score`` (any finite values; higher is better).
+  When ``f_min`` rises, nodes newly inside the bound move into FOCAL.
+* **not found**: ``found=False``, ``cost=inf``, ``path`` of shape ``(0, 2)``.
+* **Theta***: any-angle search between cell centres (Nash et al. 2007, Euclidean
+  heuristic, no re-opening); its ``path`` holds only the turning points and its
+  ``cost`` is the Euclidean length. Line of sight walks every cell whose
+  interior the segment crosses; where the segment passes exactly through a cell
+  corner the two side cells may be blocked only with ``corner_cutting=True``.
+  Its cost is never above the 8-connected optimum.
+
+Every search validates its inputs (grid, ``start``/``goal`` inside and free,
+per-cell maps finite with the right shape) and raises ``ValueError``
+(``TranspathError`` for argument errors) naming the argument at fault.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from transpath.errors import TranspathError
+from transpath.grid import validate_cell, validate_cell_map, validate_grid
+from transpath.search import _kernels as K
+
+__all__ = [
+    "ALGORITHMS",
+    "CF_FLOOR",
+    "SearchResult",
+    "astar",
+    "astar_heuristic",
+    "dijkstra",
+    "dijkstra_batch",
+    "focal_search",
+    "gbfs",
+    "line_of_sight",
+    "search_batch",
+    "theta_path_cells",
+    "theta_star",
+    "wastar_cf",
+    "warmup",
+]
+
+#: WA*+CF clamps cf to this floor, so f = g + octile / max(cf, CF_FLOOR) never divides by 0.
+CF_FLOOR = 1e-3
+
+Cell = Sequence[int]
+
+
+@dataclass(frozen=True)
+class SearchResult:
+    """Outcome of one search.
+
+    ``path``: (K, 2) int64 (row, col) cells from start to goal (Theta*: the turning
+    points only); shape (0, 2) if not found. ``cost``: path cost (``math.inf`` if
+    not found). ``expansions``: see the package docstring. ``expanded``: (H, W) bool
+    mask of expanded cells when requested, else ``None``.
+    """
+
+    found: bool
+    path: np.ndarray
+    cost: float
+    expansions: int
+    expanded: np.ndarray | None = None
+
+
+# name -> (queue mode, heuristic mode, kind of per-task map, default weight, default reopen)
+_SPECS: dict[str, tuple[int, int, str | None, float, bool]] = {
+    "astar": (K.Q_ASTAR, K.H_OCTILE, None, 1.0, True),
+    "astar_heuristic": (K.Q_ASTAR, K.H_MAP, "h", 1.0, True),
+    "wastar_cf": (K.Q_ASTAR, K.H_CF, "cf", 1.0, True),
+    "focal_search": (K.Q_FOCAL, K.H_OCTILE, "score", 2.0, True),
+    "gbfs": (K.Q_GBFS, K.H_OCTILE, "score", 1.0, False),
+    "theta_star": (-1, -1, None, 1.0, False),
+}
+_ALIASES = {"wastar": "astar", "hl": "astar_heuristic", "cf": "wastar_cf",
+            "focal": "focal_search", "theta": "theta_star"}
+#: Names accepted by :func:`search_batch` (aliases: wastar, hl, cf, focal, theta).
+ALGORITHMS = tuple(_SPECS)
+
+
+def _check_weight(weight: float, algorithm: str) -> float:
+    w = float(weight)
+    if not math.isfinite(w):
+        raise TranspathError(f"weight: must be finite, got {weight!r}")
+    if algorithm == "focal_search" and w < 1.0:
+        raise TranspathError(f"weight: Focal Search needs weight >= 1, got {w:g}")
+    if w < 0.0:
+        raise TranspathError(f"weight: must be >= 0, got {w:g}")
+    return w
+
+
+def _check_map(arr: np.ndarray | None, shape: tuple[int, int], kind: str | None) -> np.ndarray:
+    """Validate a per-cell map for ``kind`` ('h', 'cf', 'score'); returns flat float64."""
+    if kind is None:
+        return np.zeros(1, np.float64)
+    if arr is None:
+        raise TranspathError(f"{kind}: a per-cell map of shape {shape} is required")
+    low = None if kind == "score" else 0.0
+    return validate_cell_map(arr, shape, kind, low=low).ravel()
+
+
+def _result(found: bool, cost: float, exps: int, flat_path: np.ndarray, width: int,
+            expanded: np.ndarray | None) -> SearchResult:
+    path = np.stack(np.divmod(flat_path, width), axis=1).astype(np.int64, copy=False)
+    return SearchResult(bool(found), path.reshape(-1, 2), float(cost) if found else math.inf,
+                        int(exps), expanded)
+
+
+def _run_batch(algorithm: str, grids: np.ndarray, flat_s: np.ndarray, flat_t: np.ndarray,
+               maps: np.ndarray, weight: float, cf_floor: float, corner_cutting: bool,
+               return_expanded: bool, reopen: bool) -> list[SearchResult]:
+    """Run one same-shape batch; ``grids`` (N, H, W) bool, ``maps`` (N, H*W) or (1, 1)."""
+    n, h, w = grids.shape
+    flat = grids.reshape(n, h * w)
+    cc = bool(corner_cutting)
+    if algorithm == "theta_star":
+        found, cost, exps, offs, paths, expd = K.theta_star_batch(
+            flat, h, w, flat_s, flat_t, cc, bool(return_expanded))
+    else:
+        qmode, hmode, kind, _, _ = _SPECS[algorithm]
+        dummy = np.zeros((1, 1), np.float64)
+        hmaps = maps if kind in ("h", "cf") else dummy
+        scores = maps if kind == "score" else dummy
+        hweight = weight if algorithm == "astar" else 1.0
+        fw = weight if algorithm == "focal_search" else 1.0
+        found, cost, exps, offs, paths, expd = K.best_first_batch(
+            flat, h, w, flat_s, flat_t, qmode, hmode, hweight, fw, hmaps, scores,
+            float(cf_floor), cc, bool(reopen), bool(return_expanded))
+    out = []
+    for i in range(n):
+        e = expd[i].reshape(h, w) if return_expanded else None
+        out.append(_result(found[i], cost[i], exps[i], paths[offs[i]:offs[i + 1]], w, e))
+    return out
+
+
+def _single(algorithm: str, grid: np.ndarray, start: Cell, goal: Cell, cmap: np.ndarray | None,
+            weight: float, cf_floor: float, corner_cutting: bool, return_expanded: bool,
+            reopen: bool) -> SearchResult:
+    grid = validate_grid(grid)
+    s = validate_cell(grid, start, "start")
+    t = validate_cell(grid, goal, "goal")
+    weight = _check_weight(weight, algorithm)
+    kind = _SPECS[algorithm][2]
+    flat_map = _check_map(cmap, grid.shape, kind)[None, :]
+    w = grid.shape[1]
+    return _run_batch(algorithm, grid[None], np.array([s[0] * w + s[1]], np.int64),
+                      np.array([t[0] * w + t[1]], np.int64), flat_map, weight, cf_floor,
+                      corner_cutting, return_expanded, reopen)[0]
+
+
+def astar(grid: np.ndarray, start: Cell, goal: Cell, *, weight: float = 1.0,
+          corner_cutting: bool = True, return_expanded: bool = False,
+          reopen: bool = True) -> SearchResult:
+    """A* from ``start`` to ``goal`` ((row, col)) on ``grid`` (bool, True = blocked).
+
+    ``f = g + weight * octile``; ``weight=1`` is optimal A*, ``weight > 1`` weighted
+    A* (cost <= weight * optimal).
+    """
+    return _single("astar", grid, start, goal, None, weight, CF_FLOOR, corner_cutting,
+                   return_expanded, reopen)
+
+
+def astar_heuristic(grid: np.ndarray, start: Cell, goal: Cell, h: np.ndarray, *,
+                    corner_cutting: bool = True, return_expanded: bool = False,
+                    reopen: bool = True) -> SearchResult:
+    """A*+HL: A* with a per-cell heuristic ``h`` ((H, W), finite, >= 0): ``f = g + h``."""
+    return _single("astar_heuristic", grid, start, goal, h, 1.0, CF_FLOOR, corner_cutting,
+                   return_expanded, reopen)
+
+
+def wastar_cf(grid: np.ndarray, start: Cell, goal: Cell, cf: np.ndarray, *,
+              cf_floor: float = CF_FLOOR, corner_cutting: bool = True,
+              return_expanded: bool = False, reopen: bool = True) -> SearchResult:
+    """WA*+CF: ``f = g + octile / max(cf, cf_floor)`` with ``cf`` (H, W), finite, >= 0."""
+    floor = _check_floor(cf_floor)
+    return _single("wastar_cf", grid, start, goal, cf, 1.0, floor, corner_cutting,
+                   return_expanded, reopen)
+
+
+def focal_search(grid: np.ndarray, start: Cell, goal: Cell, score: np.ndarray, *,
+                 weight: float = 2.0, corner_cutting: bool = True,
+                 return_expanded: bool = False, reopen: bool = True) -> SearchResult:
+    """Focal Search: FOCAL = open nodes with ``f <= weight * f_min``, highest ``score`` first.
+
+    ``score``: (H, W) finite floats (e.g. a PPM in [0, 1]). Returned cost is at most
+    ``weight`` times optimal (``weight >= 1``).
+    """
+    return _single("focal_search", grid, start, goal, score, weight, CF_FLOOR, corner_cutting,
+                   return_expanded, reopen)
+
+
+def gbfs(grid: np.ndarray, start: Cell, goal: Cell, score: np.ndarray, *,
+         corner_cutting: bool = True, return_expanded: bool = False,
+         reopen: bool = False) -> SearchResult:
+    """Greedy best-first search: highest ``score`` first, ties by smaller ``g + octile``.
+
+    ``score``: (H, W) finite floats (e.g. a PPM). Complete: finds a path whenever one
+    exists; no cost bound.
+    """
+    return _single("gbfs", grid, start, goal, score, 1.0, CF_FLOOR, corner_cutting,
+                   return_expanded, reopen)
+
+
+def theta_star(grid: np.ndarray, start: Cell, goal: Cell, *, corner_cutting: bool = True,
+               return_expanded: bool = False) -> SearchResult:
+    """Theta* any-angle path between cell centres; ``path`` = turning points (row, col),
+    ``cost`` = Euclidean length (never above the 8-connected optimum)."""
+    return _single("theta_star", grid, start, goal, None, 1.0, CF_FLOOR, corner_cutting,
+                   return_expanded, False)
+
+
+def _check_floor(cf_floor: float) -> float:
+    v = float(cf_floor)
+    if not (math.isfinite(v) and v > 0.0):
+        raise TranspathError(f"cf_floor: must be a finite number > 0, got {cf_floor!r}")
+    return v
+
+
+def dijkstra(grid: np.ndarray, source: Cell, *, corner_cutting: bool = True) -> np.ndarray:
+    """Distance from ``source`` (row, col) to every cell: (H, W) float64, inf where
+    unreachable or blocked. Symmetric move rules make it the cost-to-go to ``source``."""
+    grid = validate_grid(grid)
+    s = validate_cell(grid, source, "source")
+    h, w = grid.shape
+    out = K.dijkstra_batch(grid.reshape(1, h * w), h, w, np.array([s[0] * w + s[1]], np.int64),
+                           bool(corner_cutting))
+    return out.reshape(h, w)
+
+
+def dijkstra_batch(grids: np.ndarray, sources: np.ndarray, *,
+                   corner_cutting: bool = True) -> np.ndarray:
+    """:func:`dijkstra` for N tasks in one compiled call.
+
+    ``grids``: (N, H, W) bool (True = blocked); ``sources``: (N, 2) (row, col).
+    Returns (N, H, W) float64 distances (inf where unreachable or blocked).
+    """
+    g3 = _validate_grids_3d(grids, "grids")
+    s = _validate_cells(g3, sources, "sources")
+    n, h, w = g3.shape
+    return K.dijkstra_batch(g3.reshape(n, h * w), h, w, s, bool(corner_cutting)).reshape(n, h, w)
+
+
+def line_of_sight(grid: np.ndarray, a: Cell, b: Cell, *, corner_cutting: bool = True) -> bool:
+    """Whether the segment between the centres of cells ``a`` and ``b`` ((row, col))
+    crosses only free cells (see the package docstring for the corner rule)."""
+    grid = validate_grid(grid)
+    ra, ca = _in_bounds(grid, a, "a")
+    rb, cb = _in_bounds(grid, b, "b")
+    w = grid.shape[1]
+    return bool(K.line_of_sight(grid.ravel(), w, ra * w + ca, rb * w + cb, bool(corner_cutting)))
+
+
+def theta_path_cells(grid: np.ndarray, vertices: np.ndarray) -> np.ndarray:
+    """Cells crossed by the any-angle path through ``vertices`` ((K, 2) (row, col)).
+
+    Returns (M, 2) int64 (row, col), start first, each cell once per segment
+    (consecutive cells are 8-adjacent, so it is a valid grid walk whenever the
+    vertices are pairwise in line of sight). Only ``grid``'s shape is used.
+    """
+    grid = np.asarray(grid)
+    if grid.ndim != 2:
+        raise TranspathError(f"grid: expected a 2-D array, got shape {grid.shape}")
+    v = np.asarray(vertices)
+    if v.ndim != 2 or v.shape[1] != 2:
+        raise TranspathError(f"vertices: expected a (K, 2) array, got shape {v.shape}")
+    if len(v) == 0:
+        return np.zeros((0, 2), np.int64)
+    h, w = grid.shape
+    v = v.astype(np.int64)
+    if v[:, 0].min() < 0 or v[:, 0].max() >= h or v[:, 1].min() < 0 or v[:, 1].max() >= w:
+        raise TranspathError(f"vertices: some lie outside the grid of shape {grid.shape}")
+    flat = v[:, 0] * w + v[:, 1]
+    span = np.abs(np.diff(v, axis=0)).sum() + 1
+    out = np.empty(int(span), np.int64)
+    out[0] = flat[0]
+    k = 1
+    for i in range(1, len(flat)):
+        k = K.segment_cells(w, flat[i - 1], flat[i], out, k)
+    return np.stack(np.divmod(out[:k], w), axis=1)
+
+
+def _in_bounds(grid: np.ndarray, cell: Cell, name: str) -> tuple[int, int]:
+    try:
+        r, c = (int(x) for x in cell)
+    except (TypeError, ValueError):
+        raise TranspathError(f"{name}: expected (row, col), got {cell!r}") from None
+    if not (0 <= r < grid.shape[0] and 0 <= c < grid.shape[1]):
+        raise TranspathError(f"{name} {(r, c)} is out of bounds for a grid of shape {grid.shape}")
+    return r, c
+
+
+def _validate_grids_3d(grids: np.ndarray, name: str) -> np.ndarray:
+    g = np.asarray(grids)
+    if g.ndim != 3 or g.shape[1] == 0 or g.shape[2] == 0:
+        raise TranspathError(f"{name}: expected a non-empty (N, H, W) array, got shape {g.shape}")
+    if g.dtype != np.bool_:
+        if not np.issubdtype(g.dtype, np.number) or not np.all((g == 0) | (g == 1)):
+            raise TranspathError(f"{name}: expected bool or 0/1 values")
+        g = g.astype(np.bool_)
+    return np.ascontiguousarray(g)
+
+
+def _validate_cells(grids: np.ndarray, cells: np.ndarray, name: str) -> np.ndarray:
+    """Check (N, 2) (row, col) cells against (N, H, W) grids; returns flat int64 indices."""
+    n, h, w = grids.shape
+    c = np.asarray(cells)
+    if c.shape != (n, 2) or not np.issubdtype(c.dtype, np.integer):
+        raise TranspathError(f"{name}: expected an ({n}, 2) integer array, got "
+                             f"shape {c.shape} dtype {c.dtype}")
+    c = c.astype(np.int64)
+    r, col = c[:, 0], c[:, 1]
+    bad = np.flatnonzero((r < 0) | (r >= h) | (col < 0) | (col >= w))
+    if len(bad):
+        i = int(bad[0])
+        raise TranspathError(f"{name}[{i}] {tuple(int(x) for x in c[i])} is out of bounds "
+                             f"for grids of shape {(h, w)}")
+    flat = r * w + col
+    blocked = np.flatnonzero(grids.reshape(n, h * w)[np.arange(n), flat])
+    if len(blocked):
+        i = int(blocked[0])
+        raise TranspathError(f"{name}[{i}] {tuple(int(x) for x in c[i])} is a blocked cell")
+    return flat
+
+
+def _check_maps_3d(maps: np.ndarray | None, shape: tuple[int, int, int],
+                   kind: str | None) -> np.ndarray:
+    if kind is None:
+        return np.zeros((1, 1), np.float64)
+    if maps is None:
+        raise TranspathError(f"maps: this algorithm needs per-task {kind} maps of shape {shape}")
+    m = np.asarray(maps)
+    if m.shape != shape:
+        raise TranspathError(f"maps: expected shape {shape} ({kind}), got {m.shape}")
+    m = np.ascontiguousarray(m, dtype=np.float64)
+    if not np.all(np.isfinite(m)):
+        raise TranspathError(f"maps: {kind} contains NaN or infinite values")
+    if kind != "score" and m.min() < 0:
+        raise TranspathError(f"maps: {kind} contains negative values (min {m.min():g})")
+    return m.reshape(shape[0], shape[1] * shape[2])
+
+
+def search_batch(algorithm: str, grids: np.ndarray | Sequence[np.ndarray], starts: np.ndarray,
+                 goals: np.ndarray, maps: np.ndarray | Sequence[np.ndarray] | None = None, *,
+                 weight: float | None = None, cf_floor: float = CF_FLOOR,
+                 corner_cutting: bool = True, return_expanded: bool = False,
+                 reopen: bool | None = None) -> list[SearchResult]:
+    """Run one algorithm on N tasks with one compiled call per grid shape.
+
+    ``algorithm``: one of :data:`ALGORITHMS` (or an alias). ``grids``: (N, H, W) bool
+    (True = blocked) or a list of 2-D grids (shapes may differ); ``starts``/``goals``:
+    (N, 2) (row, col); ``maps``: per-task ``h`` / ``cf`` / ``score`` maps aligned with
+    the grids (required by astar_heuristic, wastar_cf, focal_search, gbfs; ignored
+    otherwise). ``weight``/``reopen``: None = the algorithm's default. Returns one
+    :class:`SearchResult` per task, in order.
+    """
+    name = _ALIASES.get(algorithm, algorithm)
+    if name not in _SPECS:
+        raise TranspathError(f"algorithm: unknown {algorithm!r}; choose from "
+                             f"{', '.join(ALGORITHMS)}")
+    _, _, kind, w_default, reopen_default = _SPECS[name]
+    wt = _check_weight(w_default if weight is None else weight, name)
+    ro = reopen_default if reopen is None else bool(reopen)
+    floor = _check_floor(cf_floor)
+    if isinstance(grids, np.ndarray) and grids.ndim == 3:
+        groups = {grids.shape[1:]: np.arange(grids.shape[0])}
+        glist = None
+    else:
+        glist = [validate_grid(g, f"grids[{i}]") for i, g in enumerate(grids)]
+        groups = {}
+        for i, g in enumerate(glist):
+            groups.setdefault(g.shape, []).append(i)
+    n = grids.shape[0] if glist is None else len(glist)
+    starts = np.asarray(starts)
+    goals = np.asarray(goals)
+    if n == 0:
+        return []
+    for nm, arr in (("starts", starts), ("goals", goals)):
+        if arr.shape != (n, 2):
+            raise TranspathError(f"{nm}: expected shape ({n}, 2), got {arr.shape}")
+    if kind is not None and maps is not None and not isinstance(maps, np.ndarray):
+        if len(maps) != n:
+            raise TranspathError(f"maps: expected {n} maps, got {len(maps)}")
+    results: list[SearchResult | None] = [None] * n
+    for shape, idx in groups.items():
+        idx = np.asarray(idx, dtype=np.int64)
+        sub = _validate_grids_3d(grids if glist is None else np.stack([glist[i] for i in idx]),
+                                 "grids")
+        s = _validate_cells(sub, starts[idx], "starts")
+        t = _validate_cells(sub, goals[idx], "goals")
+        if kind is None or maps is None:
+            sub_maps = None
+        elif isinstance(maps, np.ndarray) and glist is None:
+            sub_maps = maps
+        else:
+            sub_maps = np.stack([np.asarray(maps[i]) for i in idx])
+        m = _check_maps_3d(sub_maps, (len(idx), *shape), kind)
+        res = _run_batch(name, sub, s, t, m, wt, floor, corner_cutting, return_expanded, ro)
+        for j, i in enumerate(idx):
+            results[int(i)] = res[j]
+    return results  # type: ignore[return-value]
+
+
+def warmup() -> None:
+    """Compile (or load from numba's cache) every kernel on a tiny grid."""
+    grid = np.zeros((3, 3), bool)
+    grid[1, 1] = True
+    ones = np.ones((3, 3))
+    for cc in (True, False):
+        astar(grid, (0, 0), (2, 2), corner_cutting=cc, return_expanded=True)
+        astar_heuristic(grid, (0, 0), (2, 2), ones, corner_cutting=cc)
+        wastar_cf(grid, (0, 0), (2, 2), ones, corner_cutting=cc)
+        focal_search(grid, (0, 0), (2, 2), ones, corner_cutting=cc)
+        gbfs(grid, (0, 0), (2, 2), ones, corner_cutting=cc)
+        theta_star(grid, (0, 0), (2, 2), corner_cutting=cc, return_expanded=True)
+        dijkstra(grid, (0, 0), corner_cutting=cc)
+        line_of_sight(grid, (0, 0), (2, 2), corner_cutting=cc)
+    theta_path_cells(grid, np.array([[0, 0], [2, 1]]))

@@ -1,0 +1,150 @@
+"""Weights files: safetensors tensors + string metadata describing the model.
+
+A transpath weights file is a plain ``.safetensors`` file (no pickle anywhere)
+whose metadata (str -> str) holds at least:
+
+* ``transpath_format``: format version (currently ``"1"``);
+* ``config``: the :class:`~transpath.model.ModelConfig` as JSON (preset name, mode...);
+* ``dtype``: ``"fp32"`` or ``"fp16"`` (how the tensors are stored).
+
+Callers add their own keys through ``extra_metadata``, e.g. ``corner_cutting``,
+``data_manifest_sha256``, ``val_metrics`` (JSON), ``source`` (where the weights
+came from). :func:`load_weights` always returns an fp32 model in eval mode.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import torch
+from safetensors import SafetensorError, safe_open
+from safetensors.torch import save_file
+
+from transpath.errors import TranspathError
+from transpath.io.atomic import atomic_path
+from transpath.model import ModelConfig, TransPathNet
+
+FORMAT_VERSION = "1"
+RESERVED_KEYS = ("transpath_format", "config", "dtype")
+_DTYPES = {"fp32": torch.float32, "fp16": torch.float16}
+
+
+def save_weights(
+    path: str | os.PathLike[str],
+    model: TransPathNet,
+    config: ModelConfig | None = None,
+    *,
+    dtype: str = "fp32",
+    extra_metadata: dict[str, object] | None = None,
+) -> Path:
+    """Write ``model``'s weights and config to ``path`` (.safetensors), atomically.
+
+    ``config`` defaults to ``model.config`` and must equal it. ``dtype`` is
+    ``'fp32'`` or ``'fp16'`` (half the size; outputs change by ~1e-3).
+    ``extra_metadata`` values that are not strings are stored as JSON. The file
+    appears complete or not at all. Returns the path.
+    """
+    p = Path(path)
+    config = model.config if config is None else config
+    if config.to_dict() != model.config.to_dict():
+        raise TranspathError(f"{p}: config passed to save_weights does not match the model's")
+    if dtype not in _DTYPES:
+        raise TranspathError(f"{p}: dtype must be one of {sorted(_DTYPES)}, got {dtype!r}")
+    metadata = {"transpath_format": FORMAT_VERSION, "config": config.to_json(), "dtype": dtype}
+    for key, value in (extra_metadata or {}).items():
+        if not isinstance(key, str):
+            raise TranspathError(f"{p}: metadata keys must be strings, got {key!r}")
+        if key in RESERVED_KEYS:
+            raise TranspathError(f"{p}: metadata key {key!r} is reserved")
+        metadata[key] = value if isinstance(value, str) else json.dumps(value, sort_keys=True)
+    tensors = {
+        k: v.detach().to("cpu", _DTYPES[dtype] if v.is_floating_point() else v.dtype)
+        .contiguous().clone()
+        for k, v in model.state_dict().items()
+    }
+    with atomic_path(p) as tmp:
+        save_file(tensors, str(tmp), metadata=metadata)
+    return p
+
+
+def read_metadata(path: str | os.PathLike[str]) -> dict[str, str]:
+    """The metadata of a transpath weights file, checked (format, config, dtype).
+
+    Raises :class:`TranspathError` naming the file if it is missing, not a valid
+    safetensors file, or not a transpath weights file.
+    """
+    p = Path(path)
+    if not p.exists():
+        raise TranspathError(f"{p}: weights file not found")
+    if not p.is_file():
+        raise TranspathError(f"{p}: not a file")
+    try:
+        with safe_open(str(p), framework="pt") as f:
+            metadata = f.metadata()
+    except (SafetensorError, OSError, ValueError) as e:
+        raise TranspathError(f"{p}: not a valid safetensors file (corrupted or truncated?): {e}") \
+            from None
+    if not metadata or "transpath_format" not in metadata:
+        raise TranspathError(f"{p}: not a transpath weights file (no transpath metadata)")
+    if metadata["transpath_format"] != FORMAT_VERSION:
+        raise TranspathError(
+            f"{p}: unsupported transpath_format {metadata['transpath_format']!r} "
+            f"(this version reads {FORMAT_VERSION!r}; upgrade transpath?)"
+        )
+    for key in ("config", "dtype"):
+        if key not in metadata:
+            raise TranspathError(f"{p}: metadata lacks {key!r}")
+    if metadata["dtype"] not in _DTYPES:
+        raise TranspathError(f"{p}: unknown dtype {metadata['dtype']!r} in metadata")
+    return dict(metadata)
+
+
+def config_from_metadata(metadata: dict[str, str], path: str | os.PathLike[str]) -> ModelConfig:
+    """Parse the ``config`` entry of a file's metadata; errors name ``path``."""
+    try:
+        return ModelConfig.from_dict(json.loads(metadata["config"]))
+    except (json.JSONDecodeError, TranspathError, KeyError) as e:
+        raise TranspathError(f"{path}: bad model config in metadata: {e}") from None
+
+
+def load_weights(path: str | os.PathLike[str]) -> tuple[TransPathNet, dict[str, str]]:
+    """Load a weights file written by :func:`save_weights`.
+
+    Returns ``(model, metadata)``: the model in eval mode with float32 weights on
+    the CPU, and the file's metadata (str -> str). Checks that every tensor the
+    config needs is present with the right shape and no other tensor is; raises
+    :class:`TranspathError` naming the file otherwise. Never unpickles anything.
+    """
+    p = Path(path)
+    metadata = read_metadata(p)
+    config = config_from_metadata(metadata, p)
+    model = TransPathNet(config)
+    expected = model.state_dict()
+    try:
+        with safe_open(str(p), framework="pt") as f:
+            keys = set(f.keys())
+            missing = sorted(set(expected) - keys)
+            extra = sorted(keys - set(expected))
+            if missing or extra:
+                raise TranspathError(
+                    f"{p}: tensors do not match the {config.name!r} config: "
+                    f"missing {missing[:5]}{'...' if len(missing) > 5 else ''}, "
+                    f"unexpected {extra[:5]}{'...' if len(extra) > 5 else ''}"
+                )
+            state = {}
+            for k, ref in expected.items():
+                t = f.get_tensor(k)
+                if tuple(t.shape) != tuple(ref.shape):
+                    raise TranspathError(
+                        f"{p}: tensor {k!r} has shape {tuple(t.shape)}, the config needs "
+                        f"{tuple(ref.shape)}"
+                    )
+                state[k] = t.to(ref.dtype)
+    except (SafetensorError, OSError, RuntimeError) as e:
+        raise TranspathError(f"{p}: cannot read tensors (corrupted or truncated?): {e}") from None
+    if not all(torch.isfinite(t).all() for t in state.values() if t.is_floating_point()):
+        raise TranspathError(f"{p}: weights contain NaN or infinite values")
+    model.load_state_dict(state, strict=True)
+    return model.eval(), metadata
