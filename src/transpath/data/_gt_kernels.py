@@ -26,44 +26,6 @@ _DR = np.array([-1, 1, 0, 0, -1, -1, 1, 1], dtype=np.int64)
 _DC = np.array([0, 0, -1, 1, -1, 1, -1, 1], dtype=np.int64)
 
 
-@njit(cache=True, inline="always")
-def _heap_push(keys, vals, n, key, val):
-    i = n
-    keys[i] = key
-    vals[i] = val
-    while i > 0:
-        p = (i - 1) >> 1
-        if keys[p] <= keys[i]:
-            break
-        keys[p], keys[i] = keys[i], keys[p]
-        vals[p], vals[i] = vals[i], vals[p]
-        i = p
-    return n + 1
-
-
-@njit(cache=True, inline="always")
-def _heap_pop(keys, vals, n):
-    """Remove the root; returns the new size (root values must be read before)."""
-    n -= 1
-    keys[0] = keys[n]
-    vals[0] = vals[n]
-    i = 0
-    while True:
-        lft = 2 * i + 1
-        if lft >= n:
-            break
-        m = lft
-        rgt = lft + 1
-        if rgt < n and keys[rgt] < keys[lft]:
-            m = rgt
-        if keys[i] <= keys[m]:
-            break
-        keys[m], keys[i] = keys[i], keys[m]
-        vals[m], vals[i] = vals[i], vals[m]
-        i = m
-    return n
-
-
 @njit(cache=True)
 def _move_ok(blocked, h, w, r, c, k, cc):
     nr = r + _DR[k]
@@ -90,7 +52,7 @@ def pad(blocked, h, w):
 
 
 @njit(cache=True)
-def _unpad(a, h, w, fill):
+def _unpad(a, h, w):
     w2 = w + 2
     out = np.empty(h * w, dtype=a.dtype)
     for r in range(h):
@@ -164,7 +126,7 @@ def dijkstra8(blocked, h, w, src, cc):
                     q2k[t2] = nd
                     q2v[t2] = v
                     t2 += 1
-    return _unpad(dist, h, w, np.inf)
+    return _unpad(dist, h, w)
 
 
 @njit(cache=True)
@@ -237,33 +199,33 @@ def segment_cells(mask, w, r0, c0, r1, c1):
 
 @njit(cache=True, inline="always")
 def _los_p(pb, w2, r0, c0, r1, c1, cc):
-    """line_of_sight on a padded grid (coordinates of the padded grid)."""
+    """line_of_sight on a padded grid (coordinates of the padded grid), incremental form."""
     dr = r1 - r0
     dc = c1 - c0
-    sr = 1 if dr > 0 else -1
+    sr = w2 if dr > 0 else -w2
     sc = 1 if dc > 0 else -1
     ar = abs(dr)
     ac = abs(dc)
-    r = r0
-    c = c0
-    ir = 0
-    ic = 0
-    while ir < ar or ic < ac:
-        d = (1 + 2 * ic) * ar - (1 + 2 * ir) * ac
+    idx = r0 * w2 + c0
+    steps = ar + ac
+    # d = (1 + 2 ic) ar - (1 + 2 ir) ac, updated as ic / ir advance
+    d = ar - ac
+    while steps > 0:
         if d == 0:
-            if not cc and (pb[(r + sr) * w2 + c] or pb[r * w2 + c + sc]):
+            if not cc and (pb[idx + sr] or pb[idx + sc]):
                 return False
-            r += sr
-            c += sc
-            ir += 1
-            ic += 1
+            idx += sr + sc
+            d += 2 * ar - 2 * ac
+            steps -= 2
         elif d < 0:
-            c += sc
-            ic += 1
+            idx += sc
+            d += 2 * ar
+            steps -= 1
         else:
-            r += sr
-            ir += 1
-        if pb[r * w2 + c]:
+            idx += sr
+            d -= 2 * ac
+            steps -= 1
+        if pb[idx]:
             return False
     return True
 

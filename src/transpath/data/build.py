@@ -350,7 +350,10 @@ def build_dataset(out: Path | str, config: BuildConfig | None = None, *,
             for j in jobs:
                 _done(_chunk_job(j[:-1])[2])
         else:
-            ctx = multiprocessing.get_context("spawn")
+            # fork (POSIX): no __main__ guard needed in callers' scripts; the build
+            # itself starts no threads. Elsewhere spawn.
+            methods = multiprocessing.get_all_start_methods()
+            ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
             with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
                                         initializer=_worker_init) as ex:
                 futs = [ex.submit(_chunk_job, j[:-1]) for j in jobs]

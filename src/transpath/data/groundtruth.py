@@ -109,8 +109,11 @@ def _ppm_flat(blocked: np.ndarray, h: int, w: int, s: int, g: int, costs: str, c
     if not math.isfinite(theta_cost):
         return out.astype(np.float32), theta_cost, mask.astype(bool)
     if field_kind == "anyangle":
-        d_s, _ = K.anyangle_field(blocked, h, w, s, cc)
-        d_g, _ = K.anyangle_field(blocked, h, w, g, cc)
+        # Cells with c(s,n) or c(n,g) above `limit` fall below the threshold anyway;
+        # the truncated fields are exact up to it (cells are settled in cost order).
+        limit = theta_cost / threshold ** (1.0 / power) * (1 + 1e-6) if threshold > 0 else np.inf
+        d_s, _ = K.anyangle_field(blocked, h, w, s, cc, limit)
+        d_g, _ = K.anyangle_field(blocked, h, w, g, cc, limit)
     else:
         d_g = dist_g8 if dist_g8 is not None else K.dijkstra8(blocked, h, w, g, cc)
         d_s = K.dijkstra8(blocked, h, w, s, cc)

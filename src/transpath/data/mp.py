@@ -104,7 +104,7 @@ def fetch_mp(dest: Path | str | None = None, from_dir: Path | str | None = None,
     out.mkdir(parents=True, exist_ok=True)
     src_dir = Path(from_dir).expanduser() if from_dir is not None else None
     if src_dir is not None and not src_dir.is_dir():
-        raise TranspathError(f"{src_dir}: --from-dir is not a folder")
+        raise TranspathError(f"{src_dir}: source folder (from_dir) is not a folder")
     pattern = base_url or os.environ.get("TRANSPATH_MP_URL") or MP_URL
     if "{file}" not in pattern:
         pattern = pattern.rstrip("/") + "/{file}"

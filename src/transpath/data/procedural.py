@@ -60,6 +60,11 @@ def _fill(g: np.ndarray, r0: int, r1: int, c0: int, c1: int) -> None:
         g[r0:r1, c0:c1] = True
 
 
+def _pick(rng: Rng, cum: np.ndarray) -> int:
+    """Index drawn with cumulative probabilities ``cum`` (faster than ``rng.choice``)."""
+    return min(int(np.searchsorted(cum, rng.random() * cum[-1], side="right")), len(cum) - 1)
+
+
 def _thick(rng: Rng, p2: float) -> int:
     """Wall thickness: 2 with probability ``p2``, else 1."""
     return 2 if rng.random() < p2 else 1
@@ -97,7 +102,7 @@ def _gap_width(rng: Rng) -> int:
 # maps (rasterised from finer positions) sometimes show a 4-row gap instead of 3.
 _SHIFT_STARTS = np.arange(2, 28)
 _ALT_STARTS = np.r_[np.arange(2, 9), np.arange(21, 28)]
-_ALT_P = np.r_[np.full(7, 0.29 / 7), np.full(7, 0.71 / 7)]
+_ALT_CUM = np.cumsum(np.r_[np.full(7, 0.29 / 7), np.full(7, 0.71 / 7)])
 _WIDE_STARTS = frozenset((3, 7, 10, 14, 18, 21, 25))
 
 
@@ -110,11 +115,11 @@ def _wall_with_gap(rng: Rng, start: int) -> np.ndarray:
 
 
 def _gen_alternating_gaps(rng: Rng) -> np.ndarray:
-    return _wall_with_gap(rng, int(rng.choice(_ALT_STARTS, p=_ALT_P)))
+    return _wall_with_gap(rng, int(_ALT_STARTS[_pick(rng, _ALT_CUM)]))
 
 
 def _gen_shifting_gaps(rng: Rng) -> np.ndarray:
-    return _wall_with_gap(rng, int(rng.choice(_SHIFT_STARTS)))
+    return _wall_with_gap(rng, int(_SHIFT_STARTS[rng.integers(len(_SHIFT_STARTS))]))
 
 
 def _gen_gaps_and_forest(rng: Rng) -> np.ndarray:
@@ -150,7 +155,7 @@ def _gen_bugtrap_forest(rng: Rng) -> np.ndarray:
     _fill(g, top, top + 2, 10, 22)            # top wall
     _fill(g, top + 18, top + 20, 10, 22)      # bottom wall
     _fill(g, top, top + 20, 20, 22)           # right wall; open to the left
-    n = int(rng.integers(4, 13))
+    n = int(rng.integers(4, 14))
     placed = 0
     for _ in range(4 * n):
         if placed == n:
@@ -165,12 +170,14 @@ def _gen_bugtrap_forest(rng: Rng) -> np.ndarray:
 
 
 _SIDES = ("top", "bottom", "left", "right")
+_SIDE_CUM = np.cumsum((0.1, 0.5, 0.1, 0.3))  # opening side of the multiple_bugtraps traps
+_ROW_CUM = np.cumsum((0.11, 0.39, 0.39, 0.11))  # lattice row of the single trap
 
 
 def _gen_single_bugtrap(rng: Rng) -> np.ndarray:
     g = np.zeros((S, S), dtype=bool)
-    r0 = int(rng.choice((0, 6, 12, 18), p=(0.11, 0.39, 0.39, 0.11)))
-    c0 = int(rng.choice((0, 6, 12, 19)))
+    r0 = (0, 6, 12, 18)[_pick(rng, _ROW_CUM)]
+    c0 = (0, 6, 12, 19)[int(rng.integers(4))]
     r0 = int(np.clip(r0 + rng.integers(-1, 2), 0, 18))
     c0 = int(np.clip(c0 + rng.integers(-1, 2), 0, 19))
     h, w = int(rng.integers(12, 15)), int(rng.integers(12, 14))
@@ -181,10 +188,9 @@ def _gen_single_bugtrap(rng: Rng) -> np.ndarray:
 
 def _gen_multiple_bugtraps(rng: Rng) -> np.ndarray:
     g = np.zeros((S, S), dtype=bool)
-    p_side = (0.1, 0.5, 0.1, 0.3)
     # left trap
     _trap(g, int(rng.integers(3, 9)), int(rng.integers(0, 3)), int(rng.integers(12, 14)),
-          int(rng.integers(10, 13)), str(rng.choice(_SIDES, p=p_side)),
+          int(rng.integers(10, 13)), _SIDES[_pick(rng, _SIDE_CUM)],
           [_thick(rng, 0.1) for _ in range(4)])
     # tall middle trap, "]"-shaped (open to the left)
     h = int(rng.integers(17, 20))
@@ -192,13 +198,13 @@ def _gen_multiple_bugtraps(rng: Rng) -> np.ndarray:
           [_thick(rng, 0.1), _thick(rng, 0.1), 1, 1])
     # right trap
     _trap(g, int(rng.integers(3, 9)), int(rng.integers(19, 25)), int(rng.integers(12, 14)),
-          int(rng.integers(8, 13)), str(rng.choice(_SIDES, p=p_side)),
+          int(rng.integers(8, 13)), _SIDES[_pick(rng, _SIDE_CUM)],
           [_thick(rng, 0.1) for _ in range(4)])
     return g
 
 
 _DOOR_LEN = (1, 2, 3, 4)
-_DOOR_P = (0.005, 0.15, 0.81, 0.035)
+_DOOR_CUM = np.cumsum((0.005, 0.15, 0.81, 0.035))
 
 
 def _gen_mazes(rng: Rng) -> np.ndarray:
@@ -210,8 +216,8 @@ def _gen_mazes(rng: Rng) -> np.ndarray:
         s10, s21 = int(rng.integers(5, 30)), int(rng.integers(1, 25))
         if (s21 - s10 > 2) if lower else (s10 - s21 > 2):
             break
-    e10 = s10 + int(rng.choice(_DOOR_LEN, p=_DOOR_P))
-    e21 = s21 + int(rng.choice(_DOOR_LEN, p=_DOOR_P))
+    e10 = s10 + _DOOR_LEN[_pick(rng, _DOOR_CUM)]
+    e21 = s21 + _DOOR_LEN[_pick(rng, _DOOR_CUM)]
     g[s10:e10, 10] = False
     g[s21:e21, 21] = False
     t = [_thick(rng, 0.25) for _ in range(4)]
