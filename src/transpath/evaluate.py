@@ -555,6 +555,8 @@ def plot_boxplots(ev: Evaluation, path: str | Path, *,
             for i, box in enumerate(bp["boxes"]):
                 box.set_facecolor(cmap(i % 20))
             ax.axhline(100.0, color="grey", linewidth=0.8, linestyle="--")
+            if key == "expansions_ratio":
+                ax.set_yscale("log")
             ax.set_xticks(range(1, len(labels) + 1))
             ax.set_xticklabels(labels if r == 1 else [""] * len(labels), rotation=70,
                                fontsize=7, ha="right")
@@ -668,14 +670,17 @@ def run_evaluation(data: str | Path, out: str | Path, *, split: str = "test",
                    corner_cutting: bool | None = None, device: str | None = None,
                    precision: str = "fp32", batch_size: int = 64, n_examples: int = 4,
                    seed: int = 0, progress: bool = True,
-                   log: Callable[[str], None] | None = None) -> tuple[Evaluation, dict[str, Path]]:
+                   log: Callable[[str], None] | None = None,
+                   prebuilt: Mapping[str, Planner] | None = None,
+                   title: str | None = None) -> tuple[Evaluation, dict[str, Path]]:
     """``transpath evaluate``: evaluate planners on a built dataset and write the report.
 
     ``planners``: labels (module docstring); None = every planner (learned ones
     without weights are skipped with a note) plus the official rows with
     ``compare='official'``. ``corner_cutting``: None = the dataset's rule (the one
     its ground truth was built with). Tasks: hardness >= ``min_hardness``, with
-    ``limit`` a seeded sample. Returns the evaluation and the written files.
+    ``limit`` a seeded sample. ``prebuilt``: label -> planner to use instead of
+    building them from ``planners``. Returns the evaluation and the written files.
     """
     from transpath.data import manifest_sha256, open_dataset
 
@@ -691,9 +696,15 @@ def run_evaluation(data: str | Path, out: str | Path, *, split: str = "test",
     if explicit and compare is not None:
         items += [x for x in default_planner_labels(compare)[len(PLANNER_NAMES):]
                   if x not in items]
-    plist, notes = build_planners(items, corner_cutting=cc, weights_dir=weights_dir,
-                                  device=device, precision=precision, batch_size=batch_size,
-                                  skip_missing=not explicit)
+    if prebuilt is not None:
+        plist, notes = dict(prebuilt), []
+        bad = [k for k, p in plist.items() if p.corner_cutting != cc]
+        if bad:
+            raise TranspathError(f"planners {bad} use another corner-cutting rule than the data")
+    else:
+        plist, notes = build_planners(items, corner_cutting=cc, weights_dir=weights_dir,
+                                      device=device, precision=precision,
+                                      batch_size=batch_size, skip_missing=not explicit)
     for note in notes:
         log(note)
     idx = select_tasks(np.asarray(ds.tasks["hardness"]), min_hardness=min_hardness,
@@ -707,12 +718,13 @@ def run_evaluation(data: str | Path, out: str | Path, *, split: str = "test",
         "command": "evaluate", "data": str(data), "split": split,
         "data_manifest_sha256": manifest_sha256(data), "tasks": ev.n,
         "min_hardness": min_hardness, "limit": limit, "seed": seed,
-        "corner_cutting": cc, "batch_size": batch_size, "precision": precision,
+        "corner_cutting": cc, "batch_size": batch_size,
+        "precision": next((p.precision for p in plist.values() if p.spec.learned), precision),
         "device": next((str(p.device) for p in plist.values() if p.device), "cpu"),
         "planners": {k: p.name for k, p in plist.items()}, "skipped": notes,
         "environment": environment_info(), "elapsed_s": time.perf_counter() - started,
     }
-    title = (f"transpath evaluate: {Path(data).name} ({split}), {ev.n} tasks with hardness "
-             f">= {min_hardness:g}")
+    title = title or (f"transpath evaluate: {Path(data).name} ({split}), {ev.n} tasks with "
+                      f"hardness >= {min_hardness:g}")
     files = write_report(ev, out, title=title, meta=meta, task_ids=idx)
     return ev, files

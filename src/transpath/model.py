@@ -479,7 +479,8 @@ def make_input(
     int (B, 2) or (2,) cells as (row, col). Channel 0 is the map (1.0 = blocked);
     channel 1 holds one-hot start + goal for ``mode='ppm'`` (``starts`` required) or
     the goal only for ``'cf'`` and ``'h'`` (``starts`` ignored). Start and goal must
-    lie inside the grid on free cells; raises :class:`TranspathError` otherwise.
+    lie inside the grid on free cells (a cell that is both holds 1.0); raises
+    :class:`TranspathError` otherwise.
     """
     if mode not in MODES:
         raise TranspathError(f"make_input: mode must be one of {MODES}, got {mode!r}")

@@ -214,6 +214,39 @@ def _default_device() -> str:
     return "cuda" if torch.cuda.is_available() else "cpu"
 
 
+#: Accepted ``precision`` values; ``'auto'`` picks bf16 where the hardware supports it.
+PRECISIONS: tuple[str, ...] = ("fp32", "bf16", "auto")
+
+
+def resolve_precision(precision: str, device: str | None = None) -> str:
+    """``'fp32'`` or ``'bf16'`` for ``precision`` on ``device`` (None: the default device).
+
+    ``'auto'`` = bf16 autocast where the hardware has native bf16 (CUDA with bf16
+    support; a CPU with AVX512-BF16 or AMX), else fp32. On this project's CPU bf16
+    runs the paper network about 2x faster with the same planning quality
+    (benchmarks/planner_inference.py); fp32 is the exact reference.
+    """
+    import torch
+
+    if precision not in PRECISIONS:
+        raise TranspathError(f"precision: expected one of {', '.join(PRECISIONS)}, "
+                             f"got {precision!r}")
+    if precision != "auto":
+        return precision
+    dev = str(device or _default_device())
+    if dev.startswith("cuda"):
+        return "bf16" if torch.cuda.is_available() and torch.cuda.is_bf16_supported() else "fp32"
+    cpu = getattr(torch, "cpu", None)
+    for probe in ("_is_avx512_bf16_supported", "_is_amx_tile_supported"):
+        fn = getattr(cpu, probe, None)
+        try:
+            if fn is not None and fn():
+                return "bf16"
+        except Exception:  # private probes may change between torch versions
+            continue
+    return "fp32"
+
+
 def _as_cells(a: Any, n: int, name: str) -> np.ndarray:
     arr = np.asarray(a)
     if arr.ndim == 1 and n == 1:
@@ -271,7 +304,8 @@ class Planner:
     ``focal-ppm`` weight. ``corner_cutting``: the move rule (True: the paper's,
     only a diagonal move's target must be free). ``device``: torch device (None:
     CUDA if available, else CPU). ``precision``: ``'fp32'`` or ``'bf16'`` (autocast;
-    see benchmarks/planner_inference.py). ``batch_size``: tasks per network call.
+    ``'auto'`` = bf16 where supported, see :func:`resolve_precision`).
+    ``batch_size``: tasks per network call.
     """
 
     def __init__(self, name: str, model: Any = None, *, weight: float | None = None,
@@ -280,12 +314,13 @@ class Planner:
                  weights_source: str | None = None,
                  weights_metadata: dict[str, Any] | None = None):
         self.spec = planner_spec(name, weight)
-        if precision not in ("fp32", "bf16"):
-            raise TranspathError(f"precision: expected 'fp32' or 'bf16', got {precision!r}")
         if int(batch_size) < 1:
             raise TranspathError(f"batch_size: must be >= 1, got {batch_size}")
         self.corner_cutting = bool(corner_cutting)
-        self.precision = precision
+        self.precision = resolve_precision(precision) if precision == "auto" else precision
+        if self.precision not in ("fp32", "bf16"):
+            raise TranspathError(f"precision: expected one of {', '.join(PRECISIONS)}, "
+                                 f"got {precision!r}")
         self.batch_size = int(batch_size)
         self.weights_source = weights_source
         self.weights_metadata = dict(weights_metadata or {})
@@ -301,6 +336,7 @@ class Planner:
                 raise TranspathError(f"planner {self.spec.name!r} needs a {self.spec.mode!r} "
                                      f"network, got one for {got!r}")
             self.device = device or _default_device()
+            self.precision = resolve_precision(precision, self.device)
             self.model = model.to(self.device).eval()
         elif model is not None:
             raise TranspathError(f"planner {self.spec.name!r} uses no network; drop the model")

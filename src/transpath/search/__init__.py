@@ -143,16 +143,17 @@ def _result(found: bool, cost: float, exps: int, flat_path: np.ndarray, width: i
                         int(exps), expanded)
 
 
-def _run_batch(algorithm: str, grids: np.ndarray, flat_s: np.ndarray, flat_t: np.ndarray,
-               maps: np.ndarray, weight: float, cf_floor: float, corner_cutting: bool,
-               return_expanded: bool, reopen: bool) -> list[SearchResult]:
-    """Run one same-shape batch; ``grids`` (N, H, W) bool, ``maps`` (N, H*W) or (1, 1)."""
-    n, h, w = grids.shape
-    flat = grids.reshape(n, h * w)
+def _run_batch(algorithm: str, ugrids: np.ndarray, gidx: np.ndarray, flat_s: np.ndarray,
+               flat_t: np.ndarray, maps: np.ndarray, weight: float, cf_floor: float,
+               corner_cutting: bool, return_expanded: bool, reopen: bool) -> list[SearchResult]:
+    """Run one same-shape batch: task i on ``ugrids[gidx[i]]`` ((G, H, W) bool);
+    ``maps`` (N, H*W) or (1, 1); ``flat_s``/``flat_t`` flat cell indices."""
+    _, h, w = ugrids.shape
+    flat = ugrids.reshape(ugrids.shape[0], h * w)
     cc = bool(corner_cutting)
     if algorithm == "theta_star":
         found, cost, exps, offs, paths, expd = K.theta_star_batch(
-            flat, h, w, flat_s, flat_t, cc, bool(return_expanded))
+            flat, gidx, h, w, flat_s, flat_t, cc, bool(return_expanded))
     else:
         qmode, hmode, kind, _, _ = _SPECS[algorithm]
         dummy = np.zeros((1, 1), np.float64)
@@ -161,10 +162,10 @@ def _run_batch(algorithm: str, grids: np.ndarray, flat_s: np.ndarray, flat_t: np
         hweight = weight if algorithm == "astar" else 1.0
         fw = weight if algorithm == "focal_search" else 1.0
         found, cost, exps, offs, paths, expd = K.best_first_batch(
-            flat, h, w, flat_s, flat_t, qmode, hmode, hweight, fw, hmaps, scores,
+            flat, gidx, h, w, flat_s, flat_t, qmode, hmode, hweight, fw, hmaps, scores,
             float(cf_floor), cc, bool(reopen), bool(return_expanded))
     out = []
-    for i in range(n):
+    for i in range(len(gidx)):
         e = expd[i].reshape(h, w) if return_expanded else None
         out.append(_result(found[i], cost[i], exps[i], paths[offs[i]:offs[i + 1]], w, e))
     return out
@@ -180,9 +181,9 @@ def _single(algorithm: str, grid: np.ndarray, start: Cell, goal: Cell, cmap: np.
     kind = _SPECS[algorithm][2]
     flat_map = _check_map(cmap, grid.shape, kind)[None, :]
     w = grid.shape[1]
-    return _run_batch(algorithm, grid[None], np.array([s[0] * w + s[1]], np.int64),
-                      np.array([t[0] * w + t[1]], np.int64), flat_map, weight, cf_floor,
-                      corner_cutting, return_expanded, reopen)[0]
+    return _run_batch(algorithm, grid[None], np.zeros(1, np.int64),
+                      np.array([s[0] * w + s[1]], np.int64), np.array([t[0] * w + t[1]], np.int64),
+                      flat_map, weight, cf_floor, corner_cutting, return_expanded, reopen)[0]
 
 
 def astar(grid: np.ndarray, start: Cell, goal: Cell, *, weight: float = 1.0,
@@ -259,22 +260,30 @@ def dijkstra(grid: np.ndarray, source: Cell, *, corner_cutting: bool = True) -> 
     grid = validate_grid(grid)
     s = validate_cell(grid, source, "source")
     h, w = grid.shape
-    out = K.dijkstra_batch(grid.reshape(1, h * w), h, w, np.array([s[0] * w + s[1]], np.int64),
-                           bool(corner_cutting))
+    out = K.dijkstra_batch(grid.reshape(1, h * w), np.zeros(1, np.int64), h, w,
+                           np.array([s[0] * w + s[1]], np.int64), bool(corner_cutting))
     return out.reshape(h, w)
 
 
-def dijkstra_batch(grids: np.ndarray, sources: np.ndarray, *,
+def dijkstra_batch(grids: np.ndarray | Sequence[np.ndarray], sources: np.ndarray, *,
                    corner_cutting: bool = True) -> np.ndarray:
     """:func:`dijkstra` for N tasks in one compiled call.
 
-    ``grids``: (N, H, W) bool (True = blocked); ``sources``: (N, 2) (row, col).
+    ``grids``: one (H, W) grid shared by all tasks, an (N, H, W) array or a list of
+    N same-shape grids (bool, True = blocked); ``sources``: (N, 2) (row, col).
     Returns (N, H, W) float64 distances (inf where unreachable or blocked).
     """
-    g3 = _validate_grids_3d(grids, "grids")
-    s = _validate_cells(g3, sources, "sources")
-    n, h, w = g3.shape
-    return K.dijkstra_batch(g3.reshape(n, h * w), h, w, s, bool(corner_cutting)).reshape(n, h, w)
+    src = np.asarray(sources)
+    if src.ndim != 2 or src.shape[1] != 2:
+        raise TranspathError(f"sources: expected an (N, 2) array, got shape {src.shape}")
+    n = src.shape[0]
+    groups = _group_grids(grids, n)
+    if len(groups) != 1:
+        raise TranspathError("grids: dijkstra_batch needs grids of one shape")
+    (h, w), (idx, ug, gidx) = next(iter(groups.items()))
+    s = _validate_cells(ug, gidx, src, idx, "sources")
+    out = K.dijkstra_batch(ug.reshape(len(ug), h * w), gidx, h, w, s, bool(corner_cutting))
+    return out.reshape(n, h, w)
 
 
 def line_of_sight(grid: np.ndarray, a: Cell, b: Cell, *, corner_cutting: bool = True) -> bool:
@@ -326,10 +335,7 @@ def _in_bounds(grid: np.ndarray, cell: Cell, name: str) -> tuple[int, int]:
     return r, c
 
 
-def _validate_grids_3d(grids: np.ndarray, name: str) -> np.ndarray:
-    g = np.asarray(grids)
-    if g.ndim != 3 or g.shape[1] == 0 or g.shape[2] == 0:
-        raise TranspathError(f"{name}: expected a non-empty (N, H, W) array, got shape {g.shape}")
+def _as_bool_grids(g: np.ndarray, name: str) -> np.ndarray:
     if g.dtype != np.bool_:
         if not np.issubdtype(g.dtype, np.number) or not np.all((g == 0) | (g == 1)):
             raise TranspathError(f"{name}: expected bool or 0/1 values")
@@ -337,25 +343,68 @@ def _validate_grids_3d(grids: np.ndarray, name: str) -> np.ndarray:
     return np.ascontiguousarray(g)
 
 
-def _validate_cells(grids: np.ndarray, cells: np.ndarray, name: str) -> np.ndarray:
-    """Check (N, 2) (row, col) cells against (N, H, W) grids; returns flat int64 indices."""
-    n, h, w = grids.shape
+def _group_grids(grids: np.ndarray | Sequence[np.ndarray], n: int
+                 ) -> dict[tuple[int, int], tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Group N tasks' grids by shape without copying shared grids.
+
+    Accepts one (H, W) grid for all tasks, an (N, H, W) array (a broadcast one with
+    stride 0 counts as one grid) or a list of N grids. Returns
+    ``{(H, W): (task indices, unique grids (G, H, W) bool, gidx (len(tasks),))}``.
+    """
+    if isinstance(grids, np.ndarray) and grids.ndim in (2, 3):
+        if grids.ndim == 2 or (grids.shape[0] == n and n > 0 and grids.strides[0] == 0):
+            one = validate_grid(grids if grids.ndim == 2 else grids[0], "grids")
+            return {one.shape: (np.arange(n), one[None], np.zeros(n, np.int64))}
+        if grids.shape[0] != n:
+            raise TranspathError(f"grids: expected {n} grids (one per task), got {grids.shape[0]}")
+        if grids.shape[1] == 0 or grids.shape[2] == 0:
+            raise TranspathError(f"grids: empty grids of shape {grids.shape[1:]}")
+        return {grids.shape[1:]: (np.arange(n), _as_bool_grids(grids, "grids"), np.arange(n))}
+    if isinstance(grids, np.ndarray):
+        raise TranspathError(f"grids: expected (H, W) or (N, H, W), got shape {grids.shape}")
+    glist = list(grids)
+    if len(glist) != n:
+        raise TranspathError(f"grids: expected {n} grids (one per task), got {len(glist)}")
+    seen: dict[int, tuple[tuple[int, int], int]] = {}
+    parts: dict[tuple[int, int], tuple[list[int], list[np.ndarray], list[int]]] = {}
+    for i, g in enumerate(glist):
+        key = id(g)
+        if key in seen:
+            shape, j = seen[key]
+            parts[shape][0].append(i)
+            parts[shape][2].append(j)
+            continue
+        v = validate_grid(g, f"grids[{i}]")
+        tasks, uniq, gi = parts.setdefault(v.shape, ([], [], []))
+        seen[key] = (v.shape, len(uniq))
+        tasks.append(i)
+        gi.append(len(uniq))
+        uniq.append(v)
+    return {shape: (np.asarray(t, np.int64), np.stack(u), np.asarray(gi, np.int64))
+            for shape, (t, u, gi) in parts.items()}
+
+
+def _validate_cells(ugrids: np.ndarray, gidx: np.ndarray, cells: np.ndarray, tasks: np.ndarray,
+                    name: str) -> np.ndarray:
+    """Check tasks' (row, col) cells (``cells[tasks]``) against their grids
+    ``ugrids[gidx]``; returns flat int64 indices. Errors name ``name[task]``."""
+    _, h, w = ugrids.shape
     c = np.asarray(cells)
-    if c.shape != (n, 2) or not np.issubdtype(c.dtype, np.integer):
-        raise TranspathError(f"{name}: expected an ({n}, 2) integer array, got "
-                             f"shape {c.shape} dtype {c.dtype}")
-    c = c.astype(np.int64)
+    if not np.issubdtype(c.dtype, np.integer):
+        raise TranspathError(f"{name}: expected integer (row, col) cells, got dtype {c.dtype}")
+    c = c[tasks].astype(np.int64)
     r, col = c[:, 0], c[:, 1]
     bad = np.flatnonzero((r < 0) | (r >= h) | (col < 0) | (col >= w))
     if len(bad):
         i = int(bad[0])
-        raise TranspathError(f"{name}[{i}] {tuple(int(x) for x in c[i])} is out of bounds "
-                             f"for grids of shape {(h, w)}")
+        raise TranspathError(f"{name}[{int(tasks[i])}] {tuple(int(x) for x in c[i])} is out of "
+                             f"bounds for a grid of shape {(h, w)}")
     flat = r * w + col
-    blocked = np.flatnonzero(grids.reshape(n, h * w)[np.arange(n), flat])
+    blocked = np.flatnonzero(ugrids.reshape(len(ugrids), h * w)[gidx, flat])
     if len(blocked):
         i = int(blocked[0])
-        raise TranspathError(f"{name}[{i}] {tuple(int(x) for x in c[i])} is a blocked cell")
+        raise TranspathError(f"{name}[{int(tasks[i])}] {tuple(int(x) for x in c[i])} is a "
+                             "blocked cell")
     return flat
 
 
@@ -398,41 +447,30 @@ def search_batch(algorithm: str, grids: np.ndarray | Sequence[np.ndarray], start
     wt = _check_weight(w_default if weight is None else weight, name)
     ro = reopen_default if reopen is None else bool(reopen)
     floor = _check_floor(cf_floor)
-    if isinstance(grids, np.ndarray) and grids.ndim == 3:
-        groups = {grids.shape[1:]: np.arange(grids.shape[0])}
-        glist = None
-    else:
-        glist = [validate_grid(g, f"grids[{i}]") for i, g in enumerate(grids)]
-        groups = {}
-        for i, g in enumerate(glist):
-            groups.setdefault(g.shape, []).append(i)
-    n = grids.shape[0] if glist is None else len(glist)
     starts = np.asarray(starts)
     goals = np.asarray(goals)
+    if starts.ndim != 2 or starts.shape[1] != 2:
+        raise TranspathError(f"starts: expected an (N, 2) array, got shape {starts.shape}")
+    n = starts.shape[0]
+    if goals.shape != (n, 2):
+        raise TranspathError(f"goals: expected shape ({n}, 2), got {goals.shape}")
     if n == 0:
         return []
-    for nm, arr in (("starts", starts), ("goals", goals)):
-        if arr.shape != (n, 2):
-            raise TranspathError(f"{nm}: expected shape ({n}, 2), got {arr.shape}")
-    if kind is not None and maps is not None and not isinstance(maps, np.ndarray):
-        if len(maps) != n:
-            raise TranspathError(f"maps: expected {n} maps, got {len(maps)}")
+    if kind is not None and maps is not None and len(maps) != n:
+        raise TranspathError(f"maps: expected {n} maps (one per task), got {len(maps)}")
     results: list[SearchResult | None] = [None] * n
-    for shape, idx in groups.items():
-        idx = np.asarray(idx, dtype=np.int64)
-        sub = _validate_grids_3d(grids if glist is None else np.stack([glist[i] for i in idx]),
-                                 "grids")
-        s = _validate_cells(sub, starts[idx], "starts")
-        t = _validate_cells(sub, goals[idx], "goals")
+    for shape, (tasks, ug, gidx) in _group_grids(grids, n).items():
+        s = _validate_cells(ug, gidx, starts, tasks, "starts")
+        t = _validate_cells(ug, gidx, goals, tasks, "goals")
         if kind is None or maps is None:
             sub_maps = None
-        elif isinstance(maps, np.ndarray) and glist is None:
+        elif isinstance(maps, np.ndarray) and len(tasks) == n:
             sub_maps = maps
         else:
-            sub_maps = np.stack([np.asarray(maps[i]) for i in idx])
-        m = _check_maps_3d(sub_maps, (len(idx), *shape), kind)
-        res = _run_batch(name, sub, s, t, m, wt, floor, corner_cutting, return_expanded, ro)
-        for j, i in enumerate(idx):
+            sub_maps = np.stack([np.asarray(maps[int(i)]) for i in tasks])
+        m = _check_maps_3d(sub_maps, (len(tasks), *shape), kind)
+        res = _run_batch(name, ug, gidx, s, t, m, wt, floor, corner_cutting, return_expanded, ro)
+        for j, i in enumerate(tasks):
             results[int(i)] = res[j]
     return results  # type: ignore[return-value]
 

@@ -337,11 +337,14 @@ def best_first(grid, H, W, s, t, qmode, hmode, hweight, fw, hmap, score, cf_floo
 
 
 @njit(cache=True)
-def best_first_batch(grids, H, W, starts, goals, qmode, hmode, hweight, fw, hmaps, scores,
+def best_first_batch(grids, gidx, H, W, starts, goals, qmode, hmode, hweight, fw, hmaps, scores,
                      cf_floor, cc, reopen, want_expanded):
-    """Run :func:`best_first` on N tasks; ``grids`` (N, H*W), ``hmaps``/``scores`` (N, H*W)
-    or (1, 1) when unused. Returns (found, cost, expansions, offsets, paths, expanded)."""
-    N = grids.shape[0]
+    """Run :func:`best_first` on N tasks: task i searches ``grids[gidx[i]]`` ((G, H*W)).
+
+    ``hmaps``/``scores``: (N, H*W), or (1, 1) when unused. Returns (found, cost,
+    expansions, offsets, paths, expanded) with task i's path in
+    ``paths[offsets[i]:offsets[i + 1]]``."""
+    N = gidx.shape[0]
     HW = H * W
     g = np.empty(HW, np.float64)
     f = np.empty(HW, np.float64)
@@ -376,7 +379,7 @@ def best_first_batch(grids, H, W, starts, goals, qmode, hmode, hweight, fw, hmap
         hm = hmaps[i] if use_h else hmaps[0]
         sm = scores[i] if use_s else scores[0]
         fd, cst, ex, plen = best_first(
-            grids[i], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm, cf_floor,
+            grids[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm, cf_floor,
             cc, reopen, g, f, harr, seq, parent, state, infocal, touched,
             heap_a, pos_a, heap_b, pos_b, heap_c, pos_c, expanded[i], path_tmp)
         found[i] = fd
@@ -443,9 +446,9 @@ def dijkstra_into(grid, H, W, s, cc, dist, state, seq, heap, pos, dummy):
 
 
 @njit(cache=True)
-def dijkstra_batch(grids, H, W, sources, cc):
-    """Distance maps (N, H*W) from ``sources[i]`` on ``grids[i]`` (N, H*W)."""
-    N = grids.shape[0]
+def dijkstra_batch(grids, gidx, H, W, sources, cc):
+    """Distance maps (N, H*W) from ``sources[i]`` on ``grids[gidx[i]]`` ((G, H*W))."""
+    N = gidx.shape[0]
     HW = H * W
     out = np.empty((N, HW), np.float64)
     state = np.zeros(HW, np.uint8)
@@ -455,7 +458,7 @@ def dijkstra_batch(grids, H, W, sources, cc):
     dummy = np.zeros(1, np.float64)
     for i in range(N):
         state[:] = 0
-        dijkstra_into(grids[i], H, W, sources[i], cc, out[i], state, seq, heap, pos, dummy)
+        dijkstra_into(grids[gidx[i]], H, W, sources[i], cc, out[i], state, seq, heap, pos, dummy)
     return out
 
 
@@ -643,9 +646,10 @@ def theta_star(grid, H, W, s, t, cc, g, f, seq, parent, state, touched, heap, po
 
 
 @njit(cache=True)
-def theta_star_batch(grids, H, W, starts, goals, cc, want_expanded):
-    """Theta* on N tasks; returns (found, cost, expansions, offsets, vertices, expanded)."""
-    N = grids.shape[0]
+def theta_star_batch(grids, gidx, H, W, starts, goals, cc, want_expanded):
+    """Theta* on N tasks (task i on ``grids[gidx[i]]``); returns (found, cost,
+    expansions, offsets, vertices, expanded)."""
+    N = gidx.shape[0]
     HW = H * W
     g = np.empty(HW, np.float64)
     f = np.empty(HW, np.float64)
@@ -669,7 +673,7 @@ def theta_star_batch(grids, H, W, starts, goals, cc, want_expanded):
         expanded = np.zeros((N, 0), np.bool_)
     total = 0
     for i in range(N):
-        fd, cst, ex, plen = theta_star(grids[i], H, W, starts[i], goals[i], cc, g, f, seq,
+        fd, cst, ex, plen = theta_star(grids[gidx[i]], H, W, starts[i], goals[i], cc, g, f, seq,
                                        parent, state, touched, heap, pos, dummy, expanded[i],
                                        path_tmp)
         found[i] = fd

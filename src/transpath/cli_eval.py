@@ -1,0 +1,209 @@
+"""``transpath evaluate``, ``transpath evaluate-ood`` and ``transpath demo``.
+
+Orchestration only: argument handling here, the work in :mod:`transpath.evaluate`,
+:mod:`transpath.evaluate_ood` and :mod:`transpath.demo`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from transpath.errors import TranspathError
+
+#: typer context settings of the commands that take space-separated list values.
+EXTRA_ARGS = {"allow_extra_args": True}
+
+
+def _split_list(values: list[str] | None, extra: list[str] | None = None) -> list[str] | None:
+    """Repeated and/or comma-separated option values (plus space-separated extras)."""
+    out: list[str] = []
+    for v in [*(values or []), *(extra or [])]:
+        out += [x.strip() for x in v.split(",") if x.strip()]
+    return out or None
+
+
+def _set_threads(threads: int | None) -> None:
+    if threads is not None:
+        import torch
+
+        if threads < 1:
+            raise TranspathError(f"--threads: must be >= 1, got {threads}")
+        torch.set_num_threads(threads)
+
+
+def _print(text: str) -> None:
+    typer.echo(text)
+
+
+def _extras(ctx: typer.Context) -> list[str]:
+    bad = [a for a in ctx.args if a.startswith("-")]
+    if bad:
+        raise TranspathError(f"unknown option {bad[0]!r} (see --help)")
+    return list(ctx.args)
+
+
+_PLANNERS_HELP = (
+    "Planners to evaluate, comma- or space-separated or repeated: astar, wastar, "
+    "wastar-cf, focal-ppm, gbfs-ppm, astar-hl, oracle-wastar-cf, oracle-focal-ppm, "
+    "oracle-gbfs-ppm, oracle-astar-hl; wastar and focal-ppm take a -w<weight> suffix "
+    "(focal-ppm-w4); NAME@FILE.safetensors or NAME@official picks a learned planner's "
+    "weights. Default: all (learned ones without weights are skipped with a note).")
+
+
+def evaluate(
+    ctx: typer.Context,
+    data: Path = typer.Option(..., "--data", metavar="DIR",
+                              help="Dataset folder (built by `transpath data build`)."),
+    out: Path = typer.Option(..., "--out", metavar="OUT_DIR", help="Folder for the report."),
+    split: str = typer.Option("test", "--split", help="Split: train, val or test."),
+    planners: list[str] | None = typer.Option(None, "--planners", help=_PLANNERS_HELP),
+    limit: int | None = typer.Option(None, "--limit", min=1, metavar="N",
+                                     help="Evaluate a seeded random sample of N tasks."),
+    min_hardness: float = typer.Option(1.05, "--min-hardness",
+                                       help="Only tasks with hardness >= this."),
+    compare: str | None = typer.Option(
+        None, "--compare", metavar="official",
+        help="Add rows with the official TransPath weights (official-wastar-cf, "
+             "official-focal-ppm, official-gbfs-ppm; run `transpath weights fetch-official` "
+             "first)."),
+    weights_dir: Path | None = typer.Option(
+        None, "--weights-dir", metavar="DIR",
+        help="Folder with ppm/cf/h.safetensors to use instead of the shipped weights."),
+    ablation: bool = typer.Option(
+        False, "--ablation",
+        help="Add the paper's ablation rows focal-ppm-w4 and oracle-focal-ppm-w4 "
+             "(Focal Search with w = 4). For transformer vs CNN use --min-hardness 1.5 "
+             "--planners focal-ppm@paper.safetensors,focal-ppm@cnn.safetensors."),
+    corner_cutting: bool | None = typer.Option(
+        None, "--corner-cutting/--no-corner-cutting",
+        help="Move rule (default: the one the dataset was built with)."),
+    device: str | None = typer.Option(None, "--device", help="torch device (default: cuda "
+                                      "if available, else cpu)."),
+    precision: str = typer.Option("fp32", "--precision",
+                                  help="Network precision: fp32, bf16 or auto."),
+    batch_size: int = typer.Option(64, "--batch-size", min=1, help="Tasks per network call."),
+    examples: int = typer.Option(4, "--examples", min=0, help="Tasks drawn in examples.png."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the --limit sample."),
+    threads: int | None = typer.Option(None, "--threads", help="torch CPU threads."),
+    progress: bool = typer.Option(True, "--progress/--no-progress", help="Progress bars."),
+) -> None:
+    """Evaluate planners against A* on a dataset split; write table.md, summary.json,
+    tasks.csv, boxplots.png, examples.png and meta.json into OUT_DIR.
+
+    Metrics per planner (the paper's Table 1): Optimal Found Ratio (%), Cost Ratio
+    (%) and Expansions Ratio (%) vs A* as mean ± std, bound violations, and the
+    network / search time per batch of 64 tasks measured in the same run.
+
+    Example: transpath evaluate --data data/tmp --limit 500 --compare official --out out/eval
+    """
+    _set_threads(threads)
+    from transpath.evaluate import PLANNER_NAMES, run_evaluation
+
+    items = _split_list(planners, _extras(ctx))
+    if ablation:
+        items = (items or list(PLANNER_NAMES)) + ["focal-ppm-w4", "oracle-focal-ppm-w4"]
+    _, files = run_evaluation(
+        data, out, split=split, planners=items, limit=limit, min_hardness=min_hardness,
+        compare=compare, weights_dir=weights_dir, corner_cutting=corner_cutting, device=device,
+        precision=precision, batch_size=batch_size, n_examples=examples, seed=seed,
+        progress=progress, log=lambda s: typer.echo(s, err=True))
+    _print(files["table.md"].read_text().rstrip())
+    typer.echo(f"wrote {', '.join(str(f) for f in files.values())}", err=True)
+
+
+def evaluate_ood(
+    ctx: typer.Context,
+    out: Path = typer.Option(..., "--out", metavar="OUT_DIR", help="Folder for the report."),
+    maps: list[str] | None = typer.Option(
+        None, "--maps", metavar="MAP",
+        help="MovingAI .map files or names (space- or comma-separated, or repeated). Default: "
+             "Berlin_1_256 maze512-32-0 BigGameHunters, looked up in $TRANSPATH_MOVINGAI_DIR, "
+             "$TRANSPATH_SHARED_DATA/movingai/maps or ../shared/data/movingai/maps."),
+    sizes: list[str] | None = typer.Option(None, "--sizes", metavar="N",
+                                           help="Rescaled sizes (default 64 128)."),
+    tasks: int = typer.Option(1000, "--tasks", min=1, help="Tasks per map and size."),
+    planners: list[str] | None = typer.Option(None, "--planners", help=_PLANNERS_HELP),
+    compare: str | None = typer.Option(None, "--compare", metavar="official",
+                                       help="Add the official TransPath rows."),
+    weights_dir: Path | None = typer.Option(None, "--weights-dir", metavar="DIR",
+                                            help="Folder with ppm/cf/h.safetensors."),
+    resample: str = typer.Option(
+        "max", "--resample",
+        help="max: a cell is blocked if any part of it is (keeps every wall); fraction: "
+             "blocked if at least --threshold of it is."),
+    threshold: float = typer.Option(0.5, "--threshold", help="Blocked share for --resample "
+                                    "fraction."),
+    min_hardness: float = typer.Option(1.05, "--min-hardness", help="Task hardness floor."),
+    corner_cutting: bool = typer.Option(True, "--corner-cutting/--no-corner-cutting",
+                                        help="Move rule (default: the paper's, allowed)."),
+    device: str | None = typer.Option(None, "--device", help="torch device."),
+    precision: str = typer.Option("fp32", "--precision", help="fp32, bf16 or auto."),
+    batch_size: int = typer.Option(64, "--batch-size", min=1, help="Tasks per network call."),
+    seed: int = typer.Option(0, "--seed", help="Task seed."),
+    threads: int | None = typer.Option(None, "--threads", help="torch CPU threads."),
+    progress: bool = typer.Option(True, "--progress/--no-progress", help="Progress bars."),
+) -> None:
+    """Out-of-distribution test: MovingAI maps rescaled to 64x64 and 128x128, tasks with
+    hardness >= 1.05 by the dataset's start/goal rule; one table per map and size plus
+    an overall one (same files as `transpath evaluate`).
+
+    Space-separated values after --maps / --sizes are accepted (--sizes 64 128).
+    """
+    _set_threads(threads)
+    from transpath.evaluate_ood import DEFAULT_SIZES, run_evaluation_ood
+
+    extra = _extras(ctx)
+    size_extra = [a for a in extra if a.isdigit()]
+    map_extra = [a for a in extra if not a.isdigit()]
+    if map_extra and maps is None:
+        raise TranspathError(f"unexpected argument {map_extra[0]!r} (use --maps)")
+    if size_extra and sizes is None:
+        raise TranspathError(f"unexpected argument {size_extra[0]!r} (use --sizes)")
+    size_items = _split_list(sizes, size_extra)
+    try:
+        size_list = [int(s) for s in size_items] if size_items else list(DEFAULT_SIZES)
+    except ValueError:
+        raise TranspathError(f"--sizes: expected integers, got {size_items}") from None
+    _, files = run_evaluation_ood(
+        out, maps=_split_list(maps, map_extra), sizes=size_list, n_tasks=tasks,
+        planners=_split_list(planners), compare=compare, weights_dir=weights_dir,
+        min_hardness=min_hardness, method=resample, threshold=threshold,
+        corner_cutting=corner_cutting, device=device, precision=precision,
+        batch_size=batch_size, seed=seed, progress=progress,
+        log=lambda s: typer.echo(s, err=True))
+    _print(files["table.md"].read_text().rstrip())
+    typer.echo(f"wrote {', '.join(str(f) for f in files.values())}", err=True)
+
+
+def demo(
+    out: Path = typer.Option(Path("out/demo"), "--out", metavar="DIR",
+                             help="Folder for the dataset and the report."),
+    base_maps: int = typer.Option(20, "--base-maps", min=3, help="Base maps of the dataset."),
+    tasks: int = typer.Option(200, "--tasks", min=1, help="Test tasks evaluated at most."),
+    weights_dir: Path | None = typer.Option(
+        None, "--weights-dir", metavar="DIR",
+        help="Folder with ppm/cf/h.safetensors (default: the weights shipped with transpath)."),
+    precision: str = typer.Option("auto", "--precision",
+                                  help="Network precision: auto (bf16 where supported), "
+                                       "fp32 or bf16."),
+    threads: int | None = typer.Option(None, "--threads",
+                                       help="torch CPU threads (default: up to 2)."),
+    progress: bool = typer.Option(True, "--progress/--no-progress", help="Progress bars."),
+) -> None:
+    """Run every planner on a small test set built on the spot (no download): prints the
+    table and writes the report and figures into DIR (about a minute on 2 cores)."""
+    from transpath.demo import run_demo
+
+    if weights_dir is not None and not weights_dir.is_dir():
+        raise TranspathError(f"--weights-dir {weights_dir}: no such folder")
+    run_demo(out, base_maps=base_maps, limit=tasks, weights_dir=weights_dir, precision=precision,
+             threads=threads, progress=progress, log=typer.echo)
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``evaluate``, ``evaluate-ood`` and ``demo`` to the ``transpath`` app."""
+    app.command("evaluate", context_settings=EXTRA_ARGS)(evaluate)
+    app.command("evaluate-ood", context_settings=EXTRA_ARGS)(evaluate_ood)
+    app.command("demo")(demo)

@@ -1,0 +1,179 @@
+"""``transpath data`` commands: fetch-mp, build, show, stats."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import typer
+
+from transpath.errors import TranspathError
+
+data_app = typer.Typer(help="Datasets: fetch the MP maps, build TMP datasets, inspect them.",
+                       no_args_is_help=True)
+
+
+@data_app.command("fetch-mp")
+def fetch_mp_cmd(
+    dest: Path = typer.Option(None, "--dest", help="Target folder (default $TRANSPATH_DATA or ~/.cache/transpath/mp)."),
+    from_dir: Path = typer.Option(None, "--from-dir", help="Copy from this local folder instead of downloading."),
+) -> None:
+    """Download (or copy) the eight MP map files and verify their sha256."""
+    from transpath.data.mp import fetch_mp
+
+    out = fetch_mp(dest=dest, from_dir=from_dir, progress=True)
+    typer.echo(f"MP maps ready in {out}")
+
+
+@data_app.command("build")
+def build_cmd(
+    out: Path = typer.Option(..., "--out", help="Dataset folder to create (or resume)."),
+    source: str = typer.Option("mp", "--source", help="mp (the MP maps) or procedural (no download)."),
+    mp_dir: Path = typer.Option(None, "--mp-dir", help="Folder of the MP .npz files (default: fetch-mp's folder)."),
+    base_maps: int = typer.Option(4000, "--base-maps", help="Total 64x64 base maps, split 8:1:1 (x16 variants each)."),
+    tasks_per_map: int = typer.Option(10, "--tasks-per-map", help="Tasks drawn on each map."),
+    seed: int = typer.Option(0, "--seed", help="Random seed (same arguments -> identical files)."),
+    workers: int = typer.Option(1, "--workers", help="Worker processes."),
+    corner_cutting: bool = typer.Option(True, "--corner-cutting/--no-corner-cutting",
+                                        help="Diagonal moves may pass between two blocked cells (paper rule)."),
+    ppm_costs: str = typer.Option(None, "--ppm-costs", help="PPM definition (see docs/dataset.md)."),
+    progress: bool = typer.Option(True, "--progress/--no-progress", help="Show a progress bar."),
+) -> None:
+    """Build a TMP dataset (64x64 maps x16 augmentation, tasks, PPM targets); resumable."""
+    from transpath.data.build import BuildConfig, build_dataset
+    from transpath.data.groundtruth import DEFAULT_PPM_COSTS
+
+    config = BuildConfig(source=source, base_maps=base_maps, tasks_per_map=tasks_per_map,
+                         seed=seed, corner_cutting=corner_cutting,
+                         ppm_costs=ppm_costs or DEFAULT_PPM_COSTS)
+    manifest = build_dataset(out, config, mp_dir=mp_dir, workers=workers, progress=progress)
+    import json
+
+    counts = json.loads(manifest.read_text())["counts"]
+    typer.echo(f"dataset ready in {out}: " + ", ".join(
+        f"{s} {c['maps']} maps / {c['tasks']} tasks" for s, c in counts.items()))
+
+
+def optimal_path(hstar: np.ndarray, start: tuple[int, int], corner_cutting: bool) -> np.ndarray:
+    """An optimal 8-connected path start -> goal traced down h*; (K, 2) (row, col)."""
+    from transpath.grid import MOVE_COSTS, MOVES
+
+    h, w = hstar.shape
+    path = [start]
+    cur = start
+    while hstar[cur] > 0:
+        best = None
+        for (dr, dc), cost in zip(MOVES, MOVE_COSTS, strict=True):
+            r, c = cur[0] + dr, cur[1] + dc
+            if not (0 <= r < h and 0 <= c < w) or not np.isfinite(hstar[r, c]):
+                continue
+            if dr and dc and not corner_cutting and not (
+                    np.isfinite(hstar[cur[0] + dr, cur[1]]) and np.isfinite(hstar[cur[0], cur[1] + dc])):
+                continue
+            if abs(cost + hstar[r, c] - hstar[cur]) < 1e-9 and (best is None or hstar[r, c] < hstar[best]):
+                best = (r, c)
+        if best is None:  # cannot happen on a consistent h*
+            break
+        path.append(best)
+        cur = best
+    return np.array(path, dtype=np.int64)
+
+
+@data_app.command("show")
+def show_cmd(
+    folder: Path = typer.Argument(..., help="Dataset folder."),
+    out: Path = typer.Option(..., "--out", help="PNG file to write."),
+    split: str = typer.Option("test", "--split", help="train, val or test."),
+    n: int = typer.Option(8, "-n", help="Number of tasks (evenly spaced through the split)."),
+) -> None:
+    """Render tasks: map with start, goal and optimal path; h*, cf and PPM panels."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from transpath.data.dataset import open_dataset
+    from transpath.io.atomic import atomic_path
+
+    if n < 1:
+        raise TranspathError(f"-n: need at least 1, got {n}")
+    if out.suffix.lower() != ".png":
+        raise TranspathError(f"--out {out}: expected a .png file name")
+    ds = open_dataset(folder, split)
+    idx = np.linspace(0, len(ds) - 1, min(n, len(ds))).astype(int)
+    fig, axes = plt.subplots(len(idx), 4, figsize=(10, 2.6 * len(idx)), squeeze=False)
+    for row, i in zip(axes, idx, strict=True):
+        t = ds[int(i)]
+        path = optimal_path(t.hstar, t.start, t.corner_cutting)
+        row[0].imshow(t.grid, cmap="gray_r", interpolation="nearest")
+        row[0].plot(path[:, 1], path[:, 0], "-", color="tab:orange", lw=1.5)
+        row[0].plot(t.start[1], t.start[0], "o", color="tab:green", ms=5)
+        row[0].plot(t.goal[1], t.goal[0], "*", color="tab:red", ms=8)
+        row[0].set_title(f"#{i} cost {t.optimal_cost:.1f}, hardness {t.hardness:.2f}", fontsize=8)
+        hs = np.where(np.isfinite(t.hstar), t.hstar, np.nan)
+        row[1].imshow(hs, cmap="viridis", interpolation="nearest")
+        row[1].set_title("h*", fontsize=8)
+        row[2].imshow(t.cf, cmap="magma", vmin=0, vmax=1, interpolation="nearest")
+        row[2].set_title("cf", fontsize=8)
+        row[3].imshow(t.ppm, cmap="hot", vmin=0, vmax=1, interpolation="nearest")
+        row[3].set_title(f"PPM ({int((t.ppm > 0).sum())} cells)", fontsize=8)
+        for ax in row:
+            ax.set_xticks([])
+            ax.set_yticks([])
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(out) as tmp:
+        fig.savefig(tmp, dpi=100)
+    plt.close(fig)
+    typer.echo(f"wrote {out} ({len(idx)} tasks from {split})")
+
+
+def _describe(a: np.ndarray) -> str:
+    if a.size == 0:
+        return "n/a"
+    q = np.percentile(a, [5, 50, 95])
+    return (f"mean {a.mean():.2f}  min {a.min():.2f}  p5 {q[0]:.2f}  median {q[1]:.2f}  "
+            f"p95 {q[2]:.2f}  max {a.max():.2f}")
+
+
+def dataset_stats(folder: Path | str) -> dict:
+    """Counts and distributions of a dataset (per split); see ``transpath data stats``."""
+    from transpath.data.dataset import open_dataset, read_manifest
+
+    man = read_manifest(folder)
+    out = {"config": man["config"], "splits": {}}
+    for split in ("train", "val", "test"):
+        ds = open_dataset(folder, split)
+        t = ds.tasks
+        hard = np.asarray(t["hardness"])
+        out["splits"][split] = {
+            "base_maps": int(len(ds.base_sources)),
+            "maps": int(len(ds.maps)),
+            "tasks": int(len(t)),
+            "hardness": hard,
+            "share_hard": float((hard >= 1.05).mean()) if len(hard) else 0.0,
+            "optimal_cost": np.asarray(t["optimal_cost"]),
+            "ppm_cells": np.asarray(t["ppm_count"]).astype(np.float64),
+            "obstacle_density": float(np.asarray(ds.maps).mean()),
+        }
+    return out
+
+
+@data_app.command("stats")
+def stats_cmd(folder: Path = typer.Argument(..., help="Dataset folder.")) -> None:
+    """Counts, hardness histogram, path-length and PPM tunnel-size statistics."""
+    st = dataset_stats(folder)
+    c = st["config"]
+    typer.echo(f"{folder}: source {c['source']}, seed {c['seed']}, corner cutting "
+               f"{c['corner_cutting']}, PPM {c['ppm_costs']}, {c['tasks_per_map']} tasks/map")
+    edges = [1.0, 1.05, 1.1, 1.2, 1.3, 1.5, 2.0, np.inf]
+    for split, s in st["splits"].items():
+        typer.echo(f"\n[{split}] {s['base_maps']} base maps, {s['maps']} maps, {s['tasks']} tasks, "
+                   f"obstacle density {s['obstacle_density']:.3f}")
+        typer.echo(f"  hardness >= 1.05: {s['share_hard']:.1%} of tasks")
+        hist, _ = np.histogram(s["hardness"], bins=edges)
+        for lo, hi, k in zip(edges[:-1], edges[1:], hist, strict=True):
+            share = k / max(1, s["tasks"])
+            typer.echo(f"  hardness [{lo:.2f}, {hi:.2f}): {k:8d} {share:6.1%} " + "#" * int(40 * share))
+        typer.echo(f"  optimal cost: {_describe(s['optimal_cost'])}")
+        typer.echo(f"  PPM tunnel (cells >= 0.95): {_describe(s['ppm_cells'])}")

@@ -1,0 +1,264 @@
+"""Out-of-distribution evaluation on MovingAI maps (``transpath evaluate-ood``).
+
+The paper tests models trained on 64x64 TMP maps on city, maze and game maps
+rescaled to 64x64 and 128x128. Here:
+
+* **Maps**: by default ``Berlin_1_256``, ``maze512-32-0`` and ``BigGameHunters``,
+  looked up in ``$TRANSPATH_MOVINGAI_DIR``, ``$TRANSPATH_SHARED_DATA/movingai/maps``
+  or ``../shared/data/movingai/maps``; or any ``.map`` files given by path.
+* **Resampling** (:func:`rescale_grid`) to ``size x size`` (the aspect ratio is not
+  kept): every output cell covers an ``(H / size) x (W / size)`` block of source
+  cells, fractional overlaps weighted by area. ``method='max'`` (default) blocks a
+  cell when any part of its block is blocked -- the usual conservative
+  occupancy-grid downsampling: every wall survives (a path on the small map never
+  crosses a wall of the original), narrow passages may close. ``method='fraction'``
+  blocks a cell when at least ``threshold`` (0.5) of its block is blocked: closer
+  obstacle density, but thin walls vanish (maze512-32-0's one-cell walls disappear
+  entirely at 64x64 and 128x128, leaving an empty map with no hard task).
+  Measured obstacle density (original / max / fraction 0.5): Berlin_1_256 0.275 /
+  0.442 / 0.283 at 64, 0.330 / 0.306 at 128; maze512-32-0 0.032 / 0.252 / 0.0 at
+  64, 0.127 / 0.0 at 128; BigGameHunters 0.317 / 0.403 / 0.316 at 64, 0.349 /
+  0.331 at 128.
+* **Tasks** (:func:`ood_tasks`): the dataset's rule (goal uniform among free cells
+  of areas of >= 32 cells; start uniform among the farthest third of the cells
+  reachable from the goal), redrawn until the task's hardness is >= 1.05; ground
+  truth (for oracle rows) computed on demand with the planners' corner-cutting rule.
+
+The report has one table per map and size plus an overall one; summary.json is
+keyed ``"overall"`` and ``"<map>@<size>"``, each a planner-keyed summary as in
+:mod:`transpath.evaluate`.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from transpath.errors import TranspathError
+from transpath.evaluate import (
+    Evaluation,
+    build_planners,
+    default_planner_labels,
+    environment_info,
+    evaluate_planners,
+    format_table,
+    write_report,
+)
+
+#: The paper's out-of-distribution maps.
+DEFAULT_OOD_MAPS: tuple[str, ...] = ("Berlin_1_256", "maze512-32-0", "BigGameHunters")
+DEFAULT_SIZES: tuple[int, ...] = (64, 128)
+RESAMPLE_METHODS: tuple[str, ...] = ("max", "fraction")
+
+
+def movingai_dirs() -> list[Path]:
+    """Folders searched for MovingAI maps given by name, in order."""
+    dirs = []
+    if os.environ.get("TRANSPATH_MOVINGAI_DIR"):
+        dirs.append(Path(os.environ["TRANSPATH_MOVINGAI_DIR"]))
+    if os.environ.get("TRANSPATH_SHARED_DATA"):
+        dirs.append(Path(os.environ["TRANSPATH_SHARED_DATA"]) / "movingai" / "maps")
+    dirs.append(Path.cwd().parent / "shared" / "data" / "movingai" / "maps")
+    dirs.append(Path(__file__).resolve().parents[3] / "shared" / "data" / "movingai" / "maps")
+    return list(dict.fromkeys(dirs))
+
+
+def resolve_map(arg: str | Path) -> Path:
+    """A ``.map`` path, or a map name (with or without ``.map``) in :func:`movingai_dirs`."""
+    p = Path(arg)
+    if p.is_file():
+        return p
+    name = p.name if p.suffix == ".map" else p.name + ".map"
+    for d in movingai_dirs():
+        cand = d / name
+        if cand.is_file():
+            return cand
+    where = ", ".join(str(d) for d in movingai_dirs())
+    raise TranspathError(f"--maps: no such map file {str(arg)!r} (looked in {where}; "
+                         "give a path, or set TRANSPATH_MOVINGAI_DIR)")
+
+
+def _overlap(n_src: int, n_dst: int) -> np.ndarray:
+    """(n_dst, n_src) matrix: share of source cell j inside output cell i (rows sum to n_src/n_dst)."""
+    edges = np.arange(n_dst + 1) * (n_src / n_dst)
+    lo = np.maximum(edges[:-1, None], np.arange(n_src)[None, :])
+    hi = np.minimum(edges[1:, None], np.arange(1, n_src + 1)[None, :])
+    return np.clip(hi - lo, 0.0, None)
+
+
+def blocked_fraction(grid: np.ndarray, size: int | tuple[int, int]) -> np.ndarray:
+    """Area share of blocked cells under each cell of a ``size`` grid laid over ``grid``.
+
+    ``grid``: (H, W) bool, True = blocked. Returns float64 (h, w) in [0, 1].
+    """
+    from transpath.grid import validate_grid
+
+    g = validate_grid(grid).astype(np.float64)
+    h, w = (size, size) if isinstance(size, int) else size
+    if h < 1 or w < 1:
+        raise TranspathError(f"size: must be positive, got {size}")
+    mr, mc = _overlap(g.shape[0], h), _overlap(g.shape[1], w)
+    area = (g.shape[0] / h) * (g.shape[1] / w)
+    return np.clip((mr @ g @ mc.T) / area, 0.0, 1.0)
+
+
+def rescale_grid(grid: np.ndarray, size: int | tuple[int, int], *, method: str = "max",
+                 threshold: float = 0.5) -> np.ndarray:
+    """Resample ``grid`` ((H, W) bool, True = blocked) to ``size`` (see the module docstring).
+
+    ``method='max'``: blocked where any of the cell's block is blocked;
+    ``'fraction'``: blocked where the blocked area share is >= ``threshold``.
+    Returns (h, w) bool.
+    """
+    if method not in RESAMPLE_METHODS:
+        raise TranspathError(f"--resample: expected one of {', '.join(RESAMPLE_METHODS)}, "
+                             f"got {method!r}")
+    if not 0.0 < threshold <= 1.0:
+        raise TranspathError(f"--threshold: must be in (0, 1], got {threshold}")
+    frac = blocked_fraction(grid, size)
+    if method == "max":
+        return frac > 1e-9
+    return frac >= threshold - 1e-9
+
+
+@dataclass(eq=False)
+class OODTask:
+    """A task on a rescaled map; ground truth computed on first access."""
+
+    grid: np.ndarray
+    start: tuple[int, int]
+    goal: tuple[int, int]
+    optimal_cost: float
+    hardness: float
+    corner_cutting: bool = True
+
+    @cached_property
+    def _gt(self) -> Any:
+        from transpath.data.groundtruth import task_ground_truth
+
+        return task_ground_truth(self.grid, self.start, self.goal,
+                                 corner_cutting=self.corner_cutting)
+
+    @property
+    def hstar(self) -> np.ndarray:
+        """Cost-to-go to the goal, float64 (H, W), inf on blocked/unreachable cells."""
+        return self._gt.hstar
+
+    @property
+    def cf(self) -> np.ndarray:
+        """Correction factor octile / h*, float32 (H, W)."""
+        return self._gt.cf
+
+    @property
+    def ppm(self) -> np.ndarray:
+        """PPM training target (>= 0.95 kept), float32 (H, W)."""
+        return self._gt.ppm
+
+
+def ood_tasks(grid: np.ndarray, n: int, *, min_hardness: float = 1.05, seed: int = 0,
+              corner_cutting: bool = True, max_draws: int | None = None) -> list[OODTask]:
+    """Up to ``n`` tasks with hardness >= ``min_hardness`` on ``grid`` by the dataset's
+    start/goal rule (see the module docstring); draws at most ``max_draws`` (default
+    ``50 * n``) candidates, so a map with few hard tasks yields fewer."""
+    from transpath.data.groundtruth import sample_tasks
+    from transpath.grid import octile
+
+    rng = np.random.default_rng(seed)
+    limit = 50 * n if max_draws is None else max_draws
+    out: list[OODTask] = []
+    drawn = 0
+    w = grid.shape[1]
+    while len(out) < n and drawn < limit:
+        k = min(256, limit - drawn)
+        for s, g, dist in sample_tasks(grid, k, rng, corner_cutting=corner_cutting):
+            cost = float(dist[s[0] * w + s[1]])
+            o = octile(s, g)
+            hard = cost / o if o > 0 else 1.0
+            if hard >= min_hardness - 1e-12 and math.isfinite(cost):
+                out.append(OODTask(grid, (int(s[0]), int(s[1])), (int(g[0]), int(g[1])),
+                                   cost, hard, corner_cutting))
+                if len(out) == n:
+                    break
+        drawn += k
+    return out
+
+
+def run_evaluation_ood(out: str | Path, *, maps: Sequence[str | Path] | None = None,
+                       sizes: Sequence[int] = DEFAULT_SIZES, n_tasks: int = 1000,
+                       planners: Sequence[str] | None = None, compare: str | None = None,
+                       weights_dir: str | Path | None = None, min_hardness: float = 1.05,
+                       method: str = "max", threshold: float = 0.5,
+                       corner_cutting: bool = True, device: str | None = None,
+                       precision: str = "fp32", batch_size: int = 64, seed: int = 0,
+                       progress: bool = True, log: Callable[[str], None] | None = None
+                       ) -> tuple[Evaluation, dict[str, Path]]:
+    """``transpath evaluate-ood``: every planner on rescaled MovingAI maps; writes the report.
+
+    Returns the joined evaluation (all maps and sizes) and the written files.
+    """
+    from transpath.io import read_map
+
+    log = log or (lambda s: None)
+    started = time.perf_counter()
+    if n_tasks < 1:
+        raise TranspathError(f"--tasks: must be >= 1, got {n_tasks}")
+    sizes = [int(s) for s in sizes]
+    if not sizes or min(sizes) < 8:
+        raise TranspathError(f"--sizes: need sizes >= 8, got {sizes}")
+    paths = [resolve_map(m) for m in (maps or DEFAULT_OOD_MAPS)]
+    explicit = planners is not None
+    items = list(planners) if explicit else default_planner_labels(compare)
+    if explicit and compare is not None:
+        items += [x for x in default_planner_labels(compare) if x.startswith("official-")
+                  and x not in items]
+    plist, notes = build_planners(items, corner_cutting=corner_cutting, weights_dir=weights_dir,
+                                  device=device, precision=precision, batch_size=batch_size,
+                                  skip_missing=not explicit)
+    for note in notes:
+        log(note)
+    parts: list[Evaluation] = []
+    groups: list[tuple[str, Evaluation]] = []
+    for pi, path in enumerate(paths):
+        grid = read_map(path)
+        for si, size in enumerate(sizes):
+            small = rescale_grid(grid, size, method=method, threshold=threshold)
+            tasks = ood_tasks(small, n_tasks, min_hardness=min_hardness,
+                              seed=seed * 1000 + pi * 10 + si, corner_cutting=corner_cutting)
+            name = f"{path.stem}@{size}"
+            if not tasks:
+                log(f"{name}: no tasks with hardness >= {min_hardness:g}; skipped")
+                continue
+            if len(tasks) < n_tasks:
+                log(f"{name}: only {len(tasks)} tasks with hardness >= {min_hardness:g} found")
+            ev = evaluate_planners(tasks, plist, batch_size=batch_size, n_examples=1,
+                                   progress=progress, desc=name, group=name)
+            parts.append(ev)
+            groups.append((name, ev))
+    if not parts:
+        raise TranspathError("evaluate-ood: no tasks on any map")
+    total = Evaluation.concat(parts)
+    tables = format_table(total, "Overall")
+    for name, ev in groups:
+        tables += "\n" + format_table(ev, name, caption=False)
+    summary = {"overall": total.summary(), **{name: ev.summary() for name, ev in groups}}
+    meta = {
+        "command": "evaluate-ood", "maps": [str(p) for p in paths], "sizes": sizes,
+        "tasks_per_map_and_size": n_tasks,
+        "tasks": {name: ev.n for name, ev in groups}, "min_hardness": min_hardness,
+        "resample": {"method": method, "threshold": threshold}, "seed": seed,
+        "corner_cutting": corner_cutting, "batch_size": batch_size, "precision": precision,
+        "planners": {k: p.name for k, p in plist.items()}, "skipped": notes,
+        "environment": environment_info(), "elapsed_s": time.perf_counter() - started,
+    }
+    title = (f"transpath evaluate-ood: {', '.join(p.stem for p in paths)} at "
+             f"{', '.join(f'{s}x{s}' for s in sizes)} ({method} resampling)")
+    files = write_report(total, out, title=title, meta=meta, tables=tables, summary=summary)
+    return total, files
