@@ -9,12 +9,11 @@ import pytest
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra as sp_dijkstra
 
+from conftest import require_shared
 from transpath.data import _gt_kernels as K
 from transpath.data import groundtruth as G
 from transpath.errors import TranspathError
 from transpath.grid import SQRT2, can_move, octile, octile_map
-
-from conftest import require_shared
 
 
 def random_grid(rng: np.random.Generator, h: int = 14, w: int = 17, p: float = 0.3) -> np.ndarray:

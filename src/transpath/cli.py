@@ -50,9 +50,12 @@ def main() -> None:
         print(f"error: {e}", file=sys.stderr)
         sys.exit(2)
     except Exception as e:  # click usage errors and the like
-        import click
+        try:
+            from click import ClickException
+        except ModuleNotFoundError:  # typer >= 0.29 vendors click
+            from typer._click.exceptions import ClickException
 
-        if isinstance(e, click.ClickException):
+        if isinstance(e, ClickException):
             e.show()
             sys.exit(e.exit_code)
         raise

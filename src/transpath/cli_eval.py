@@ -89,8 +89,10 @@ def evaluate(
     threads: int | None = typer.Option(None, "--threads", help="torch CPU threads."),
     progress: bool = typer.Option(True, "--progress/--no-progress", help="Progress bars."),
 ) -> None:
-    """Evaluate planners against A* on a dataset split; write table.md, summary.json,
-    tasks.csv, boxplots.png, examples.png and meta.json into OUT_DIR.
+    """Evaluate planners against A* on a dataset split and write a report.
+
+    Writes table.md, summary.json, tasks.csv, boxplots.png, examples.png and
+    meta.json into OUT_DIR.
 
     Metrics per planner (the paper's Table 1): Optimal Found Ratio (%), Cost Ratio
     (%) and Expansions Ratio (%) vs A* as mean ± std, bound violations, and the
@@ -145,9 +147,10 @@ def evaluate_ood(
     threads: int | None = typer.Option(None, "--threads", help="torch CPU threads."),
     progress: bool = typer.Option(True, "--progress/--no-progress", help="Progress bars."),
 ) -> None:
-    """Out-of-distribution test: MovingAI maps rescaled to 64x64 and 128x128, tasks with
-    hardness >= 1.05 by the dataset's start/goal rule; one table per map and size plus
-    an overall one (same files as `transpath evaluate`).
+    """Out-of-distribution test on MovingAI maps rescaled to 64x64 and 128x128.
+
+    Tasks with hardness >= 1.05 by the dataset's start/goal rule; one table per map
+    and size plus an overall one (same files as `transpath evaluate`).
 
     Space-separated values after --maps / --sizes are accepted (--sizes 64 128).
     """
@@ -192,8 +195,11 @@ def demo(
                                        help="torch CPU threads (default: up to 2)."),
     progress: bool = typer.Option(True, "--progress/--no-progress", help="Progress bars."),
 ) -> None:
-    """Run every planner on a small test set built on the spot (no download): prints the
-    table and writes the report and figures into DIR (about a minute on 2 cores)."""
+    """Run every planner on a small test set built on the spot (no download).
+
+    Prints the table and writes the report and figures into DIR (about a minute on
+    2 cores).
+    """
     from transpath.demo import run_demo
 
     if weights_dir is not None and not weights_dir.is_dir():

@@ -409,7 +409,9 @@ class Planner:
             hi = min(n, lo + self.batch_size)
             x = make_input(padded[lo:hi], starts[lo:hi], goals[lo:hi], self.mode)
             t0 = time.perf_counter()
-            with torch.inference_mode(), self._autocast():
+            # no_grad, not inference_mode: the model caches tensors (coordinate grids) that
+            # must stay usable by later autograd (training) calls
+            with torch.no_grad(), self._autocast():
                 y = self.model(x.to(self.device))  # type: ignore[misc]
             y = y.float().cpu().numpy()[:, 0, :h, :w]
             seconds += time.perf_counter() - t0

@@ -250,6 +250,7 @@ class EpochSampler(Sampler[int]):
     def __iter__(self) -> Iterator[int]:
         order = self.epoch_order(self.epoch)[self.rank :: self.world_size]
         start = self.skip_batches() * self.batch_size
+        print("DBG iter epoch", self.epoch, "skip", start, "pos", self.position_fn() if self.position_fn else None, flush=True)
         return iter(order[start:].tolist())
 
     def state_dict(self) -> dict[str, int]:

@@ -1,0 +1,182 @@
+"""Dataset builder: determinism, resume after a kill, split hygiene, augmentation, CLI."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import require_shared
+from transpath.data import groundtruth as G
+from transpath.data.build import CRASH_ENV, BuildConfig, build_dataset, load_source_pool
+from transpath.data.dataset import open_dataset
+from transpath.data.tmp import N_VARIANTS, make_variant, transform, variant_transforms
+from transpath.errors import TranspathError
+
+SMALL = BuildConfig(source="procedural", base_maps=20, tasks_per_map=2, seed=3)
+
+
+def _files(folder: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(folder)): p.read_bytes()
+            for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+@pytest.fixture(scope="session")
+def small_build(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("ds") / "small"
+    build_dataset(out, SMALL, workers=1, progress=False)
+    return out
+
+
+def test_deterministic_across_workers(small_build: Path, tmp_path: Path) -> None:
+    other = tmp_path / "again"
+    build_dataset(other, SMALL, workers=2, progress=False)
+    assert _files(other) == _files(small_build)
+    assert not (other / ".parts").exists()
+    # a different seed changes the data
+    third = tmp_path / "seed4"
+    build_dataset(third, BuildConfig(**{**SMALL.__dict__, "seed": 4, "base_maps": 3}),
+                  progress=False)
+    assert np.any(open_dataset(third, "train").maps[:16] != open_dataset(small_build, "train").maps[:16])
+
+
+def test_resume_after_kill(small_build: Path, tmp_path: Path) -> None:
+    out = tmp_path / "killed"
+    code = ("from transpath.data.build import BuildConfig, build_dataset; "
+            f"build_dataset({str(out)!r}, BuildConfig(**{SMALL.__dict__!r}), progress=False)")
+    env = {**os.environ, CRASH_ENV: "2", "OMP_NUM_THREADS": "1"}
+    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True)
+    assert proc.returncode == -9  # SIGKILL mid-build
+    assert not (out / "manifest.json").exists()
+    assert len(list((out / ".parts").glob("*.npz"))) == 2
+    with pytest.raises(TranspathError, match="unfinished build"):
+        open_dataset(out, "train")
+    with pytest.raises(TranspathError, match="other settings"):
+        build_dataset(out, BuildConfig(**{**SMALL.__dict__, "seed": 9}), progress=False)
+    done = []
+    build_dataset(out, SMALL, progress=False, on_chunk=done.append)
+    assert len(done) == 2  # 4 chunks in all (train 2, val 1, test 1): only the missing 2 rebuilt
+    assert _files(out) == _files(small_build)
+    # a complete folder is not rebuilt; other settings are refused
+    build_dataset(out, SMALL, progress=False, on_chunk=lambda k: pytest.fail("rebuilt"))
+    with pytest.raises(TranspathError, match="other settings"):
+        build_dataset(out, BuildConfig(**{**SMALL.__dict__, "tasks_per_map": 3}), progress=False)
+
+
+def test_counts_and_manifest(small_build: Path) -> None:
+    man = json.loads((small_build / "manifest.json").read_text())
+    assert man["counts"]["train"] == {"base_maps": 16, "maps": 256, "tasks": 512}
+    assert man["counts"]["val"]["base_maps"] == man["counts"]["test"]["base_maps"] == 2
+    for rel, info in man["files"].items():
+        assert (small_build / rel).stat().st_size == info["bytes"]
+    assert set(man["source_checksums"]) == {f"procedural-{s}" for s in ("train", "val", "test")}
+
+
+def test_maps_are_the_source_quadrants(small_build: Path) -> None:
+    """Every stored map is its base map's variant; no source map crosses splits."""
+    seen = {}
+    for split in ("train", "val", "test"):
+        ds = open_dataset(small_build, split)
+        pool, ids, _ = load_source_pool(SMALL, split, None)
+        index = {(int(a), int(b)): k for k, (a, b) in enumerate(ids)}
+        for b in range(len(ds.base_sources)):
+            quads = np.stack([pool[index[tuple(int(x) for x in ds.base_sources[b, q])]]
+                              for q in range(4)])
+            variants = [ds.maps[b * N_VARIANTS + v] for v in range(N_VARIANTS)]
+            assert len({v.tobytes() for v in variants}) == N_VARIANTS  # 16 distinct
+            for v in range(N_VARIANTS):
+                np.testing.assert_array_equal(variants[v], make_variant(quads, ds.variants[b, v]))
+            for q in range(4):
+                seen.setdefault((split, *map(int, ds.base_sources[b, q])), split)
+        # tasks of a map belong to that map, and maps are grouped by base map
+        assert np.array_equal(ds.tasks["map"], np.repeat(np.arange(len(ds.maps)), 2))
+    # the source ids are per split (MP keeps its own train/val/test arrays)
+    assert all(k[0] == v for k, v in seen.items())
+
+
+def test_tasks_follow_the_rule(small_build: Path) -> None:
+    ds = open_dataset(small_build, "val")
+    for i in range(0, len(ds), 7):
+        t = ds[i]
+        assert not t.grid[t.start] and not t.grid[t.goal]
+        hs = t.hstar
+        assert t.optimal_cost == pytest.approx(hs[t.start])
+        reach = np.isfinite(hs)
+        reach[t.goal] = False
+        farther = (hs[reach] > t.optimal_cost + 1e-9).sum()
+        assert farther < np.ceil(reach.sum() / 3)
+        gt = G.task_ground_truth(t.grid, t.start, t.goal, ppm_costs=SMALL.ppm_costs)
+        np.testing.assert_allclose(t.ppm, gt.ppm, atol=1e-3)  # stored float16 target
+        assert t.hardness == pytest.approx(gt.hardness)
+        assert t.theta_cost == pytest.approx(gt.theta_cost)
+
+
+def test_variant_transforms() -> None:
+    rng = np.random.default_rng(0)
+    q = rng.random((4, 8, 8)) < 0.3
+    tr = variant_transforms(q, np.random.default_rng(1))
+    assert tr.shape == (16, 4) and np.all(tr[0] == 0)
+    assert len({make_variant(q, t).tobytes() for t in tr}) == 16
+    assert np.array_equal(tr, variant_transforms(q, np.random.default_rng(1)))
+    a = rng.random((5, 5)) < 0.5
+    assert len({transform(a, t).tobytes() for t in range(8)}) == 8
+    # fully symmetric quadrants: fewer distinct maps exist, rows repeat
+    same = variant_transforms(np.zeros((4, 4, 4), bool), np.random.default_rng(0))
+    assert same.shape == (16, 4)
+
+
+def test_bad_arguments(tmp_path: Path) -> None:
+    with pytest.raises(TranspathError, match="--base-maps"):
+        build_dataset(tmp_path / "a", BuildConfig(source="procedural", base_maps=2))
+    with pytest.raises(TranspathError, match="--source"):
+        build_dataset(tmp_path / "a", BuildConfig(source="nope"))
+    with pytest.raises(TranspathError, match="ppm_costs"):
+        build_dataset(tmp_path / "a", BuildConfig(source="procedural", ppm_costs="x"))
+    f = tmp_path / "file"
+    f.write_text("x")
+    with pytest.raises(TranspathError, match="not a folder"):
+        build_dataset(f, SMALL)
+
+
+def test_tiny_mp_build(tmp_path: Path) -> None:
+    mp = require_shared("mp")
+    from transpath.data.mp import MP_SHA256
+
+    cfg = BuildConfig(source="mp", base_maps=3, tasks_per_map=1, corner_cutting=False)
+    build_dataset(tmp_path / "mp", cfg, mp_dir=mp, progress=False)
+    man = json.loads((tmp_path / "mp" / "manifest.json").read_text())
+    assert man["source_checksums"] == MP_SHA256
+    ds = open_dataset(tmp_path / "mp", "test")
+    assert len(ds) == 16 and ds.maps.shape == (16, 64, 64)
+    t = ds[5]
+    assert t.corner_cutting is False
+    gt = G.task_ground_truth(t.grid, t.start, t.goal, corner_cutting=False)
+    assert t.optimal_cost == pytest.approx(gt.optimal_cost)
+
+
+def test_cli_build_stats_show(tmp_path: Path) -> None:
+    from typer.testing import CliRunner
+
+    from transpath.cli import app
+
+    runner = CliRunner()
+    out = tmp_path / "cli"
+    r = runner.invoke(app, ["data", "build", "--source", "procedural", "--base-maps", "3",
+                            "--tasks-per-map", "1", "--out", str(out), "--no-progress"])
+    assert r.exit_code == 0, r.output
+    assert "test 16 maps / 16 tasks" in r.output
+    r = runner.invoke(app, ["data", "stats", str(out)])
+    assert r.exit_code == 0 and "hardness >= 1.05" in r.output and "PPM tunnel" in r.output
+    png = tmp_path / "show.png"
+    r = runner.invoke(app, ["data", "show", str(out), "-n", "2", "--out", str(png)])
+    assert r.exit_code == 0, r.output
+    assert png.read_bytes()[:4] == b"\x89PNG"
+    # user errors: one line, exit 2, no traceback
+    p = subprocess.run([sys.executable, "-m", "transpath.cli", "data", "stats", str(tmp_path / "none")],
+                       capture_output=True, text=True)
+    assert p.returncode == 2 and p.stderr.startswith("error:") and "Traceback" not in p.stderr

@@ -1,0 +1,257 @@
+"""Planners: names, weights loading, learned planning on small grids, oracle planners."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from transpath.errors import TranspathError
+from transpath.grid import path_cost
+from transpath.model import ModelConfig, TransPathNet, h_scale
+from transpath.planners import (
+    PLANNER_NAMES,
+    Planner,
+    ground_truth_map,
+    planner_spec,
+    resolve_planner,
+    resolve_precision,
+    shipped_weights_path,
+)
+from transpath.search import astar
+from transpath.weights import save_weights
+
+torch.set_num_threads(1)
+
+
+def tiny_model(mode: str, seed: int = 0) -> TransPathNet:
+    """A small random-init network (fast on CPU)."""
+    torch.manual_seed(seed)
+    cfg = ModelConfig.preset("compact", mode, widths=(8, 8, 16, 16), n_transformer_blocks=1)
+    return TransPathNet(cfg).eval()
+
+
+@pytest.fixture(scope="session")
+def weights_dir(tmp_path_factory):
+    """ppm/cf/h.safetensors with tiny random-init networks."""
+    d = tmp_path_factory.mktemp("weights")
+    for i, mode in enumerate(("ppm", "cf", "h")):
+        save_weights(d / f"{mode}.safetensors", tiny_model(mode, seed=i),
+                     extra_metadata={"corner_cutting": True})
+    return d
+
+
+def random_tasks(n: int, shape: tuple[int, int], density: float, seed: int):
+    """``n`` solvable random tasks: (grids (n, H, W), starts (n, 2), goals (n, 2))."""
+    rng = np.random.default_rng(seed)
+    grids, starts, goals = [], [], []
+    while len(grids) < n:
+        g = rng.random(shape) < density
+        free = np.argwhere(~g)
+        s, t = free[rng.choice(len(free), 2, replace=False)]
+        if astar(g, s, t).found:
+            grids.append(g)
+            starts.append(s)
+            goals.append(t)
+    return np.stack(grids), np.array(starts), np.array(goals)
+
+
+def bugtrap() -> tuple[np.ndarray, tuple[int, int], tuple[int, int]]:
+    """A 32x32 map with a U-shaped trap around the start, open away from the goal."""
+    g = np.zeros((32, 32), dtype=bool)
+    g[6:27, 20] = True   # wall facing the goal
+    g[6, 6:21] = True    # top arm
+    g[26, 6:21] = True   # bottom arm
+    return g, (16, 16), (16, 30)
+
+
+def check_path(grid, start, goal, res, corner_cutting=True):
+    assert res.found
+    assert tuple(res.path[0]) == tuple(start) and tuple(res.path[-1]) == tuple(goal)
+    assert path_cost(grid, res.path, corner_cutting) == pytest.approx(res.cost, abs=1e-9)
+
+
+# --------------------------------------------------------------------------- names
+
+
+def test_planner_names_and_bounds():
+    specs = {n: planner_spec(n) for n in PLANNER_NAMES}
+    assert specs["astar"].bound == 1.0 and specs["astar"].mode is None
+    assert specs["wastar"].bound == 2.0 and specs["wastar"].weight == 2.0
+    assert specs["focal-ppm"].bound == 2.0 and specs["focal-ppm"].mode == "ppm"
+    assert specs["gbfs-ppm"].bound is None
+    assert specs["wastar-cf"].mode == "cf" and specs["astar-hl"].mode == "h"
+    assert all(specs[n].oracle and not specs[n].learned for n in PLANNER_NAMES if "oracle" in n)
+    assert [n for n in PLANNER_NAMES if specs[n].learned] == [
+        "wastar-cf", "focal-ppm", "gbfs-ppm", "astar-hl"]
+    w4 = planner_spec("focal-ppm-w4")
+    assert (w4.name, w4.weight, w4.bound, w4.algorithm) == ("focal-ppm-w4", 4.0, 4.0,
+                                                             "focal_search")
+    assert planner_spec("focal-ppm", weight=4).name == "focal-ppm-w4"
+    assert planner_spec("oracle-focal-ppm-w1.5").bound == 1.5
+    assert planner_spec("wastar-w2").name == "wastar"
+
+
+@pytest.mark.parametrize("name", ["dijkstra", "oracle-astar", "gbfs-ppm-w3", "focal-ppm-w0.5",
+                                  "oracle-wastar", ""])
+def test_bad_planner_names(name):
+    with pytest.raises(TranspathError, match="planner"):
+        planner_spec(name)
+
+
+def test_model_requirements(weights_dir):
+    with pytest.raises(TranspathError, match="needs a 'ppm' network"):
+        Planner("focal-ppm")
+    with pytest.raises(TranspathError, match="needs a 'ppm' network"):
+        Planner("gbfs-ppm", tiny_model("cf"))
+    with pytest.raises(TranspathError, match="uses no network"):
+        Planner("astar", tiny_model("ppm"))
+    with pytest.raises(TranspathError, match="uses no network"):
+        Planner.from_pretrained("wastar", weights_dir / "ppm.safetensors")
+    with pytest.raises(TranspathError, match="predicts 'cf' maps"):
+        Planner.from_pretrained("focal-ppm", weights_dir / "cf.safetensors")
+    with pytest.raises(TranspathError, match="no such file"):
+        Planner.from_pretrained("focal-ppm", weights_dir / "missing.safetensors")
+    with pytest.raises(TranspathError, match="precision"):
+        Planner("focal-ppm", tiny_model("ppm"), precision="fp8")
+
+
+def test_missing_shipped_weights_clear_error(monkeypatch, tmp_path):
+    import transpath.planners as P
+
+    monkeypatch.setattr(P, "shipped_weights_path", lambda mode: tmp_path / f"{mode}.safetensors")
+    with pytest.raises(TranspathError, match=r"no shipped weights.*transpath train.*--weights"):
+        Planner.from_pretrained("focal-ppm")
+    assert Planner.from_pretrained("astar").name == "astar"  # no network, no weights needed
+    assert shipped_weights_path("cf").name == "cf.safetensors"
+
+
+def test_official_missing_is_clear(monkeypatch, tmp_path):
+    monkeypatch.setenv("TRANSPATH_CACHE", str(tmp_path))
+    with pytest.raises(TranspathError, match="fetch-official"):
+        resolve_planner("official-focal-ppm")
+    with pytest.raises(TranspathError, match="no h\\* model"):
+        Planner.from_pretrained("astar-hl", "official")
+    with pytest.raises(TranspathError, match="official weights exist only"):
+        resolve_planner("official-astar-hl")
+
+
+# --------------------------------------------------------------------------- learned
+
+
+@pytest.mark.parametrize("name", ["wastar-cf", "focal-ppm", "gbfs-ppm", "astar-hl",
+                                  "focal-ppm-w4"])
+def test_learned_planners_valid_paths_and_bounds(weights_dir, name):
+    grids, starts, goals = random_tasks(6, (32, 32), 0.25, seed=1)
+    spec = planner_spec(name)
+    p = Planner.from_pretrained(name, weights_dir / f"{spec.mode}.safetensors", device="cpu")
+    assert p.weights_source.endswith(f"{spec.mode}.safetensors")
+    results = p.plan_batch(grids, starts, goals)
+    assert len(results) == 6
+    for g, s, t, r in zip(grids, starts, goals, results, strict=True):
+        check_path(g, s, t, r)
+        opt = astar(g, s, t).cost
+        assert r.cost >= opt - 1e-9
+        if spec.bound is not None:
+            assert r.cost <= spec.bound * opt + 1e-9
+        assert r.predicted.shape == g.shape and r.predicted.dtype == np.float32
+        assert r.network_ms > 0 and r.search_ms >= 0
+
+
+def test_predict_shapes_ranges_and_padding(weights_dir):
+    p = Planner.from_pretrained("astar-hl", weights_dir / "h.safetensors", device="cpu")
+    grids, starts, goals = random_tasks(3, (32, 32), 0.2, seed=2)
+    h = p.predict(grids, starts, goals)
+    assert h.shape == (3, 32, 32) and h.dtype == np.float32
+    assert h.min() >= 0 and h.max() <= h_scale(32, 32) + 1e-4
+    x = np.zeros((1, 2, 32, 32), np.float32)
+    x[0, 0] = grids[0]
+    x[0, 1, goals[0][0], goals[0][1]] = 1.0  # goal channel only in 'h' mode
+    with torch.no_grad():
+        raw = p.model(torch.from_numpy(x))[0, 0].numpy()
+    np.testing.assert_allclose(h[0], raw * h_scale(32, 32), rtol=1e-5, atol=1e-5)
+    # a size the network cannot take (not a multiple of 8) is padded with blocked cells
+    odd, so, go = random_tasks(2, (27, 37), 0.2, seed=3)
+    ppm = Planner.from_pretrained("gbfs-ppm", weights_dir / "ppm.safetensors", device="cpu")
+    maps = ppm.predict(list(odd), so, go)
+    assert [m.shape for m in maps] == [(27, 37), (27, 37)]
+    assert all(0.0 <= m.min() and m.max() <= 1.0 for m in maps)
+    res = ppm.plan_batch([odd[0], grids[0]], np.array([so[0], starts[0]]),
+                         np.array([go[0], goals[0]]))
+    check_path(odd[0], so[0], go[0], res[0])
+    check_path(grids[0], starts[0], goals[0], res[1])
+
+
+def test_network_runs_once_per_batch_and_maps_skip_it(weights_dir):
+    p = Planner.from_pretrained("focal-ppm", weights_dir / "ppm.safetensors", device="cpu",
+                                batch_size=4)
+    calls = []
+    handle = p.model.register_forward_hook(lambda m, i, o: calls.append(i[0].shape[0]))
+    grids, starts, goals = random_tasks(10, (16, 16), 0.2, seed=4)
+    p.plan_batch(grids, starts, goals)
+    assert calls == [4, 4, 2]
+    calls.clear()
+    given = [np.full((16, 16), 0.5, np.float32)] * 10
+    res = p.plan_batch(grids, starts, goals, maps=given)
+    assert calls == [] and all(r.network_ms == 0 for r in res)
+    handle.remove()
+
+
+def test_bf16_close_to_fp32(weights_dir):
+    grids, starts, goals = random_tasks(4, (32, 32), 0.2, seed=5)
+    f32 = Planner.from_pretrained("gbfs-ppm", weights_dir / "ppm.safetensors", device="cpu")
+    b16 = Planner.from_pretrained("gbfs-ppm", weights_dir / "ppm.safetensors", device="cpu",
+                                  precision="bf16")
+    a, b = f32.predict(grids, starts, goals), b16.predict(grids, starts, goals)
+    assert np.abs(a - b).max() < 0.05
+    assert resolve_precision("auto", "cpu") in ("fp32", "bf16")
+    assert resolve_precision("fp32") == "fp32"
+
+
+def test_plan_single_and_bad_input(weights_dir):
+    p = Planner.from_pretrained("wastar-cf", weights_dir / "cf.safetensors", device="cpu")
+    g, s, t = bugtrap()
+    r = p.plan(g, s, t, return_expanded=True)
+    check_path(g, s, t, r)
+    assert r.expanded.shape == g.shape and r.expanded.sum() >= 1
+    with pytest.raises(ValueError, match="start"):
+        p.plan(g, (6, 10), t)  # blocked
+    with pytest.raises(ValueError, match="goal"):
+        p.plan(g, s, (40, 3))  # out of bounds
+
+
+# --------------------------------------------------------------------------- oracle
+
+
+def test_oracle_planners_beat_astar_on_bugtrap():
+    g, s, t = bugtrap()
+    ref = astar(g, s, t)
+    for name in ("oracle-wastar-cf", "oracle-focal-ppm", "oracle-gbfs-ppm", "oracle-astar-hl"):
+        r = Planner(name).plan(g, s, t)
+        check_path(g, s, t, r)
+        assert r.expansions < ref.expansions / 2, (name, r.expansions, ref.expansions)
+        assert r.cost <= ref.cost * (1 + 1e-3) + 1e-9, name  # near-optimal with true maps
+        assert r.predicted is not None and r.predicted.shape == g.shape
+    # A*+HL with the true h* (a perfect heuristic) stays optimal
+    hl = Planner("oracle-astar-hl").plan(g, s, t)
+    assert hl.cost == pytest.approx(ref.cost)
+
+
+def test_ground_truth_map_rules():
+    ppm = np.array([[1.0, 0.96], [0.94, 0.0]], np.float32)
+    np.testing.assert_array_equal(ground_truth_map("ppm", ppm=ppm), np.array([[1, 0.96], [0, 0]], np.float32))
+    hs = np.array([[0.0, math.inf], [2.0, 3.0]])
+    np.testing.assert_array_equal(ground_truth_map("h", hstar=hs), [[0, 0], [2, 3]])
+    with pytest.raises(TranspathError):
+        ground_truth_map("cf")
+
+
+def test_corner_cutting_rule_is_used():
+    g = np.zeros((3, 3), bool)
+    g[0, 1] = g[1, 0] = True
+    free = Planner("oracle-gbfs-ppm", corner_cutting=True).plan(g, (0, 0), (1, 1))
+    assert free.cost == pytest.approx(math.sqrt(2))
+    strict = Planner("astar", corner_cutting=False).plan(g, (0, 0), (1, 1))
+    assert not strict.found and math.isinf(strict.cost)
