@@ -139,8 +139,27 @@ def focal(grid, s, t, score, w=2.0, cc=True):
     return math.inf, exp
 
 
+ENGINE = {"astar": astar, "gbfs": gbfs, "focal": focal}
+
+
+def use_transpath_search() -> None:
+    """Switch the oracle rows to transpath.search (the library's planners' engine)."""
+    from transpath import search as S
+
+    def wrap(f):
+        def run(*a):
+            r = f(*[np.asarray(x) if isinstance(x, np.ndarray) else x for x in a])
+            return r.cost, r.expansions
+        return run
+
+    ENGINE["astar"] = wrap(S.astar)
+    ENGINE["gbfs"] = wrap(S.gbfs)
+    ENGINE["focal"] = wrap(S.focal_search)
+
+
 def oracle_rows(tasks, maps_by_name):
     """{name: (gbfs exp share, gbfs cost ratio, focal exp share, focal cost ratio)}."""
+    astar, gbfs, focal = ENGINE["astar"], ENGINE["gbfs"], ENGINE["focal"]
     base = [astar(grid, s, t) for grid, s, t in tasks]
     a_exp = sum(b[1] for b in base)
     rows = {}
@@ -183,7 +202,12 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--tasks", type=int, default=200)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--engine", choices=["reference", "transpath"], default="reference",
+                    help="searches: this script's heapq reference or transpath.search")
     args = ap.parse_args()
+    if args.engine == "transpath":
+        use_transpath_search()
+    print(f"search engine: {args.engine}")
     t0 = time.perf_counter()
     names = list(G.PPM_COSTS)
 

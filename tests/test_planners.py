@@ -255,3 +255,39 @@ def test_corner_cutting_rule_is_used():
     assert free.cost == pytest.approx(math.sqrt(2))
     strict = Planner("astar", corner_cutting=False).plan(g, (0, 0), (1, 1))
     assert not strict.found and math.isinf(strict.cost)
+
+
+# --------------------------------------------------------------------------- solve --planner
+
+
+def test_solve_with_planner(weights_dir, tmp_path, monkeypatch, capsys):
+    import json
+    import sys
+
+    from transpath.cli import main
+
+    def run(*args):
+        monkeypatch.setattr(sys, "argv", ["transpath", "solve", "example", *args])
+        try:
+            main()
+            code = 0
+        except SystemExit as e:
+            code = e.code or 0
+        return code, capsys.readouterr()
+
+    code, cap = run("--planner", "gbfs-ppm", "--weights", str(weights_dir / "ppm.safetensors"),
+                    "--limit", "3", "--json")
+    assert code == 0
+    rows = [json.loads(x) for x in cap.out.strip().splitlines()]
+    assert len(rows) == 3 and all(r["found"] and r["cost"] >= r["scen_optimal"] - 1e-4
+                                  for r in rows)
+    code, cap = run("--planner", "oracle-focal-ppm", "--limit", "2",
+                    "--plot", str(tmp_path / "p.png"))
+    assert code == 0 and "oracle-focal-ppm" in cap.out
+    assert (tmp_path / "p.png").read_bytes()[:4] == b"\x89PNG"
+    for args, msg in ((["--weights", "official"], "--weights applies to --planner"),
+                      (["--planner", "gbfs-ppm", "-a", "focal"], "not both"),
+                      (["--planner", "nope"], "unknown name")):
+        code, cap = run(*args)
+        assert code == 2 and cap.err.strip().splitlines()[-1].startswith("error: ")
+        assert msg in cap.err

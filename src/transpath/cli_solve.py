@@ -239,6 +239,16 @@ def solve(
     plot: Path | None = typer.Option(
         None, "--plot", metavar="OUT.png",
         help="Draw the map, expanded cells, path, start and goal (first task with a scen)."),
+    planner: str | None = typer.Option(
+        None, "--planner", metavar="NAME",
+        help="Plan with a learned planner instead of --algorithm: wastar-cf, focal-ppm, "
+             "gbfs-ppm, astar-hl (or astar, wastar, oracle-<learned> with ground truth); "
+             "see transpath.planners."),
+    weights: str | None = typer.Option(
+        None, "--weights", metavar="FILE|official",
+        help="Network of --planner: a .safetensors file, or 'official' (the official "
+             "TransPath weights, after `transpath weights fetch-official`). Default: the "
+             "weights shipped with transpath."),
 ) -> None:
     """Find paths on a MovingAI map: one --start/--goal task or the tasks of a .scen file.
 
@@ -273,7 +283,11 @@ def solve(
         scen = example  # a built-in example comes with its own scen file
     if limit is not None and scen is None:
         raise TranspathError("--limit applies to --scen only")
-    w = _weight_for(algorithm, weight)
+    if planner is None and weights is not None:
+        raise TranspathError("--weights applies to --planner only")
+    if planner is not None and algorithm is not Algorithm.astar:
+        raise TranspathError("give either --planner or --algorithm, not both")
+    w = weight if planner is not None else _weight_for(algorithm, weight)
     if plot is not None:
         _check_plot_path(plot)
 
@@ -303,7 +317,13 @@ def solve(
                   f"solving them on {map_path}")
 
     results = []
-    for i, (s, t) in enumerate(tasks):
+    if planner is not None:
+        from transpath.planners import plan_on_grid, resolve_planner
+
+        lp = resolve_planner(planner, weights, corner_cutting=corner_cutting, weight=w)
+        results = plan_on_grid(lp, grid, tasks, expanded_first=plot is not None)
+        algorithm = lp.name  # type: ignore[assignment]  # the label of tables and plots
+    for i, (s, t) in enumerate(tasks if planner is None else []):
         want_mask = plot is not None and i == 0
         results.append(solve_task(grid, s, t, algorithm, weight=w, corner_cutting=corner_cutting,
                                   return_expanded=want_mask))
@@ -330,10 +350,17 @@ def solve(
     if plot is not None:
         from transpath.plot import plot_search, save_figure
 
-        title = f"{algorithm.value} on {map_path.name}: " + (
+        label = getattr(algorithm, "value", algorithm)
+        title = f"{label} on {map_path.name}: " + (
             f"cost {rows[0]['cost']:.4f}, {rows[0]['expansions']} expansions"
             if rows[0]["found"] else f"no path, {rows[0]['expansions']} expansions")
-        fig = plot_search(grid, results[0], title=title, start=tasks[0][0], goal=tasks[0][1])
+        overlay = None
+        if planner is not None:
+            from transpath.planners import overlay_map
+
+            overlay = overlay_map(results[0], lp.mode)
+        fig = plot_search(grid, results[0], title=title, start=tasks[0][0], goal=tasks[0][1],
+                          overlay=overlay)
         save_figure(fig, plot)
         note.print(f"plot written to {plot}")
 
@@ -344,7 +371,8 @@ def _print_table(out, rows: list[dict], entries: list[ScenEntry] | None, algorit
     from rich.table import Table
 
     rule = "allowed" if corner_cutting else "forbidden"
-    table = Table(title=f"{algorithm.value} on {map_path.name} (corner cutting {rule})",
+    label = getattr(algorithm, "value", algorithm)  # a planner name with --planner
+    table = Table(title=f"{label} on {map_path.name} (corner cutting {rule})",
                   box=box.SIMPLE_HEAD, title_justify="left")
     for name in ("#", "start", "goal", "found", "cost", "expansions", "path_len"):
         table.add_column(name, justify="right" if name not in ("start", "goal") else "left")

@@ -181,7 +181,8 @@ class Evaluation:
             ok = self.found[label] & np.isfinite(self.astar_cost)
             n = int(np.isfinite(self.astar_cost).sum())
 
-            def stat(a: np.ndarray, f: Callable[[np.ndarray], Any]) -> float | None:
+            def stat(a: np.ndarray, f: Callable[[np.ndarray], Any],
+                     ok: np.ndarray = ok) -> float | None:
                 return float(f(a[ok])) if ok.any() else None
 
             bound = self.specs[label].bound

@@ -305,7 +305,8 @@ class Planner:
     only a diagonal move's target must be free). ``device``: torch device (None:
     CUDA if available, else CPU). ``precision``: ``'fp32'`` or ``'bf16'`` (autocast;
     ``'auto'`` = bf16 where supported, see :func:`resolve_precision`).
-    ``batch_size``: tasks per network call.
+    ``batch_size``: tasks per network call (fewer on grids larger than 64x64, so that
+    one call never holds more cells than ``batch_size`` 64x64 grids).
     """
 
     def __init__(self, name: str, model: Any = None, *, weight: float | None = None,
@@ -405,8 +406,10 @@ class Planner:
         out = np.empty((n, h, w), dtype=np.float32)
         seconds = 0.0
         scale = h_scale(ph, pw) if self.mode == "h" else 1.0
-        for lo in range(0, n, self.batch_size):
-            hi = min(n, lo + self.batch_size)
+        # keep a call's activations bounded: at most batch_size 64x64 grids' worth of cells
+        step = max(1, min(self.batch_size, (self.batch_size * 64 * 64) // (ph * pw)))
+        for lo in range(0, n, step):
+            hi = min(n, lo + step)
             x = make_input(padded[lo:hi], starts[lo:hi], goals[lo:hi], self.mode)
             t0 = time.perf_counter()
             # no_grad, not inference_mode: the model caches tensors (coordinate grids) that
@@ -546,3 +549,43 @@ def resolve_planner(name: str, weights: str | Path | None = None, *,
                                  f"{', '.join(OFFICIAL_PLANNERS)}")
     return Planner.from_pretrained(name, weights, device=device, corner_cutting=corner_cutting,
                                    **kwargs)
+
+
+def plan_on_grid(planner: Planner, grid: np.ndarray, tasks: Sequence[tuple[Sequence[int],
+                                                                           Sequence[int]]], *,
+                 expanded_first: bool = False, chunk: int = 64) -> list[PlanResult]:
+    """Plan many (start, goal) tasks on one ``grid`` ((H, W) bool, True = blocked).
+
+    Tasks are (start, goal) pairs of (row, col) cells, planned ``chunk`` at a time
+    (memory stays bounded on large maps). Only the first result keeps its per-cell
+    map (``predicted``); with ``expanded_first`` it also carries the expanded mask
+    (for a plot).
+    """
+    from dataclasses import replace
+
+    from transpath.grid import validate_grid
+
+    g = validate_grid(grid)
+    out: list[PlanResult] = []
+    for lo in range(0, len(tasks), chunk):
+        part = tasks[lo:lo + chunk]
+        starts = np.array([tuple(s) for s, _ in part], dtype=np.int64).reshape(-1, 2)
+        goals = np.array([tuple(t) for _, t in part], dtype=np.int64).reshape(-1, 2)
+        res = planner.plan_batch([g] * len(part), starts, goals)
+        out += [r if lo + i == 0 else replace(r, predicted=None) for i, r in enumerate(res)]
+    if expanded_first and out:
+        first = out[0]
+        again = planner.plan(g, tasks[0][0], tasks[0][1], first.predicted, return_expanded=True)
+        out[0] = replace(again, network_ms=first.network_ms)
+    return out
+
+
+def overlay_map(result: PlanResult, mode: str | None) -> np.ndarray | None:
+    """A result's per-cell map scaled to [0, 1] for drawing (h* divided by its maximum)."""
+    if result.predicted is None or mode is None:
+        return None
+    a = np.asarray(result.predicted, dtype=np.float64)
+    if mode == "h":
+        top = float(a.max(initial=0.0))
+        a = a / top if top > 0 else a
+    return np.clip(a, 0.0, 1.0)

@@ -371,6 +371,11 @@ class TaskDataModule(pl.LightningDataModule):
             kw.update(worker_init_fn=_worker_init, persistent_workers=True, prefetch_factor=4)
         return kw
 
+    def batches_per_epoch(self, world_size: int = 1) -> int:
+        """Optimiser steps per epoch with ``world_size`` devices."""
+        spe = self.config.samples_per_epoch or self.n_train
+        return max(spe // (self.config.batch_size * world_size), 0)
+
     def train_dataloader(self) -> DataLoader:
         cfg, tr = self.config, self.trainer
         rank = tr.global_rank if tr is not None else 0
@@ -564,7 +569,13 @@ class TransPathModule(pl.LightningModule):
     def configure_optimizers(self) -> Any:
         cfg = self.config
         opt = torch.optim.Adam(self.model.parameters(), lr=cfg.max_lr, weight_decay=cfg.weight_decay)
-        total = int(self.trainer.estimated_stepping_batches)
+        # not trainer.estimated_stepping_batches: it would build (and with workers,
+        # start) the training iterator before a checkpoint's position is restored
+        dm = self.trainer.datamodule
+        total = self.config.epochs * (
+            dm.batches_per_epoch(self.trainer.world_size) if isinstance(dm, TaskDataModule)
+            else int(self.trainer.estimated_stepping_batches) // self.config.epochs
+        )
         sched = torch.optim.lr_scheduler.OneCycleLR(
             opt, max_lr=cfg.max_lr, total_steps=max(total, 2), pct_start=cfg.pct_start
         )

@@ -51,7 +51,7 @@ def build_cmd(
 
     counts = json.loads(manifest.read_text())["counts"]
     typer.echo(f"dataset ready in {out}: " + ", ".join(
-        f"{s} {c['maps']} maps / {c['tasks']} tasks" for s, c in counts.items()))
+        f"{s} {counts[s]['maps']} maps / {counts[s]['tasks']} tasks" for s in ("train", "val", "test")))
 
 
 def optimal_path(hstar: np.ndarray, start: tuple[int, int], corner_cutting: bool) -> np.ndarray:
