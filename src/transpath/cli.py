@@ -31,6 +31,8 @@ from transpath.cli_solve import solve; app.command("solve")(solve)  # noqa: E402
 from transpath.cli_weights import weights_app; app.add_typer(weights_app, name="weights")  # noqa: E402, E702, I001
 from transpath.data.cli import data_app; app.add_typer(data_app, name="data")  # noqa: E402, E702, I001
 from transpath.cli_eval import register as _register_eval; _register_eval(app)  # noqa: E402, E702, I001
+from transpath.cli_train import train; app.command("train")(train)  # noqa: E402, E702, I001
+from transpath.cli_train import export; app.command("export")(export)  # noqa: E402, E702, I001
 # -----------------------------------------------------------------------------
 
 

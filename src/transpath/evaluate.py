@@ -271,7 +271,7 @@ def evaluate_planners(tasks: Sequence[Any], planners: Mapping[str, Planner], *,
     a_exp = np.zeros(n, np.int64)
 
     def key(p: Planner) -> tuple:
-        return (id(p.model), p.precision, str(p.device))
+        return (id(p.model), p.precision, str(p.device), p.channels_last)
 
     # one untimed forward pass per network (allocations, kernel selection)
     warmed: set = set()
@@ -398,10 +398,15 @@ def build_planners(items: Sequence[str], *, corner_cutting: bool = True,
     planners: dict[str, Planner] = {}
     notes: list[str] = []
     models: dict[tuple[str, str], tuple[Any, dict, str]] = {}
+    seen: dict[str, str] = {}
     for item in items:
         label, name, weights = parse_planner_label(item)
-        if label in planners:
+        if label in seen:
+            if seen[label] != str(weights):
+                raise TranspathError(f"--planners: two rows would be labelled {label!r} "
+                                     f"({seen[label]} and {weights}); rename a weights file")
             continue
+        seen[label] = str(weights)
         spec = planner_spec(name)
         if not spec.learned:
             planners[label] = Planner(name, corner_cutting=corner_cutting)
@@ -443,6 +448,23 @@ def select_tasks(hardness: np.ndarray, *, min_hardness: float = 1.05, limit: int
             rng = np.random.default_rng(seed)
             idx = np.sort(rng.choice(idx, size=limit, replace=False))
     return idx
+
+
+class LazyTasks(Sequence):
+    """Tasks ``idx`` of a dataset, materialized on access (memory stays bounded: the
+    ground-truth maps a task caches are dropped with the task after its batch)."""
+
+    def __init__(self, dataset: Sequence[Any], idx: np.ndarray):
+        self.dataset = dataset
+        self.idx = np.asarray(idx, dtype=np.int64)
+
+    def __len__(self) -> int:
+        return len(self.idx)
+
+    def __getitem__(self, i):  # type: ignore[override]
+        if isinstance(i, slice):
+            return [self.dataset[int(j)] for j in self.idx[i]]
+        return self.dataset[int(self.idx[i])]
 
 
 # --------------------------------------------------------------------------- output
@@ -712,7 +734,7 @@ def run_evaluation(data: str | Path, out: str | Path, *, split: str = "test",
                        limit=limit, seed=seed)
     if len(idx) == 0:
         raise TranspathError(f"{data}: no {split} tasks with hardness >= {min_hardness:g}")
-    tasks = [ds[int(i)] for i in idx]
+    tasks = LazyTasks(ds, idx)
     ev = evaluate_planners(tasks, plist, batch_size=batch_size, n_examples=n_examples,
                            progress=progress, desc=f"evaluate {split}")
     meta = {

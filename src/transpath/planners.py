@@ -214,6 +214,17 @@ def _default_device() -> str:
     return "cuda" if torch.cuda.is_available() else "cpu"
 
 
+def _check_device(device: str) -> None:
+    import torch
+
+    try:
+        dev = torch.device(device)
+    except (RuntimeError, TypeError):
+        raise TranspathError(f"--device: unknown torch device {device!r}") from None
+    if dev.type == "cuda" and not torch.cuda.is_available():
+        raise TranspathError(f"--device {device}: CUDA is not available on this machine")
+
+
 #: Accepted ``precision`` values; ``'auto'`` picks bf16 where the hardware supports it.
 PRECISIONS: tuple[str, ...] = ("fp32", "bf16", "auto")
 
@@ -222,9 +233,11 @@ def resolve_precision(precision: str, device: str | None = None) -> str:
     """``'fp32'`` or ``'bf16'`` for ``precision`` on ``device`` (None: the default device).
 
     ``'auto'`` = bf16 autocast where the hardware has native bf16 (CUDA with bf16
-    support; a CPU with AVX512-BF16 or AMX), else fp32. On this project's CPU bf16
-    runs the paper network about 2x faster with the same planning quality
-    (benchmarks/planner_inference.py); fp32 is the exact reference.
+    support; a CPU with AVX512-BF16 or AMX), else fp32. On this project's CPU
+    (1 thread, batch 64, 64x64) bf16 runs the paper network ~1.8x faster than fp32
+    (~3x with channels_last) with outputs within 0.02 and the same planning quality
+    on 128 test tasks with the official weights (benchmarks/planner_inference.py);
+    fp32 is the exact reference.
     """
     import torch
 
@@ -307,11 +320,14 @@ class Planner:
     ``'auto'`` = bf16 where supported, see :func:`resolve_precision`).
     ``batch_size``: tasks per network call (fewer on grids larger than 64x64, so that
     one call never holds more cells than ``batch_size`` 64x64 grids).
+    ``channels_last``: run the network in channels-last memory format (None: on the
+    CPU only, where it is ~1.4x faster; benchmarks/planner_inference.py).
     """
 
     def __init__(self, name: str, model: Any = None, *, weight: float | None = None,
                  corner_cutting: bool = True, device: str | None = None,
                  precision: str = "fp32", batch_size: int = 64,
+                 channels_last: bool | None = None,
                  weights_source: str | None = None,
                  weights_metadata: dict[str, Any] | None = None):
         self.spec = planner_spec(name, weight)
@@ -327,6 +343,7 @@ class Planner:
         self.weights_metadata = dict(weights_metadata or {})
         self.model = None
         self.device = None
+        self.channels_last = False
         if self.spec.learned:
             if model is None:
                 raise TranspathError(
@@ -337,8 +354,15 @@ class Planner:
                 raise TranspathError(f"planner {self.spec.name!r} needs a {self.spec.mode!r} "
                                      f"network, got one for {got!r}")
             self.device = device or _default_device()
+            _check_device(self.device)
             self.precision = resolve_precision(precision, self.device)
+            self.channels_last = (not str(self.device).startswith("cuda")
+                                  if channels_last is None else bool(channels_last))
             self.model = model.to(self.device).eval()
+            if self.channels_last:
+                import torch
+
+                self.model = self.model.to(memory_format=torch.channels_last)
         elif model is not None:
             raise TranspathError(f"planner {self.spec.name!r} uses no network; drop the model")
 
@@ -412,10 +436,13 @@ class Planner:
             hi = min(n, lo + step)
             x = make_input(padded[lo:hi], starts[lo:hi], goals[lo:hi], self.mode)
             t0 = time.perf_counter()
+            x = x.to(self.device)
+            if self.channels_last:
+                x = x.contiguous(memory_format=torch.channels_last)
             # no_grad, not inference_mode: the model caches tensors (coordinate grids) that
             # must stay usable by later autograd (training) calls
             with torch.no_grad(), self._autocast():
-                y = self.model(x.to(self.device))  # type: ignore[misc]
+                y = self.model(x)  # type: ignore[misc]
             y = y.float().cpu().numpy()[:, 0, :h, :w]
             seconds += time.perf_counter() - t0
             out[lo:hi] = y * scale if self.mode == "h" else y

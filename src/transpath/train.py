@@ -250,7 +250,6 @@ class EpochSampler(Sampler[int]):
     def __iter__(self) -> Iterator[int]:
         order = self.epoch_order(self.epoch)[self.rank :: self.world_size]
         start = self.skip_batches() * self.batch_size
-        print("DBG iter epoch", self.epoch, "skip", start, "pos", self.position_fn() if self.position_fn else None, flush=True)
         return iter(order[start:].tolist())
 
     def state_dict(self) -> dict[str, int]:
@@ -350,6 +349,8 @@ class TaskDataModule(pl.LightningDataModule):
             if self.val_hard_ds is not None and len(self.val_hard_ds) == 0:  # type: ignore[arg-type]
                 self.val_hard_ds = None
         assert self.train_ds is not None
+        if self.val_ds is None or len(self.val_ds) == 0:  # type: ignore[arg-type]
+            raise TranspathError("training needs a non-empty validation split")
         self.n_train = len(self.train_ds)  # type: ignore[arg-type]
         if self.n_train == 0:
             raise TranspathError("the training split has no tasks")
@@ -655,6 +656,11 @@ class RunCheckpoint(pl.Callback):
 
             os.kill(os.getpid(), signal.SIGKILL)
 
+    @staticmethod
+    def _at_epoch_end(trainer: pl.Trainer) -> bool:
+        n = trainer.num_training_batches
+        return trainer.global_step > 0 and isinstance(n, int) and trainer.global_step % n == 0
+
     def on_train_batch_end(self, trainer: pl.Trainer, pl_module: pl.LightningModule,
                            outputs: Any, batch: Any, batch_idx: int) -> None:
         now = time.perf_counter()
@@ -667,7 +673,9 @@ class RunCheckpoint(pl.Callback):
         if out_of_time:
             self.stopped_on_time = True
             trainer.should_stop = True
-        if due or out_of_time:
+        # The last batch of an epoch is checkpointed after the validation that follows
+        # it (Lightning's well-trodden resume point), never in between.
+        if (due or out_of_time) and not self._at_epoch_end(trainer):
             self.save(trainer, pl_module)
 
     def on_validation_end(self, trainer: pl.Trainer, pl_module: pl.LightningModule) -> None:
@@ -685,9 +693,9 @@ class RunCheckpoint(pl.Callback):
                 "wall_minutes": pl_module.wall_seconds() / 60.0,
                 "metrics": metrics,
             }, indent=1, sort_keys=True) + "\n")
-        # the validation that follows a time-limit stop is not an epoch end: the
+        # a validation run after a mid-epoch time-limit stop is not an epoch end: the
         # checkpoint was already written at the last batch
-        if not self.stopped_on_time:
+        if self._at_epoch_end(trainer):
             self.save(trainer, pl_module)
 
 
@@ -787,12 +795,7 @@ def _write_snapshot(run_dir: Path, module: TransPathModule, step: int,
     path = run_dir / "snapshots" / f"step_{int(step):08d}.safetensors"
     path.parent.mkdir(parents=True, exist_ok=True)
     data_dir = _read_run_info(run_dir).get("data_dir")
-    model = module.model
-    was_cl = module.channels_last
-    if was_cl:  # safetensors wants contiguous tensors
-        model = TransPathNet(module.model_config)
-        model.load_state_dict({k: v.contiguous() for k, v in module.model.state_dict().items()})
-    save_weights(path, model, module.model_config, dtype="fp32",
+    save_weights(path, module.model, module.model_config, dtype="fp32",
                  extra_metadata=_run_metadata(module, step, val_metrics, data_dir))
     return path
 
@@ -852,8 +855,8 @@ def _load_init_weights(module: TransPathModule, path: str) -> None:
     model, _ = load_weights(path)
     if model.config.to_dict() != module.model_config.to_dict():
         raise TranspathError(
-            f"--init {path}: its model config ({model.config.preset}, {model.config.mode}) "
-            f"does not match the run's ({module.model_config.preset}, {module.model_config.mode})"
+            f"--init {path}: its model config ({model.config.name}, {model.config.mode}) "
+            f"does not match the run's ({module.model_config.name}, {module.model_config.mode})"
         )
     module.model.load_state_dict(model.state_dict())
 

@@ -50,6 +50,7 @@ per-cell maps finite with the right shape) and raises ``ValueError``
 from __future__ import annotations
 
 import math
+import threading
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -171,6 +172,29 @@ def _run_batch(algorithm: str, ugrids: np.ndarray, gidx: np.ndarray, flat_s: np.
     return out
 
 
+class _Workspace(threading.local):
+    """Per-thread work buffers reused by single searches (grids up to ``MAX_CELLS``)."""
+
+    MAX_CELLS = 1 << 20
+
+    def __init__(self) -> None:
+        self.cells = 0
+        self.bufs: tuple[np.ndarray, ...] = ()
+
+    def get(self, cells: int) -> tuple[np.ndarray, ...]:
+        """(g, hval, seq, parent, state, touched, path) for ``cells`` cells; state all 0."""
+        if cells <= self.cells:
+            return self.bufs
+        bufs = (np.empty(cells), np.empty(cells), np.empty(cells), np.empty(cells, np.int64),
+                np.zeros(cells, np.uint8), np.empty(cells, np.int64), np.empty(cells, np.int64))
+        if cells <= self.MAX_CELLS:
+            self.cells, self.bufs = cells, bufs
+        return bufs
+
+
+_WORKSPACE = _Workspace()
+
+
 def _single(algorithm: str, grid: np.ndarray, start: Cell, goal: Cell, cmap: np.ndarray | None,
             weight: float, cf_floor: float, corner_cutting: bool, return_expanded: bool,
             reopen: bool) -> SearchResult:
@@ -178,12 +202,27 @@ def _single(algorithm: str, grid: np.ndarray, start: Cell, goal: Cell, cmap: np.
     s = validate_cell(grid, start, "start")
     t = validate_cell(grid, goal, "goal")
     weight = _check_weight(weight, algorithm)
-    kind = _SPECS[algorithm][2]
-    flat_map = _check_map(cmap, grid.shape, kind)[None, :]
-    w = grid.shape[1]
-    return _run_batch(algorithm, grid[None], np.zeros(1, np.int64),
-                      np.array([s[0] * w + s[1]], np.int64), np.array([t[0] * w + t[1]], np.int64),
-                      flat_map, weight, cf_floor, corner_cutting, return_expanded, reopen)[0]
+    h, w = grid.shape
+    g, hval, seq, parent, state, touched, path = _WORKSPACE.get(h * w)
+    expanded = np.zeros(h * w if return_expanded else 0, np.bool_)
+    flat = grid.ravel()
+    fs, ft = s[0] * w + s[1], t[0] * w + t[1]
+    cc = bool(corner_cutting)
+    if algorithm == "theta_star":
+        found, cost, exps, plen = K.theta_star(flat, h, w, fs, ft, cc, g, seq, parent, state,
+                                               touched, expanded, path)
+    else:
+        qmode, hmode, kind, _, _ = _SPECS[algorithm]
+        cell_map = _check_map(cmap, grid.shape, kind)
+        dummy = np.zeros(1, np.float64)
+        found, cost, exps, plen = K.best_first(
+            flat, h, w, fs, ft, qmode, hmode, weight if algorithm == "astar" else 1.0,
+            weight if algorithm == "focal_search" else 1.0,
+            cell_map if kind in ("h", "cf") else dummy, cell_map if kind == "score" else dummy,
+            float(cf_floor), cc, bool(reopen), g, hval, seq, parent, state, touched, expanded,
+            path)
+    return _result(found, cost, exps, path[:plen].copy(), w,
+                   expanded.reshape(h, w) if return_expanded else None)
 
 
 def astar(grid: np.ndarray, start: Cell, goal: Cell, *, weight: float = 1.0,
@@ -260,8 +299,9 @@ def dijkstra(grid: np.ndarray, source: Cell, *, corner_cutting: bool = True) -> 
     grid = validate_grid(grid)
     s = validate_cell(grid, source, "source")
     h, w = grid.shape
-    out = K.dijkstra_batch(grid.reshape(1, h * w), np.zeros(1, np.int64), h, w,
-                           np.array([s[0] * w + s[1]], np.int64), bool(corner_cutting))
+    out = np.empty(h * w, np.float64)
+    K.dijkstra_into(grid.ravel(), h, w, s[0] * w + s[1], bool(corner_cutting), out,
+                    np.zeros(h * w, np.uint8))
     return out.reshape(h, w)
 
 

@@ -58,7 +58,7 @@ def _less(kind, a, b, f, g, score, seq):
     return seq[a] < seq[b]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _sift_up(kind, heap, pos, i, f, g, score, seq):
     n = heap[i]
     while i > 0:
@@ -74,7 +74,7 @@ def _sift_up(kind, heap, pos, i, f, g, score, seq):
     pos[n] = i
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _sift_down(kind, heap, pos, size, i, f, g, score, seq):
     n = heap[i]
     while True:
@@ -96,7 +96,7 @@ def _sift_down(kind, heap, pos, size, i, f, g, score, seq):
     pos[n] = i
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def heap_push(kind, heap, pos, size, node, f, g, score, seq):
     """Insert ``node``; returns the new size."""
     heap[size] = node
@@ -105,7 +105,7 @@ def heap_push(kind, heap, pos, size, node, f, g, score, seq):
     return size + 1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def heap_pop(kind, heap, pos, size, f, g, score, seq):
     """Remove the best node; returns (node, new size). ``size`` must be > 0."""
     top = heap[0]
@@ -117,7 +117,7 @@ def heap_pop(kind, heap, pos, size, f, g, score, seq):
     return top, size
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def heap_remove(kind, heap, pos, size, node, f, g, score, seq):
     """Remove ``node`` (which must be in the heap); returns the new size."""
     i = pos[node]
@@ -131,7 +131,7 @@ def heap_remove(kind, heap, pos, size, node, f, g, score, seq):
     return size
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def heap_update(kind, heap, pos, size, node, f, g, score, seq):
     """Restore heap order after the keys of ``node`` changed."""
     _sift_up(kind, heap, pos, pos[node], f, g, score, seq)
@@ -163,7 +163,7 @@ def _heuristic(n, W, tr, tc, hmode, hweight, hmap, cf_floor):
     return o / cf
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _trace(parent, t, path_out):
     """Write the parent chain ending at ``t`` into ``path_out`` start-first; returns length."""
     k = 0
@@ -184,7 +184,7 @@ def _trace(parent, t, path_out):
     return k
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _grid_path_cost(path, k, W):
     total = 0.0
     for i in range(1, k):
@@ -463,7 +463,7 @@ def dijkstra_batch(grids, gidx, H, W, sources, cc):
 
 
 # --------------------------------------------------------------------------- theta*
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def line_of_sight(grid, W, a, b, cc):
     """Whether the segment between the centres of cells ``a`` and ``b`` (flat) is free.
 

@@ -1,0 +1,124 @@
+"""``transpath train`` and ``transpath export``: train a network, export its weights.
+
+Heavy imports (torch, Lightning) happen inside the commands so that ``transpath
+--help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import typer
+
+from transpath.errors import TranspathError
+
+
+def train(
+    data: Path | None = typer.Option(
+        None, "--data", help="Dataset folder built by `transpath data build` (not needed "
+        "with --resume: the run remembers it)."),
+    out: Path = typer.Option(..., "--out", help="Run folder: checkpoints, logs, snapshots."),
+    mode: str | None = typer.Option(None, "--mode", help="What to learn: ppm | cf | h "
+                                    "[default: ppm]."),
+    preset: str | None = typer.Option(None, "--preset", help="Network: compact | paper | cnn "
+                                      "[default: compact]."),
+    resume: bool = typer.Option(False, "--resume", help="Continue the run in --out from its "
+                                "last checkpoint (also after a crash or kill -9)."),
+    max_minutes: float | None = typer.Option(
+        None, "--max-minutes", help="Stop cleanly (with a checkpoint) after this many minutes "
+        "of this session; continue later with --resume."),
+    epochs: int | None = typer.Option(None, "--epochs", help="Epochs [default: 10]."),
+    samples_per_epoch: int | None = typer.Option(
+        None, "--samples-per-epoch", help="Training tasks per epoch [default: the whole "
+        "training split]."),
+    batch_size: int | None = typer.Option(None, "--batch-size", help="Batch size per device "
+                                          "[default: 64]."),
+    lr: float | None = typer.Option(None, "--lr", help="Peak learning rate of the one-cycle "
+                                    "schedule [default: 4e-4, the paper's]."),
+    weight_decay: float | None = typer.Option(None, "--weight-decay", help="Adam weight "
+                                              "decay [default: 0]."),
+    positive_weight: float | None = typer.Option(
+        None, "--positive-weight", help="Loss weight of cells whose target is > 0 (for the "
+        "sparse PPM) [default: 1 = plain loss]."),
+    seed: int | None = typer.Option(None, "--seed", help="Seed of init, data order, dropout "
+                                    "[default: 0]."),
+    val_samples: int | None = typer.Option(None, "--val-samples", help="Validation tasks "
+                                           "used each epoch [default: 2048]."),
+    threads: int | None = typer.Option(None, "--threads", help="Torch threads [default: "
+                                       "torch's choice]."),
+    workers: int | None = typer.Option(None, "--workers", help="DataLoader worker processes "
+                                       "[default: auto]."),
+    precision: str | None = typer.Option(
+        None, "--precision", help="auto | 32-true | bf16-mixed | 16-mixed [default: auto = "
+        "bf16 where the hardware has it]."),
+    accelerator: str | None = typer.Option(None, "--accelerator", help="auto | cpu | cuda "
+                                           "[default: auto]."),
+    devices: str | None = typer.Option(None, "--devices", help="Number of devices or 'auto' "
+                                       "[default: auto = all GPUs, 1 CPU process]."),
+    checkpoint_minutes: float | None = typer.Option(
+        None, "--checkpoint-minutes", help="Checkpoint every this many minutes [default: 5]."),
+    init: Path | None = typer.Option(None, "--init", help="Start from these weights "
+                                     "(.safetensors of the same preset and mode)."),
+    progress: bool | None = typer.Option(None, "--progress/--no-progress", help="Progress "
+                                         "bar [default: when stderr is a terminal; else a "
+                                         "line every 30 s]."),
+) -> None:
+    """Train a TransPath network on a built dataset (resumable; CPU or GPU)."""
+    from transpath.train import _read_run_info
+
+    given: dict[str, Any] = {
+        "mode": mode, "preset": preset, "epochs": epochs, "samples_per_epoch": samples_per_epoch,
+        "batch_size": batch_size, "max_lr": lr, "weight_decay": weight_decay,
+        "positive_weight": positive_weight, "seed": seed, "val_samples": val_samples,
+        "threads": threads, "workers": workers, "precision": precision,
+        "accelerator": accelerator, "checkpoint_minutes": checkpoint_minutes,
+        "max_minutes": max_minutes, "progress": progress,
+        "init_weights": str(init) if init is not None else None,
+    }
+    if devices is not None:
+        given["devices"] = int(devices) if devices.isdigit() else devices
+    given = {k: v for k, v in given.items() if v is not None}
+    if init is not None and not init.is_file():
+        raise FileNotFoundError(f"--init {init}: no such file")
+
+    from transpath.train import TrainConfig, fit
+
+    if resume:
+        info = _read_run_info(out)
+        if "train_config" not in info:
+            raise TranspathError(f"--resume: {out} holds no run to resume "
+                                 f"({out / 'train_config.json'} is missing)")
+        base = dict(info["train_config"])
+        base.update(given)
+        config = TrainConfig.from_dict(base)
+        data_dir = data if data is not None else info.get("data_dir")
+        if data_dir is None:
+            raise TranspathError("--resume: the run does not record its dataset; pass --data")
+    else:
+        if data is None:
+            raise TranspathError("--data is required (a folder built by `transpath data build`)")
+        config = TrainConfig.from_dict(given)
+        data_dir = data
+    res = fit(config, out, data_dir=data_dir, resume=resume)
+    typer.echo(json.dumps({
+        "run_dir": str(res.run_dir), "checkpoint": str(res.checkpoint),
+        "global_step": res.global_step, "samples_seen": res.samples_seen,
+        "wall_minutes": round(res.wall_seconds / 60.0, 2),
+        "stopped_on_time": res.stopped_on_time, "val_metrics": res.val_metrics,
+    }, indent=1, sort_keys=True))
+
+
+def export(
+    run_dir: Path = typer.Argument(..., help="A run folder written by `transpath train`."),
+    out: Path = typer.Option(..., "--out", help="Weights file to write (.safetensors)."),
+    dtype: str = typer.Option("fp32", "--dtype", help="fp32 | fp16 (half the size)."),
+    checkpoint: Path | None = typer.Option(None, "--checkpoint", help="A checkpoint other "
+                                           "than RUN_DIR/checkpoints/last.ckpt."),
+) -> None:
+    """Export a run's weights + config + metrics to a .safetensors file."""
+    from transpath.train import export_run
+
+    path = export_run(run_dir, out, dtype=dtype, checkpoint=checkpoint)
+    typer.echo(str(path))
