@@ -30,6 +30,10 @@ def train(
         None, "--max-minutes", help="Stop cleanly (with a checkpoint) after this many minutes "
         "of this session; continue later with --resume."),
     epochs: int | None = typer.Option(None, "--epochs", help="Epochs [default: 10]."),
+    plan_minutes: float | None = typer.Option(
+        None, "--plan-minutes", help="Measure the training speed first and choose --epochs "
+        "(and if needed --samples-per-epoch) so the whole one-cycle schedule takes about "
+        "this long."),
     samples_per_epoch: int | None = typer.Option(
         None, "--samples-per-epoch", help="Training tasks per epoch [default: the whole "
         "training split]."),
@@ -60,7 +64,8 @@ def train(
     checkpoint_minutes: float | None = typer.Option(
         None, "--checkpoint-minutes", help="Checkpoint every this many minutes [default: 5]."),
     init: Path | None = typer.Option(None, "--init", help="Start from these weights "
-                                     "(.safetensors of the same preset and mode)."),
+                                     "(.safetensors of the same preset and mode; 'official': "
+                                     "the official TransPath weights, preset paper)."),
     progress: bool | None = typer.Option(None, "--progress/--no-progress", help="Progress "
                                          "bar [default: when stderr is a terminal; else a "
                                          "line every 30 s]."),
@@ -74,13 +79,13 @@ def train(
         "positive_weight": positive_weight, "seed": seed, "val_samples": val_samples,
         "threads": threads, "workers": workers, "precision": precision,
         "accelerator": accelerator, "checkpoint_minutes": checkpoint_minutes,
-        "max_minutes": max_minutes, "progress": progress,
+        "max_minutes": max_minutes, "progress": progress, "plan_minutes": plan_minutes,
         "init_weights": str(init) if init is not None else None,
     }
     if devices is not None:
         given["devices"] = int(devices) if devices.isdigit() else devices
     given = {k: v for k, v in given.items() if v is not None}
-    if init is not None and not init.is_file():
+    if init is not None and str(init) != "official" and not init.is_file():
         raise FileNotFoundError(f"--init {init}: no such file")
 
     from transpath.train import TrainConfig, fit

@@ -23,9 +23,16 @@ What it does (the paper's recipe, made fault tolerant):
   snapshot ``RUN_DIR/snapshots/step_XXXXXXXX.safetensors``. ``resume=True`` continues
   from ``last.ckpt`` -- also after a ``kill -9`` -- with the same weights, optimiser,
   scheduler, data position and RNG: the result equals an uninterrupted run.
-* **Logs**: CSV and TensorBoard under ``RUN_DIR/logs`` (nothing leaves the machine);
-  every validation also logs ``samples_seen``, ``wall_minutes`` and ``cpu_minutes``
-  (for learning curves), and writes ``RUN_DIR/val_metrics.json``.
+* **Logs**: CSV (``RUN_DIR/logs/csv/version_<session>``) and TensorBoard
+  (``RUN_DIR/logs/tb``) -- nothing leaves the machine. Every validation also logs
+  ``samples_seen``, ``wall_minutes`` and ``cpu_minutes`` and appends one JSON line to
+  ``RUN_DIR/val_history.jsonl`` (the learning curve over all sessions; keep the last
+  line of a repeated ``global_step``); ``RUN_DIR/val_metrics.json`` holds the latest.
+  Validation metrics: ``val_loss`` / ``val_mse`` / ``val_mae`` on a fixed subset of
+  ``val_samples`` val tasks, and the same as ``val_hard_*`` on val tasks with hardness
+  >= ``hard_min_hardness`` (1.5; the paper's ablation metric).
+* **Time budget**: ``plan_minutes`` measures the speed first and sizes the schedule
+  (``epochs``) to the budget, so the one-cycle schedule ends when the time does.
 * **Hardware**: on CPU, bf16 autocast when the CPU has native bf16 (AVX512-BF16/AMX)
   and channels_last; on CUDA, ``bf16-mixed`` and all visible GPUs (DDP) by default.
 
@@ -60,6 +67,7 @@ from transpath.model import MODES, PRESETS, ModelConfig, TransPathNet
 CHECKPOINT_NAME = "last.ckpt"
 TRAIN_CONFIG_NAME = "train_config.json"
 VAL_METRICS_NAME = "val_metrics.json"
+VAL_HISTORY_NAME = "val_history.jsonl"
 PRECISIONS = ("auto", "32-true", "bf16-mixed", "16-mixed")
 # Fields of TrainConfig that may change when a run is resumed (they do not affect
 # the result, only how fast / how long this session runs).
@@ -81,6 +89,9 @@ class TrainConfig:
     torch's default; ``workers=None`` picks DataLoader workers automatically.
     ``precision='auto'``: bf16-mixed where the hardware has native bf16, else 32-true.
     ``model_overrides`` are passed to :meth:`ModelConfig.preset` (e.g. ``widths``).
+    ``plan_minutes``: when a new run starts, measure the training speed for a few
+    steps and set ``epochs`` (and, if one epoch would not fit, ``samples_per_epoch``)
+    so that the whole one-cycle schedule takes about that long (see :func:`plan_epochs`).
     """
 
     mode: str = "ppm"
@@ -104,6 +115,7 @@ class TrainConfig:
     checkpoint_minutes: float = 5.0
     checkpoint_every_steps: int | None = None
     max_minutes: float | None = None
+    plan_minutes: float | None = None
     init_weights: str | None = None
     progress: bool | None = None
     model_overrides: dict[str, Any] = field(default_factory=dict)
@@ -149,6 +161,9 @@ class TrainConfig:
             )
         if self.max_minutes is not None and not self.max_minutes > 0:
             raise TranspathError(f"train config: max_minutes must be > 0, got {self.max_minutes}")
+        if self.plan_minutes is not None and not self.plan_minutes > 0:
+            raise TranspathError(
+                f"train config: plan_minutes must be > 0, got {self.plan_minutes}")
         if not isinstance(self.model_overrides, dict):
             raise TranspathError("train config: model_overrides must be a dict")
 
@@ -358,11 +373,25 @@ class TaskDataModule(pl.LightningDataModule):
 
     @property
     def workers(self) -> int:
-        """DataLoader workers: the configured number, else 0 on <= 2 cores, else cores // 4."""
-        if self.config.workers is not None:
-            return self.config.workers
+        """DataLoader workers: the configured number, else automatic.
+
+        Automatic: on a GPU, ``min(8, cores - 1)``; on a CPU, 0 up to 4 cores (the
+        ground truth costs 0.05 ms (ppm) to 0.35 ms (cf, h: one Dijkstra) per sample,
+        a few percent of a CPU training step, and a worker would compete with the
+        trainer's threads), else ``min(4, cores // 4)``.
+        """
+        cuda = self.trainer is not None and self.trainer.strategy.root_device.type == "cuda"
+        return self.auto_workers(self.config.workers, cuda)
+
+    @staticmethod
+    def auto_workers(workers: int | None, cuda: bool) -> int:
+        """``workers`` if given, else the automatic choice (see :attr:`workers`)."""
+        if workers is not None:
+            return workers
         cores = os.cpu_count() or 1
-        return 0 if cores <= 2 else min(8, cores // 4)
+        if cuda:
+            return max(0, min(8, cores - 1))
+        return 0 if cores <= 4 else min(4, cores // 4)
 
     def _loader_kwargs(self) -> dict[str, Any]:
         k = self.workers
@@ -686,13 +715,20 @@ class RunCheckpoint(pl.Callback):
         self.val_metrics, self.val_step = metrics, trainer.global_step
         if trainer.is_global_zero:
             assert isinstance(pl_module, TransPathModule)
-            atomic_write_text(self.run_dir / VAL_METRICS_NAME, json.dumps({
+            record = {
                 "global_step": trainer.global_step,
                 "epoch": trainer.current_epoch,
                 "samples_seen": pl_module.samples_seen(),
                 "wall_minutes": pl_module.wall_seconds() / 60.0,
+                "cpu_minutes": pl_module.cpu_seconds() / 60.0,
                 "metrics": metrics,
-            }, indent=1, sort_keys=True) + "\n")
+            }
+            atomic_write_text(self.run_dir / VAL_METRICS_NAME,
+                              json.dumps(record, indent=1, sort_keys=True) + "\n")
+            # the learning curve over all sessions (after a crash a step may repeat:
+            # readers keep the last line of each global_step)
+            with open(self.run_dir / VAL_HISTORY_NAME, "a") as f:
+                f.write(json.dumps(record, sort_keys=True) + "\n")
         # a validation run after a mid-epoch time-limit stop is not an epoch end: the
         # checkpoint was already written at the last batch
         if self._at_epoch_end(trainer):
@@ -843,15 +879,30 @@ def _prepare_run_dir(run_dir: Path, config: TrainConfig, data_dir: str | None,
         raise TranspathError(f"--out {run_dir} already holds a run ({ckpt}); pass --resume to "
                              "continue it or choose another folder")
     run_dir.mkdir(parents=True, exist_ok=True)
-    info = {"train_config": config.to_dict(), "model_config": config.model_config().to_dict(),
-            "data_dir": str(Path(data_dir).resolve()) if data_dir is not None else None}
-    atomic_write_text(info_path, json.dumps(info, indent=1, sort_keys=True) + "\n")
     return config
 
 
+def _write_run_info(run_dir: Path, config: TrainConfig, data_dir: str | None,
+                    extra: dict[str, Any] | None = None) -> None:
+    info = {"train_config": config.to_dict(), "model_config": config.model_config().to_dict(),
+            "data_dir": str(Path(data_dir).resolve()) if data_dir is not None else None,
+            **(extra or {})}
+    atomic_write_text(run_dir / TRAIN_CONFIG_NAME, json.dumps(info, indent=1, sort_keys=True)
+                      + "\n")
+
+
 def _load_init_weights(module: TransPathModule, path: str) -> None:
+    """Copy weights from a .safetensors file (``'official'``: the official port)."""
     from transpath.weights import load_weights
 
+    if path == "official":
+        from transpath.official import official_weights_path
+
+        p = official_weights_path(module.config.mode)
+        if not p.is_file():
+            raise FileNotFoundError(f"--init official: {p} is missing; run "
+                                    "`transpath weights fetch-official` first")
+        path = str(p)
     model, _ = load_weights(path)
     if model.config.to_dict() != module.model_config.to_dict():
         raise TranspathError(
@@ -859,6 +910,71 @@ def _load_init_weights(module: TransPathModule, path: str) -> None:
             f"does not match the run's ({module.model_config.name}, {module.model_config.mode})"
         )
     module.model.load_state_dict(model.state_dict())
+
+
+
+def _device_count(accelerator: str, devices: int | str) -> int:
+    if isinstance(devices, int):
+        return devices
+    if accelerator == "cuda" and devices == "auto":
+        return max(1, torch.cuda.device_count())
+    return int(devices) if str(devices).isdigit() else 1
+
+
+def plan_epochs(config: TrainConfig, n_train: int, samples_per_s: float,
+                world_size: int = 1) -> tuple[int, int]:
+    """``(epochs, samples_per_epoch)`` whose schedule fits ``config.plan_minutes``.
+
+    Budget model: an epoch costs ``samples_per_epoch / samples_per_s`` plus validation
+    (``2 * val_samples`` forward passes at ~3x the training speed) plus 5% margin.
+    Keeps ``config.samples_per_epoch`` (default: the training split) unless even one
+    epoch would overrun the budget, then shortens the epoch.
+    """
+    assert config.plan_minutes is not None
+    budget = config.plan_minutes * 60.0 / 1.05
+    spe = config.samples_per_epoch or n_train
+    val_s = 2 * (config.val_samples or 2048) / (3.0 * samples_per_s)
+    epoch_s = spe / samples_per_s + val_s
+    epochs = int(budget // epoch_s)
+    if epochs < 1:
+        epochs = 1
+        spe = int(max(budget - val_s, budget * 0.5) * samples_per_s)
+    step = config.batch_size * world_size
+    return epochs, max(step, spe // step * step)
+
+
+def measure_speed(config: TrainConfig, dataset: Dataset, accelerator: str, precision: str,
+                  channels_last: bool, steps: int = 30, warmup: int = 5) -> float:
+    """Training samples/s of this config on one device (a throwaway model, real data)."""
+    module = TransPathModule(config, channels_last=channels_last)
+    device = torch.device("cuda" if accelerator == "cuda" else "cpu")
+    module.to(device)
+    if channels_last:
+        module.model.to(memory_format=torch.channels_last)
+    module.train()
+    opt = torch.optim.Adam(module.parameters(), lr=config.max_lr)
+    dtype = {"bf16-mixed": torch.bfloat16, "16-mixed": torch.float16}.get(precision)
+    sampler = EpochSampler(len(dataset), (steps + warmup) * config.batch_size,  # type: ignore[arg-type]
+                           config.batch_size, config.seed + 1)
+    workers = TaskDataModule.auto_workers(config.workers, accelerator == "cuda")
+    kw: dict[str, Any] = {"worker_init_fn": _worker_init} if workers else {}
+    loader = DataLoader(dataset, batch_size=config.batch_size, sampler=sampler,
+                        num_workers=workers, pin_memory=device.type == "cuda", **kw)
+    t0 = 0.0
+    for i, (x, y) in enumerate(loader):
+        if i == warmup:
+            if device.type == "cuda":
+                torch.cuda.synchronize()
+            t0 = time.perf_counter()
+        x, y = x.to(device, non_blocking=True), y.to(device, non_blocking=True)
+        with torch.autocast(device.type, dtype=dtype or torch.float32, enabled=dtype is not None):
+            loss = module.loss(module(x), y)
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        opt.step()
+    if device.type == "cuda":
+        torch.cuda.synchronize()
+    return steps * config.batch_size / (time.perf_counter() - t0)
 
 
 @dataclass
@@ -899,6 +1015,8 @@ def fit(
     if data_dir is not None:
         check_data_dir(Path(data_dir))
     config = _prepare_run_dir(run_dir, config, data_str, resume)
+    if resume:  # a clear error for an unreadable checkpoint, before Lightning starts
+        load_checkpoint(run_dir / "checkpoints" / CHECKPOINT_NAME)
     if config.threads is not None:
         torch.set_num_threads(config.threads)
 
@@ -907,10 +1025,32 @@ def fit(
     accelerator = config.accelerator
     if accelerator == "auto":
         accelerator = "cuda" if torch.cuda.is_available() else "cpu"
+    if accelerator == "cuda":
+        torch.set_float32_matmul_precision("high")  # TF32 for the fp32 parts
     precision = _resolve_precision(config, accelerator)
     channels_last = config.channels_last
     if channels_last is None:
         channels_last = accelerator == "cpu" or precision != "32-true"
+    if not resume:
+        extra: dict[str, Any] = {}
+        child = int(os.environ.get("LOCAL_RANK", "0")) > 0  # a DDP worker process
+        if config.plan_minutes is not None and child:  # use rank 0's plan
+            saved = _read_run_info(run_dir).get("train_config", {})
+            config.epochs = int(saved.get("epochs", config.epochs))
+            config.samples_per_epoch = saved.get("samples_per_epoch", config.samples_per_epoch)
+        elif config.plan_minutes is not None:
+            assert dm.train_ds is not None
+            sps = measure_speed(config, dm.train_ds, accelerator, precision, channels_last)
+            world = _device_count(accelerator, config.devices)
+            config.epochs, config.samples_per_epoch = plan_epochs(
+                config, dm.n_train, sps * world, world)
+            extra["plan"] = {"measured_samples_per_s": sps * world, "devices": world,
+                             "epochs": config.epochs,
+                             "samples_per_epoch": config.samples_per_epoch}
+            print(f"[train] measured {sps * world:.1f} samples/s: planning {config.epochs} "
+                  f"epoch(s) of {config.samples_per_epoch} samples for ~{config.plan_minutes:g} "
+                  "min", file=sys.stderr, flush=True)
+        _write_run_info(run_dir, config, data_str, extra)
     torch.manual_seed(_mix_seed(config.seed, 0x1417))  # weight init depends on the seed only
     module = TransPathModule(config, channels_last=channels_last)
     module.val_names = dm.val_names
@@ -925,7 +1065,9 @@ def fit(
         cbs.append(LineProgress())
     from lightning.pytorch.loggers import CSVLogger, TensorBoardLogger
 
-    loggers: list[Any] = [CSVLogger(run_dir / "logs", name="csv", version=0)]
+    # one CSV version per session (version_0, version_1 after a resume...): Lightning's
+    # CSV writer would otherwise overwrite the earlier sessions' rows
+    loggers: list[Any] = [CSVLogger(run_dir / "logs", name="csv")]
     with contextlib.suppress(Exception):  # tensorboard is optional at run time
         loggers.append(TensorBoardLogger(run_dir / "logs", name="tb", version=0,
                                          default_hp_metric=False))
@@ -943,6 +1085,7 @@ def fit(
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message=".*does not have many workers.*")
         warnings.filterwarnings("ignore", message=".*The number of training batches.*")
+        warnings.filterwarnings("ignore", message=".*LeafSpec.*is deprecated.*")
         trainer.fit(module, datamodule=dm, ckpt_path=ckpt_path, weights_only=True)
     return FitResult(
         run_dir=run_dir, checkpoint=ckpt_cb.ckpt_path, global_step=trainer.global_step,

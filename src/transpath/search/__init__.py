@@ -139,9 +139,10 @@ def _check_map(arr: np.ndarray | None, shape: tuple[int, int], kind: str | None)
 
 def _result(found: bool, cost: float, exps: int, flat_path: np.ndarray, width: int,
             expanded: np.ndarray | None) -> SearchResult:
-    path = np.stack(np.divmod(flat_path, width), axis=1).astype(np.int64, copy=False)
-    return SearchResult(bool(found), path.reshape(-1, 2), float(cost) if found else math.inf,
-                        int(exps), expanded)
+    path = np.empty((len(flat_path), 2), np.int64)
+    np.floor_divide(flat_path, width, out=path[:, 0])
+    np.remainder(flat_path, width, out=path[:, 1])
+    return SearchResult(bool(found), path, float(cost) if found else math.inf, int(exps), expanded)
 
 
 def _run_batch(algorithm: str, ugrids: np.ndarray, gidx: np.ndarray, flat_s: np.ndarray,
@@ -173,7 +174,8 @@ def _run_batch(algorithm: str, ugrids: np.ndarray, gidx: np.ndarray, flat_s: np.
 
 
 class _Workspace(threading.local):
-    """Per-thread work buffers reused by single searches (grids up to ``MAX_CELLS``)."""
+    """Per-thread work buffers reused by single searches (kept for grids up to
+    ``MAX_CELLS`` cells; larger grids get fresh buffers each call)."""
 
     MAX_CELLS = 1 << 20
 
@@ -182,11 +184,15 @@ class _Workspace(threading.local):
         self.bufs: tuple[np.ndarray, ...] = ()
 
     def get(self, cells: int) -> tuple[np.ndarray, ...]:
-        """(g, hval, seq, parent, state, touched, path) for ``cells`` cells; state all 0."""
+        """Buffers for ``cells`` cells: (g, hval, seq, parent, state, touched, path,
+        ka, na, kb, nb, kc, nc), ``state`` all zero (the kernels leave it so)."""
         if cells <= self.cells:
             return self.bufs
+        cap = K.heap_capacity(cells)
         bufs = (np.empty(cells), np.empty(cells), np.empty(cells), np.empty(cells, np.int64),
-                np.zeros(cells, np.uint8), np.empty(cells, np.int64), np.empty(cells, np.int64))
+                np.zeros(cells, np.uint8), np.empty(cells, np.int64), np.empty(cells, np.int64),
+                np.empty((cap, 4)), np.empty(cap, np.int64), np.empty((cap, 4)),
+                np.empty(cap, np.int64), np.empty((cap, 4)), np.empty(cap, np.int64))
         if cells <= self.MAX_CELLS:
             self.cells, self.bufs = cells, bufs
         return bufs
@@ -203,14 +209,14 @@ def _single(algorithm: str, grid: np.ndarray, start: Cell, goal: Cell, cmap: np.
     t = validate_cell(grid, goal, "goal")
     weight = _check_weight(weight, algorithm)
     h, w = grid.shape
-    g, hval, seq, parent, state, touched, path = _WORKSPACE.get(h * w)
+    g, hval, seq, parent, state, touched, path, ka, na, kb, nb, kc, nc = _WORKSPACE.get(h * w)
     expanded = np.zeros(h * w if return_expanded else 0, np.bool_)
     flat = grid.ravel()
     fs, ft = s[0] * w + s[1], t[0] * w + t[1]
     cc = bool(corner_cutting)
     if algorithm == "theta_star":
         found, cost, exps, plen = K.theta_star(flat, h, w, fs, ft, cc, g, seq, parent, state,
-                                               touched, expanded, path)
+                                               touched, expanded, path, ka, na)
     else:
         qmode, hmode, kind, _, _ = _SPECS[algorithm]
         cell_map = _check_map(cmap, grid.shape, kind)
@@ -220,8 +226,8 @@ def _single(algorithm: str, grid: np.ndarray, start: Cell, goal: Cell, cmap: np.
             weight if algorithm == "focal_search" else 1.0,
             cell_map if kind in ("h", "cf") else dummy, cell_map if kind == "score" else dummy,
             float(cf_floor), cc, bool(reopen), g, hval, seq, parent, state, touched, expanded,
-            path)
-    return _result(found, cost, exps, path[:plen].copy(), w,
+            path, ka, na, kb, nb, kc, nc)
+    return _result(found, cost, exps, path[:plen], w,
                    expanded.reshape(h, w) if return_expanded else None)
 
 
@@ -299,9 +305,11 @@ def dijkstra(grid: np.ndarray, source: Cell, *, corner_cutting: bool = True) -> 
     grid = validate_grid(grid)
     s = validate_cell(grid, source, "source")
     h, w = grid.shape
-    out = np.empty(h * w, np.float64)
+    cells = h * w
+    ws = _WORKSPACE.get(cells)
+    out = np.empty(cells, np.float64)
     K.dijkstra_into(grid.ravel(), h, w, s[0] * w + s[1], bool(corner_cutting), out,
-                    np.zeros(h * w, np.uint8))
+                    np.zeros(cells, np.uint8), np.empty(cells), ws[7], ws[8])
     return out.reshape(h, w)
 
 

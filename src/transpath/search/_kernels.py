@@ -1,19 +1,29 @@
 """Numba kernels of the search engine (flat arrays only, no Python objects).
 
-Cells are flat indices ``n = row * W + col`` into a C-ordered ``(H, W)`` grid
-given as a flat ``uint8``/``bool`` array (nonzero = blocked). Every kernel takes
-preallocated work buffers so that batches reuse them; the ``state`` buffer
-(0 = unseen, 1 = open, 2 = closed) must be all zero on entry and is left all
-zero on exit (only the cells listed in ``touched`` are reset).
+Cells are flat indices ``n = row * W + col`` into a C-ordered ``(H, W)`` grid given
+as a flat ``bool`` array (True = blocked).
 
-The priority queues are indexed binary heaps (``heap`` holds nodes, ``pos`` the
-slot of each node) so a node sits at most once in each heap: a better ``g``
-re-keys it in place and gives it a fresh insertion number (FIFO tie-break).
+Priority queues are 4-ary heaps whose entries carry their keys inline: a float64
+row ``(k0, k1, k2, seq)`` of ``keys`` plus the node in ``nodes``; entries compare
+lexicographically on that row. ``seq`` is the insertion number, unique, so the
+order is total and deterministic. A node whose ``g`` improves is pushed again
+with a fresh ``seq``; its older entries become stale (their ``seq`` differs from
+the node's current one, or the node is closed) and are dropped when they
+surface: they are never expanded nor counted. A full heap is compacted (stale
+entries removed, heap rebuilt); a capacity of ``2 * H * W + 8`` rows (see
+:func:`heap_capacity`) therefore always suffices.
 
-Queue orders (``kind`` argument of the heap helpers):
+Key rows: f-order ``(f, -g, 0, seq)``: smaller f, then larger g, then FIFO;
+score-order ``(-score, f, -g, seq)``: higher score, then smaller f, larger g, FIFO.
 
-* ``KIND_F``: smaller ``f``, then larger ``g``, then smaller insertion number;
-* ``KIND_SCORE``: larger ``score``, then smaller ``f``, larger ``g``, insertion.
+The search kernels (:func:`best_first`, :func:`theta_star`, :func:`dijkstra_into`)
+allocate nothing: every buffer is passed in, so batches and repeated calls reuse
+them, and they are compiled without numba's reference counting (``_nrt=False``),
+which would otherwise dominate the run time. Per-node buffers: ``g``, ``hval``,
+``seq`` (float64), ``parent``, ``touched`` (int64), ``state`` (uint8: 0 unseen,
+1 open, 2 closed). ``state`` must be all zero on entry and is left all zero on
+exit (only the cells listed in ``touched`` are reset), so a search costs
+O(cells touched), not O(H * W).
 """
 
 from __future__ import annotations
@@ -26,116 +36,132 @@ from numba import njit
 SQRT2 = math.sqrt(2.0)
 OCT = SQRT2 - 1.0
 
-KIND_F = 0
-KIND_SCORE = 1
-
 #: queue modes of :func:`best_first`
-Q_ASTAR = 0  # one heap in KIND_F order
-Q_FOCAL = 1  # OPEN (KIND_F), not-in-focal (KIND_F) and FOCAL (KIND_SCORE)
-Q_GBFS = 2  # one heap in KIND_SCORE order
+Q_ASTAR = 0  # one heap in f-order
+Q_FOCAL = 1  # OPEN (f-order), NOT-IN-FOCAL (f-order) and FOCAL (score-order)
+Q_GBFS = 2  # one heap in score-order
 
 #: heuristic modes of :func:`best_first`
 H_OCTILE = 0  # hweight * octile(n, goal)
 H_MAP = 1  # hmap[n]
 H_CF = 2  # octile(n, goal) / max(hmap[n], cf_floor)
 
+#: a closed node is re-opened only when its g improves by more than this
 REOPEN_EPS = 1e-9
 
 _DR = np.array([-1, 1, 0, 0, -1, -1, 1, 1], dtype=np.int64)
 _DC = np.array([0, 0, -1, 1, -1, 1, -1, 1], dtype=np.int64)
 
 
+def heap_capacity(cells: int) -> int:
+    """Rows a heap needs for a grid of ``cells`` cells (compaction keeps it enough)."""
+    return 2 * cells + 8
+
+
 # --------------------------------------------------------------------------- heaps
 @njit(cache=True, inline="always")
-def _less(kind, a, b, f, g, score, seq):
-    if kind == KIND_SCORE:
-        if score[a] != score[b]:
-            return score[a] > score[b]
-    if f[a] != f[b]:
-        return f[a] < f[b]
-    if g[a] != g[b]:
-        return g[a] > g[b]
-    return seq[a] < seq[b]
+def _lt_vals(a0, a1, a2, a3, b0, b1, b2, b3):
+    if a0 != b0:
+        return a0 < b0
+    if a1 != b1:
+        return a1 < b1
+    if a2 != b2:
+        return a2 < b2
+    return a3 < b3
 
 
-@njit(cache=True, inline="always")
-def _sift_up(kind, heap, pos, i, f, g, score, seq):
-    n = heap[i]
-    while i > 0:
-        p = (i - 1) >> 1
-        m = heap[p]
-        if _less(kind, n, m, f, g, score, seq):
-            heap[i] = m
-            pos[m] = i
-            i = p
-        else:
-            break
-    heap[i] = n
-    pos[n] = i
-
-
-@njit(cache=True, inline="always")
-def _sift_down(kind, heap, pos, size, i, f, g, score, seq):
-    n = heap[i]
+@njit(cache=True, inline="always", _nrt=False)
+def _sift_down(keys, nodes, size, i):
+    """Move the entry at slot ``i`` down to its place."""
+    x0 = keys[i, 0]
+    x1 = keys[i, 1]
+    x2 = keys[i, 2]
+    x3 = keys[i, 3]
+    node = nodes[i]
     while True:
-        left = 2 * i + 1
-        if left >= size:
+        c = 4 * i + 1
+        if c >= size:
             break
-        best = left
-        right = left + 1
-        if right < size and _less(kind, heap[right], heap[left], f, g, score, seq):
-            best = right
-        m = heap[best]
-        if _less(kind, m, n, f, g, score, seq):
-            heap[i] = m
-            pos[m] = i
+        best = c
+        end = c + 4
+        if end > size:
+            end = size
+        for j in range(c + 1, end):
+            if _lt_vals(keys[j, 0], keys[j, 1], keys[j, 2], keys[j, 3],
+                        keys[best, 0], keys[best, 1], keys[best, 2], keys[best, 3]):
+                best = j
+        if _lt_vals(keys[best, 0], keys[best, 1], keys[best, 2], keys[best, 3], x0, x1, x2, x3):
+            keys[i, 0] = keys[best, 0]
+            keys[i, 1] = keys[best, 1]
+            keys[i, 2] = keys[best, 2]
+            keys[i, 3] = keys[best, 3]
+            nodes[i] = nodes[best]
             i = best
         else:
             break
-    heap[i] = n
-    pos[n] = i
+    keys[i, 0] = x0
+    keys[i, 1] = x1
+    keys[i, 2] = x2
+    keys[i, 3] = x3
+    nodes[i] = node
 
 
-@njit(cache=True, inline="always")
-def heap_push(kind, heap, pos, size, node, f, g, score, seq):
-    """Insert ``node``; returns the new size."""
-    heap[size] = node
-    pos[node] = size
-    _sift_up(kind, heap, pos, size, f, g, score, seq)
+@njit(cache=True, _nrt=False)
+def heap_compact(keys, nodes, size, state, seq):
+    """Drop the stale entries (node not open, or ``seq`` not the node's) and rebuild
+    the heap; returns the new size."""
+    j = 0
+    for i in range(size):
+        x = nodes[i]
+        if state[x] == 1 and seq[x] == keys[i, 3]:
+            keys[j, 0] = keys[i, 0]
+            keys[j, 1] = keys[i, 1]
+            keys[j, 2] = keys[i, 2]
+            keys[j, 3] = keys[i, 3]
+            nodes[j] = x
+            j += 1
+    i = (j - 2) // 4
+    while i >= 0:
+        _sift_down(keys, nodes, j, i)
+        i -= 1
+    return j
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def heap_push(keys, nodes, size, k0, k1, k2, k3, node):
+    """Insert an entry (a free row must exist); returns the new size."""
+    i = size
+    while i > 0:
+        p = (i - 1) >> 2
+        if _lt_vals(k0, k1, k2, k3, keys[p, 0], keys[p, 1], keys[p, 2], keys[p, 3]):
+            keys[i, 0] = keys[p, 0]
+            keys[i, 1] = keys[p, 1]
+            keys[i, 2] = keys[p, 2]
+            keys[i, 3] = keys[p, 3]
+            nodes[i] = nodes[p]
+            i = p
+        else:
+            break
+    keys[i, 0] = k0
+    keys[i, 1] = k1
+    keys[i, 2] = k2
+    keys[i, 3] = k3
+    nodes[i] = node
     return size + 1
 
 
-@njit(cache=True, inline="always")
-def heap_pop(kind, heap, pos, size, f, g, score, seq):
-    """Remove the best node; returns (node, new size). ``size`` must be > 0."""
-    top = heap[0]
+@njit(cache=True, inline="always", _nrt=False)
+def heap_pop(keys, nodes, size):
+    """Drop the top entry (read it first: ``nodes[0]``, ``keys[0]``); returns new size."""
     size -= 1
     if size > 0:
-        heap[0] = heap[size]
-        pos[heap[0]] = 0
-        _sift_down(kind, heap, pos, size, 0, f, g, score, seq)
-    return top, size
-
-
-@njit(cache=True, inline="always")
-def heap_remove(kind, heap, pos, size, node, f, g, score, seq):
-    """Remove ``node`` (which must be in the heap); returns the new size."""
-    i = pos[node]
-    size -= 1
-    if i != size:
-        last = heap[size]
-        heap[i] = last
-        pos[last] = i
-        _sift_up(kind, heap, pos, i, f, g, score, seq)
-        _sift_down(kind, heap, pos, size, pos[last], f, g, score, seq)
+        keys[0, 0] = keys[size, 0]
+        keys[0, 1] = keys[size, 1]
+        keys[0, 2] = keys[size, 2]
+        keys[0, 3] = keys[size, 3]
+        nodes[0] = nodes[size]
+        _sift_down(keys, nodes, size, 0)
     return size
-
-
-@njit(cache=True, inline="always")
-def heap_update(kind, heap, pos, size, node, f, g, score, seq):
-    """Restore heap order after the keys of ``node`` changed."""
-    _sift_up(kind, heap, pos, pos[node], f, g, score, seq)
-    _sift_down(kind, heap, pos, size, pos[node], f, g, score, seq)
 
 
 # --------------------------------------------------------------------------- helpers
@@ -148,12 +174,10 @@ def _octile(r, c, tr, tc):
     return OCT * dc + dr
 
 
-@njit(cache=True, inline="always")
-def _heuristic(n, W, tr, tc, hmode, hweight, hmap, cf_floor):
+@njit(cache=True, inline="always", _nrt=False)
+def _heuristic(n, r, c, tr, tc, hmode, hweight, hmap, cf_floor):
     if hmode == H_MAP:
         return hmap[n]
-    r = n // W
-    c = n - r * W
     o = _octile(r, c, tr, tc)
     if hmode == H_OCTILE:
         return hweight * o
@@ -163,91 +187,102 @@ def _heuristic(n, W, tr, tc, hmode, hweight, hmap, cf_floor):
     return o / cf
 
 
-@njit(cache=True, inline="always")
-def _trace(parent, t, path_out):
-    """Write the parent chain ending at ``t`` into ``path_out`` start-first; returns length."""
+@njit(cache=True, _nrt=False)
+def _reverse(a, k):
+    i = 0
+    j = k - 1
+    while i < j:
+        x = a[i]
+        a[i] = a[j]
+        a[j] = x
+        i += 1
+        j -= 1
+
+
+@njit(cache=True, _nrt=False)
+def _trace(parent, t, path_out, W):
+    """Write the parent chain ending at ``t`` into ``path_out`` start-first.
+
+    Returns (length, 8-connected cost summed from the start)."""
     k = 0
     n = t
     while n >= 0:
         path_out[k] = n
         k += 1
         n = parent[n]
-    # reverse in place
-    i = 0
-    j = k - 1
-    while i < j:
-        tmp = path_out[i]
-        path_out[i] = path_out[j]
-        path_out[j] = tmp
-        i += 1
-        j -= 1
-    return k
-
-
-@njit(cache=True, inline="always")
-def _grid_path_cost(path, k, W):
+    _reverse(path_out, k)
     total = 0.0
     for i in range(1, k):
-        a = path[i - 1]
-        b = path[i]
-        ra = a // W
-        rb = b // W
-        if ra != rb and (a - ra * W) != (b - rb * W):
-            total += SQRT2
-        else:
-            total += 1.0
-    return total
+        d = abs(path_out[i] - path_out[i - 1])
+        total += 1.0 if (d == 1 or d == W) else SQRT2
+    return k, total
 
 
 # --------------------------------------------------------------------------- best-first
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def best_first(grid, H, W, s, t, qmode, hmode, hweight, fw, hmap, score, cf_floor, cc, reopen,
-               g, f, harr, seq, parent, state, infocal, touched,
-               heap_a, pos_a, heap_b, pos_b, heap_c, pos_c, expanded, path_out):
-    """Generic best-first search from ``s`` to ``t`` (flat indices).
+               g, hval, seq, parent, state, touched, expanded, path_out,
+               ka, na, kb, nb, kc, nc):
+    """Generic best-first search from ``s`` to ``t`` (flat indices) on ``grid``.
 
-    ``qmode``: Q_ASTAR / Q_FOCAL (bound factor ``fw``) / Q_GBFS. ``hmode``: H_OCTILE
-    (times ``hweight``), H_MAP or H_CF. ``score`` (secondary key, higher first) is
-    read by Q_FOCAL and Q_GBFS only. ``expanded`` is a bool array of size H*W or 0.
+    ``qmode``: Q_ASTAR, Q_FOCAL (bound factor ``fw``) or Q_GBFS. ``hmode``: H_OCTILE
+    (times ``hweight``), H_MAP or H_CF (``hmap``, floor ``cf_floor``). ``score`` is
+    the secondary key of Q_FOCAL / Q_GBFS (higher first). ``cc``: corner cutting.
+    ``reopen``: re-open closed nodes reached with a smaller g. ``expanded``: bool
+    array of size H*W to mark, or of size 0. Heaps ``(ka, na)`` (main / OPEN),
+    ``(kb, nb)`` (focal: open, not in FOCAL) and ``(kc, nc)`` (focal: FOCAL) need
+    :func:`heap_capacity` rows (the last two only for Q_FOCAL).
     Returns (found, cost, expansions, path_len); the path is in ``path_out``.
     """
     mark = expanded.shape[0] > 0
-    kind_main = KIND_SCORE if qmode == Q_GBFS else KIND_F
+    focal = qmode == Q_FOCAL
+    by_score = qmode == Q_GBFS
     tr = t // W
     tc = t - tr * W
-    counter = 0
-    nt = 0
     sa = 0
     sb = 0
     sc = 0
+    counter = 0.0
 
     state[s] = 1
-    touched[nt] = s
-    nt += 1
+    touched[0] = s
+    nt = 1
     g[s] = 0.0
-    harr[s] = _heuristic(s, W, tr, tc, hmode, hweight, hmap, cf_floor)
-    f[s] = harr[s]
+    hval[s] = _heuristic(s, s // W, s % W, tr, tc, hmode, hweight, hmap, cf_floor)
     seq[s] = counter
-    counter += 1
     parent[s] = -1
-    sa = heap_push(kind_main, heap_a, pos_a, sa, s, f, g, score, seq)
-    if qmode == Q_FOCAL:
-        sc = heap_push(KIND_SCORE, heap_c, pos_c, sc, s, f, g, score, seq)
-        infocal[s] = 1
+    fs = hval[s]
+    if by_score:
+        sa = heap_push(ka, na, sa, -score[s], fs, -0.0, counter, s)
+    else:
+        sa = heap_push(ka, na, sa, fs, -0.0, 0.0, counter, s)
+    if focal:
+        sc = heap_push(kc, nc, sc, -score[s], fs, -0.0, counter, s)
+    counter += 1.0
 
     found = False
     expansions = 0
     while True:
-        if qmode == Q_FOCAL:
-            if sc == 0:
-                break
-            n, sc = heap_pop(KIND_SCORE, heap_c, pos_c, sc, f, g, score, seq)
-            infocal[n] = 0
-            sa = heap_remove(KIND_F, heap_a, pos_a, sa, n, f, g, score, seq)
+        # ---- select the next node, dropping stale entries
+        n = -1
+        if focal:
+            while sc > 0:
+                x = nc[0]
+                valid = state[x] == 1 and seq[x] == kc[0, 3]
+                sc = heap_pop(kc, nc, sc)
+                if valid:
+                    n = x
+                    break
         else:
-            if sa == 0:
-                break
-            n, sa = heap_pop(kind_main, heap_a, pos_a, sa, f, g, score, seq)
+            while sa > 0:
+                x = na[0]
+                valid = state[x] == 1 and seq[x] == ka[0, 3]
+                sa = heap_pop(ka, na, sa)
+                if valid:
+                    n = x
+                    break
+        if n < 0:
+            break
         state[n] = 2
         expansions += 1
         if mark:
@@ -255,17 +290,21 @@ def best_first(grid, H, W, s, t, qmode, hmode, hweight, fw, hmap, score, cf_floo
         if n == t:
             found = True
             break
+        if focal:  # make OPEN's top valid: it gives f_min
+            while sa > 0 and not (state[na[0]] == 1 and seq[na[0]] == ka[0, 3]):
+                sa = heap_pop(ka, na, sa)
+        # ---- expand
         r = n // W
         c = n - r * W
         gn = g[n]
         for k in range(8):
             dr = _DR[k]
             dc = _DC[k]
-            nr = r + dr
-            nc = c + dc
-            if nr < 0 or nr >= H or nc < 0 or nc >= W:
+            rr = r + dr
+            cm = c + dc
+            if rr < 0 or rr >= H or cm < 0 or cm >= W:
                 continue
-            m = nr * W + nc
+            m = rr * W + cm
             if grid[m]:
                 continue
             if k >= 4:
@@ -278,62 +317,68 @@ def best_first(grid, H, W, s, t, qmode, hmode, hweight, fw, hmap, score, cf_floo
             if st == 0:
                 touched[nt] = m
                 nt += 1
-                harr[m] = _heuristic(m, W, tr, tc, hmode, hweight, hmap, cf_floor)
+                hval[m] = _heuristic(m, rr, cm, tr, tc, hmode, hweight, hmap, cf_floor)
             elif st == 1:
                 if not gm < g[m]:
                     continue
-                g[m] = gm
-                f[m] = gm + harr[m]
-                seq[m] = counter
-                counter += 1
-                parent[m] = n
-                if qmode == Q_FOCAL:
-                    heap_update(KIND_F, heap_a, pos_a, sa, m, f, g, score, seq)
-                    if infocal[m]:
-                        heap_update(KIND_SCORE, heap_c, pos_c, sc, m, f, g, score, seq)
-                    else:
-                        heap_update(KIND_F, heap_b, pos_b, sb, m, f, g, score, seq)
-                        if f[m] <= fw * f[heap_a[0]]:
-                            sb = heap_remove(KIND_F, heap_b, pos_b, sb, m, f, g, score, seq)
-                            sc = heap_push(KIND_SCORE, heap_c, pos_c, sc, m, f, g, score, seq)
-                            infocal[m] = 1
-                else:
-                    heap_update(kind_main, heap_a, pos_a, sa, m, f, g, score, seq)
+            elif not (reopen and gm + REOPEN_EPS < g[m]):
                 continue
-            else:
-                if not (reopen and gm + REOPEN_EPS < g[m]):
-                    continue
-            # new or re-opened node
             state[m] = 1
             g[m] = gm
-            f[m] = gm + harr[m]
             seq[m] = counter
-            counter += 1
             parent[m] = n
-            sa = heap_push(kind_main, heap_a, pos_a, sa, m, f, g, score, seq)
-            if qmode == Q_FOCAL:
-                if f[m] <= fw * f[heap_a[0]]:
-                    sc = heap_push(KIND_SCORE, heap_c, pos_c, sc, m, f, g, score, seq)
-                    infocal[m] = 1
+            fm = gm + hval[m]
+            if sa == ka.shape[0]:
+                sa = heap_compact(ka, na, sa, state, seq)
+            if by_score:
+                sa = heap_push(ka, na, sa, -score[m], fm, -gm, counter, m)
+            else:
+                sa = heap_push(ka, na, sa, fm, -gm, 0.0, counter, m)
+            if focal:
+                # OPEN's top holds f_min: it was made valid above and pushes are valid
+                # (a superseded top has the f of its replacement)
+                if fm <= fw * ka[0, 0]:
+                    if sc == kc.shape[0]:
+                        sc = heap_compact(kc, nc, sc, state, seq)
+                    sc = heap_push(kc, nc, sc, -score[m], fm, -gm, counter, m)
                 else:
-                    sb = heap_push(KIND_F, heap_b, pos_b, sb, m, f, g, score, seq)
-        if qmode == Q_FOCAL and sa > 0:
-            bound = fw * f[heap_a[0]]
-            while sb > 0 and f[heap_b[0]] <= bound:
-                x, sb = heap_pop(KIND_F, heap_b, pos_b, sb, f, g, score, seq)
-                sc = heap_push(KIND_SCORE, heap_c, pos_c, sc, x, f, g, score, seq)
-                infocal[x] = 1
+                    if sb == kb.shape[0]:
+                        sb = heap_compact(kb, nb, sb, state, seq)
+                    sb = heap_push(kb, nb, sb, fm, -gm, 0.0, counter, m)
+            counter += 1.0
+        if focal and sa > 0:
+            # f_min may have risen: move the open nodes now within the bound into FOCAL
+            bound = fw * ka[0, 0]
+            while sb > 0 and kb[0, 0] <= bound:
+                x = nb[0]
+                valid = state[x] == 1 and seq[x] == kb[0, 3]
+                fx = kb[0, 0]
+                ngx = kb[0, 1]
+                sx = kb[0, 3]
+                sb = heap_pop(kb, nb, sb)
+                if valid:
+                    if sc == kc.shape[0]:
+                        sc = heap_compact(kc, nc, sc, state, seq)
+                    sc = heap_push(kc, nc, sc, -score[x], fx, ngx, sx, x)
 
     plen = 0
     cost = np.inf
     if found:
-        plen = _trace(parent, t, path_out)
-        cost = _grid_path_cost(path_out, plen, W)
+        plen, cost = _trace(parent, t, path_out, W)
     for i in range(nt):
         state[touched[i]] = 0
-        if qmode == Q_FOCAL:
-            infocal[touched[i]] = 0
     return found, cost, expansions, plen
+
+
+@njit(cache=True)
+def _append_path(paths, total, src, plen):
+    """Append ``src[:plen]`` to the growable ``paths``; returns (paths, new total)."""
+    if total + plen > paths.shape[0]:
+        bigger = np.empty(max(2 * paths.shape[0], total + plen), np.int64)
+        bigger[:total] = paths[:total]
+        paths = bigger
+    paths[total:total + plen] = src[:plen]
+    return paths, total + plen
 
 
 @njit(cache=True)
@@ -347,31 +392,26 @@ def best_first_batch(grids, gidx, H, W, starts, goals, qmode, hmode, hweight, fw
     N = gidx.shape[0]
     HW = H * W
     g = np.empty(HW, np.float64)
-    f = np.empty(HW, np.float64)
-    harr = np.empty(HW, np.float64)
-    seq = np.empty(HW, np.int64)
+    hval = np.empty(HW, np.float64)
+    seq = np.empty(HW, np.float64)
     parent = np.empty(HW, np.int64)
     state = np.zeros(HW, np.uint8)
     touched = np.empty(HW, np.int64)
-    heap_a = np.empty(HW, np.int64)
-    pos_a = np.empty(HW, np.int64)
-    nf = HW if qmode == Q_FOCAL else 1
-    infocal = np.zeros(nf, np.uint8)
-    heap_b = np.empty(nf, np.int64)
-    pos_b = np.empty(nf, np.int64)
-    heap_c = np.empty(nf, np.int64)
-    pos_c = np.empty(nf, np.int64)
     path_tmp = np.empty(HW, np.int64)
+    cap = 2 * HW + 8
+    capf = cap if qmode == Q_FOCAL else 1
+    ka = np.empty((cap, 4), np.float64)
+    na = np.empty(cap, np.int64)
+    kb = np.empty((capf, 4), np.float64)
+    nb = np.empty(capf, np.int64)
+    kc = np.empty((capf, 4), np.float64)
+    nc = np.empty(capf, np.int64)
     found = np.zeros(N, np.bool_)
     cost = np.empty(N, np.float64)
     exps = np.empty(N, np.int64)
     offsets = np.zeros(N + 1, np.int64)
-    cap = 1024
-    paths = np.empty(cap, np.int64)
-    if want_expanded:
-        expanded = np.zeros((N, HW), np.bool_)
-    else:
-        expanded = np.zeros((N, 0), np.bool_)
+    paths = np.empty(1024, np.int64)
+    expanded = np.zeros((N, HW if want_expanded else 0), np.bool_)
     use_h = hmaps.shape[1] == HW
     use_s = scores.shape[1] == HW
     total = 0
@@ -379,51 +419,52 @@ def best_first_batch(grids, gidx, H, W, starts, goals, qmode, hmode, hweight, fw
         hm = hmaps[i] if use_h else hmaps[0]
         sm = scores[i] if use_s else scores[0]
         fd, cst, ex, plen = best_first(
-            grids[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm, cf_floor,
-            cc, reopen, g, f, harr, seq, parent, state, infocal, touched,
-            heap_a, pos_a, heap_b, pos_b, heap_c, pos_c, expanded[i], path_tmp)
+            grids[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
+            cf_floor, cc, reopen, g, hval, seq, parent, state, touched, expanded[i], path_tmp,
+            ka, na, kb, nb, kc, nc)
         found[i] = fd
         cost[i] = cst
         exps[i] = ex
-        if total + plen > cap:
-            cap = max(2 * cap, total + plen)
-            bigger = np.empty(cap, np.int64)
-            bigger[:total] = paths[:total]
-            paths = bigger
-        paths[total:total + plen] = path_tmp[:plen]
-        total += plen
+        paths, total = _append_path(paths, total, path_tmp, plen)
         offsets[i + 1] = total
     return found, cost, exps, offsets, paths[:total], expanded
 
 
 # --------------------------------------------------------------------------- dijkstra
-@njit(cache=True)
-def dijkstra_into(grid, H, W, s, cc, dist, state, seq, heap, pos, dummy):
+@njit(cache=True, _nrt=False)
+def dijkstra_into(grid, H, W, s, cc, dist, state, seq, keys, nodes):
     """Fill ``dist`` (size H*W, float64) with the distance from ``s``; inf elsewhere.
 
-    ``state`` must be zero on entry; it is left holding 2 for reached cells.
+    ``state`` (uint8) must be zero on entry and is left 2 on every reached cell;
+    ``seq`` (float64, H*W) is scratch; ``keys``/``nodes``: a heap of
+    :func:`heap_capacity` rows.
     """
-    dist[:] = np.inf
+    for i in range(H * W):
+        dist[i] = np.inf
     size = 0
-    counter = 0
+    counter = 0.0
     dist[s] = 0.0
     state[s] = 1
-    seq[s] = 0
-    size = heap_push(KIND_F, heap, pos, size, s, dist, dist, dummy, seq)
+    seq[s] = counter
+    size = heap_push(keys, nodes, size, 0.0, 0.0, 0.0, counter, s)
     while size > 0:
-        n, size = heap_pop(KIND_F, heap, pos, size, dist, dist, dummy, seq)
+        n = nodes[0]
+        valid = state[n] == 1 and seq[n] == keys[0, 3]
+        size = heap_pop(keys, nodes, size)
+        if not valid:
+            continue
         state[n] = 2
+        dn = dist[n]
         r = n // W
         c = n - r * W
-        dn = dist[n]
         for k in range(8):
             dr = _DR[k]
             dc = _DC[k]
-            nr = r + dr
-            nc = c + dc
-            if nr < 0 or nr >= H or nc < 0 or nc >= W:
+            rr = r + dr
+            cm = c + dc
+            if rr < 0 or rr >= H or cm < 0 or cm >= W:
                 continue
-            m = nr * W + nc
+            m = rr * W + cm
             if grid[m] or state[m] == 2:
                 continue
             if k >= 4:
@@ -432,17 +473,14 @@ def dijkstra_into(grid, H, W, s, cc, dist, state, seq, heap, pos, dummy):
                 dm = dn + SQRT2
             else:
                 dm = dn + 1.0
-            if state[m] == 0:
-                counter += 1
+            if dm < dist[m]:
+                counter += 1.0
                 dist[m] = dm
-                seq[m] = counter
                 state[m] = 1
-                size = heap_push(KIND_F, heap, pos, size, m, dist, dist, dummy, seq)
-            elif dm < dist[m]:
-                counter += 1
-                dist[m] = dm
                 seq[m] = counter
-                heap_update(KIND_F, heap, pos, size, m, dist, dist, dummy, seq)
+                if size == keys.shape[0]:
+                    size = heap_compact(keys, nodes, size, state, seq)
+                size = heap_push(keys, nodes, size, dm, 0.0, 0.0, counter, m)
 
 
 @njit(cache=True)
@@ -452,18 +490,17 @@ def dijkstra_batch(grids, gidx, H, W, sources, cc):
     HW = H * W
     out = np.empty((N, HW), np.float64)
     state = np.zeros(HW, np.uint8)
-    seq = np.empty(HW, np.int64)
-    heap = np.empty(HW, np.int64)
-    pos = np.empty(HW, np.int64)
-    dummy = np.zeros(1, np.float64)
+    seq = np.empty(HW, np.float64)
+    keys = np.empty((2 * HW + 8, 4), np.float64)
+    nodes = np.empty(2 * HW + 8, np.int64)
     for i in range(N):
         state[:] = 0
-        dijkstra_into(grids[gidx[i]], H, W, sources[i], cc, out[i], state, seq, heap, pos, dummy)
+        dijkstra_into(grids[gidx[i]], H, W, sources[i], cc, out[i], state, seq, keys, nodes)
     return out
 
 
 # --------------------------------------------------------------------------- theta*
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def line_of_sight(grid, W, a, b, cc):
     """Whether the segment between the centres of cells ``a`` and ``b`` (flat) is free.
 
@@ -504,10 +541,11 @@ def line_of_sight(grid, W, a, b, cc):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def segment_cells(W, a, b, out, k):
-    """Append to ``out`` (from index ``k``) the cells crossed going from ``a`` to ``b``,
-    excluding ``a``; returns the new length."""
+    """Append to ``out`` (from index ``k``) the cells whose interior the segment from
+    the centre of ``a`` to the centre of ``b`` crosses, ``a`` excluded; returns the
+    new length."""
     r = a // W
     c = a - r * W
     r1 = b // W
@@ -546,30 +584,31 @@ def _euclid(a, b, W):
     return math.sqrt(dr * dr + dc * dc)
 
 
-@njit(cache=True)
-def theta_star(grid, H, W, s, t, cc, g, f, seq, parent, state, touched, heap, pos, dummy,
-               expanded, path_out):
-    """Theta* (Nash et al. 2007) between cell centres, Euclidean heuristic.
-
-    Returns (found, cost, expansions, n_vertices); vertices in ``path_out``.
-    """
+@njit(cache=True, _nrt=False)
+def theta_star(grid, H, W, s, t, cc, g, seq, parent, state, touched, expanded, path_out,
+               keys, nodes):
+    """Theta* (Nash et al. 2007) between cell centres, Euclidean heuristic, f-order,
+    no re-opening. Returns (found, cost, expansions, n_vertices); the turning points
+    are in ``path_out``."""
     mark = expanded.shape[0] > 0
-    counter = 0
-    nt = 0
     size = 0
+    counter = 0.0
     state[s] = 1
-    touched[nt] = s
-    nt += 1
+    touched[0] = s
+    nt = 1
     g[s] = 0.0
-    f[s] = _euclid(s, t, W)
-    seq[s] = 0
-    counter += 1
+    seq[s] = counter
     parent[s] = s
-    size = heap_push(KIND_F, heap, pos, size, s, f, g, dummy, seq)
+    size = heap_push(keys, nodes, size, _euclid(s, t, W), -0.0, 0.0, counter, s)
+    counter += 1.0
     found = False
     expansions = 0
     while size > 0:
-        n, size = heap_pop(KIND_F, heap, pos, size, f, g, dummy, seq)
+        n = nodes[0]
+        valid = state[n] == 1 and seq[n] == keys[0, 3]
+        size = heap_pop(keys, nodes, size)
+        if not valid:
+            continue
         state[n] = 2
         expansions += 1
         if mark:
@@ -583,11 +622,11 @@ def theta_star(grid, H, W, s, t, cc, g, f, seq, parent, state, touched, heap, po
         for k in range(8):
             dr = _DR[k]
             dc = _DC[k]
-            nr = r + dr
-            nc = c + dc
-            if nr < 0 or nr >= H or nc < 0 or nc >= W:
+            rr = r + dr
+            cm = c + dc
+            if rr < 0 or rr >= H or cm < 0 or cm >= W:
                 continue
-            m = nr * W + nc
+            m = rr * W + cm
             if grid[m] or state[m] == 2:
                 continue
             if k >= 4:
@@ -605,20 +644,16 @@ def theta_star(grid, H, W, s, t, cc, g, f, seq, parent, state, touched, heap, po
             if state[m] == 0:
                 touched[nt] = m
                 nt += 1
-                state[m] = 1
-                g[m] = gm
-                f[m] = gm + _euclid(m, t, W)
-                seq[m] = counter
-                counter += 1
-                parent[m] = par
-                size = heap_push(KIND_F, heap, pos, size, m, f, g, dummy, seq)
-            elif gm < g[m]:
-                g[m] = gm
-                f[m] = gm + _euclid(m, t, W)
-                seq[m] = counter
-                counter += 1
-                parent[m] = par
-                heap_update(KIND_F, heap, pos, size, m, f, g, dummy, seq)
+            elif not gm < g[m]:
+                continue
+            state[m] = 1
+            g[m] = gm
+            seq[m] = counter
+            parent[m] = par
+            if size == keys.shape[0]:
+                size = heap_compact(keys, nodes, size, state, seq)
+            size = heap_push(keys, nodes, size, gm + _euclid(m, t, W), -gm, 0.0, counter, m)
+            counter += 1.0
     k = 0
     cost = np.inf
     if found:
@@ -629,14 +664,7 @@ def theta_star(grid, H, W, s, t, cc, g, f, seq, parent, state, touched, heap, po
             if parent[n] == n:
                 break
             n = parent[n]
-        i = 0
-        j = k - 1
-        while i < j:
-            tmp = path_out[i]
-            path_out[i] = path_out[j]
-            path_out[j] = tmp
-            i += 1
-            j -= 1
+        _reverse(path_out, k)
         cost = 0.0
         for i in range(1, k):
             cost += _euclid(path_out[i - 1], path_out[i], W)
@@ -652,39 +680,27 @@ def theta_star_batch(grids, gidx, H, W, starts, goals, cc, want_expanded):
     N = gidx.shape[0]
     HW = H * W
     g = np.empty(HW, np.float64)
-    f = np.empty(HW, np.float64)
-    seq = np.empty(HW, np.int64)
+    seq = np.empty(HW, np.float64)
     parent = np.empty(HW, np.int64)
     state = np.zeros(HW, np.uint8)
     touched = np.empty(HW, np.int64)
-    heap = np.empty(HW, np.int64)
-    pos = np.empty(HW, np.int64)
-    dummy = np.zeros(1, np.float64)
     path_tmp = np.empty(HW, np.int64)
+    keys = np.empty((2 * HW + 8, 4), np.float64)
+    nodes = np.empty(2 * HW + 8, np.int64)
     found = np.zeros(N, np.bool_)
     cost = np.empty(N, np.float64)
     exps = np.empty(N, np.int64)
     offsets = np.zeros(N + 1, np.int64)
-    cap = 1024
-    paths = np.empty(cap, np.int64)
-    if want_expanded:
-        expanded = np.zeros((N, HW), np.bool_)
-    else:
-        expanded = np.zeros((N, 0), np.bool_)
+    paths = np.empty(1024, np.int64)
+    expanded = np.zeros((N, HW if want_expanded else 0), np.bool_)
     total = 0
     for i in range(N):
-        fd, cst, ex, plen = theta_star(grids[gidx[i]], H, W, starts[i], goals[i], cc, g, f, seq,
-                                       parent, state, touched, heap, pos, dummy, expanded[i],
-                                       path_tmp)
+        fd, cst, ex, plen = theta_star(grids[gidx[i]], H, W, starts[i], goals[i], cc, g, seq,
+                                       parent, state, touched, expanded[i], path_tmp,
+                                       keys, nodes)
         found[i] = fd
         cost[i] = cst
         exps[i] = ex
-        if total + plen > cap:
-            cap = max(2 * cap, total + plen)
-            bigger = np.empty(cap, np.int64)
-            bigger[:total] = paths[:total]
-            paths = bigger
-        paths[total:total + plen] = path_tmp[:plen]
-        total += plen
+        paths, total = _append_path(paths, total, path_tmp, plen)
         offsets[i + 1] = total
     return found, cost, exps, offsets, paths[:total], expanded

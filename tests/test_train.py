@@ -1,0 +1,255 @@
+"""Training pipeline: data order, overfitting, exact resume after kill -9, time limit,
+export round trip, CLI errors. Tiny model on a tiny procedural dataset (seconds)."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+import torch
+
+from transpath.errors import TranspathError
+from transpath.train import (
+    EpochSampler,
+    TrainConfig,
+    TransPathModule,
+    export_run,
+    fit,
+    plan_epochs,
+)
+
+# dropout on (the resume test must reproduce the dropout masks); tiny widths for speed
+TINY = dict(widths=[8, 8, 16, 16], n_heads=2, n_transformer_blocks=1,
+            cnn_dropout=0.1, attn_dropout=0.1)
+ENV = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"}
+
+
+def tiny_config(**kw: object) -> TrainConfig:
+    base = dict(mode="ppm", preset="compact", epochs=2, samples_per_epoch=48, batch_size=8,
+                val_samples=16, model_overrides=TINY, precision="32-true", threads=1,
+                workers=0, progress=False, checkpoint_every_steps=1000)
+    base.update(kw)
+    return TrainConfig(**base)  # type: ignore[arg-type]
+
+
+@pytest.fixture(scope="session")
+def tiny_data(tmp_path_factory: pytest.TempPathFactory):
+    from transpath.data.build import BuildConfig, build_dataset
+
+    out = tmp_path_factory.mktemp("data") / "tiny"
+    build_dataset(out, BuildConfig(source="procedural", base_maps=20, tasks_per_map=2, seed=3),
+                  progress=False)
+    return out
+
+
+def final_weights(run_dir) -> dict[str, torch.Tensor]:
+    ck = torch.load(run_dir / "checkpoints" / "last.ckpt", map_location="cpu", weights_only=True)
+    return ck["state_dict"], ck["optimizer_states"][0], ck["global_step"]
+
+
+def assert_same_run(a, b) -> None:
+    sa, oa, ga = final_weights(a)
+    sb, ob, gb = final_weights(b)
+    assert ga == gb
+    assert sa.keys() == sb.keys()
+    for k in sa:
+        assert torch.equal(sa[k], sb[k]), k
+    for k in oa["state"]:
+        assert torch.equal(oa["state"][k]["exp_avg"], ob["state"][k]["exp_avg"])
+        assert torch.equal(oa["state"][k]["exp_avg_sq"], ob["state"][k]["exp_avg_sq"])
+
+
+@pytest.fixture(scope="session")
+def full_run(tiny_data, tmp_path_factory: pytest.TempPathFactory):
+    run = tmp_path_factory.mktemp("runs") / "full"
+    torch.set_num_threads(1)
+    res = fit(tiny_config(), run, data_dir=tiny_data, deterministic=True)
+    return run, res
+
+
+# -----------------------------------------------------------------------------
+
+
+def test_epoch_sampler_order_is_deterministic_and_resumable():
+    s = EpochSampler(n_items=10, samples_per_epoch=24, batch_size=4, seed=5)
+    assert s.batches_per_epoch == 6 and len(s) == 24
+    e0 = list(s)
+    assert sorted(e0[:10]) == list(range(10))  # chained permutations
+    assert list(EpochSampler(10, 24, 4, seed=5)) == e0  # depends on (seed, epoch) only
+    s.set_epoch(1)
+    assert list(s) != e0
+    assert list(EpochSampler(10, 24, 4, seed=6)) != e0
+    # resuming after 2 optimiser steps of epoch 1 skips exactly those 8 items
+    pos = {"step": 6 + 2}
+    r = EpochSampler(10, 24, 4, seed=5, position_fn=lambda: pos["step"])
+    r.set_epoch(1)
+    assert list(r) == list(s)[8:]
+    # ranks take disjoint shares of the same epoch
+    r0 = list(EpochSampler(10, 24, 4, seed=5, rank=0, world_size=2))
+    r1 = list(EpochSampler(10, 24, 4, seed=5, rank=1, world_size=2))
+    assert len(r0) == len(r1) == 12
+    assert sorted(r0 + r1) == sorted(EpochSampler(10, 24, 4, seed=5, world_size=2)
+                                     .epoch_order(0).tolist())
+    with pytest.raises(TranspathError, match="smaller than one batch"):
+        EpochSampler(10, 3, 4, seed=0)
+    with pytest.raises(TranspathError, match="batch_size"):
+        r.load_state_dict({**r.state_dict(), "batch_size": 8})
+
+
+def test_plan_epochs_fits_the_budget():
+    cfg = tiny_config(plan_minutes=10.0, samples_per_epoch=6000, batch_size=50, val_samples=100)
+    epochs, spe = plan_epochs(cfg, n_train=100_000, samples_per_s=100.0)
+    assert spe == 6000
+    epoch_s = 6000 / 100 + 200 / 300
+    assert epochs == int(600 / 1.05 // epoch_s) == 9
+    # one epoch of the whole split would overrun: the epoch is shortened
+    epochs, spe = plan_epochs(tiny_config(plan_minutes=1.0, samples_per_epoch=None,
+                                          batch_size=50), n_train=100_000, samples_per_s=100.0)
+    assert epochs == 1 and 0 < spe <= 60 * 100 and spe % 50 == 0
+
+
+def test_loss_decreases_when_overfitting_a_fixed_batch(tiny_data):
+    from transpath.data import TorchTaskDataset
+
+    torch.manual_seed(0)
+    ds = TorchTaskDataset(tiny_data, "train", "ppm")
+    x, y = (torch.stack(t) for t in zip(*[ds[i] for i in range(4)], strict=True))
+    module = TransPathModule(tiny_config(model_overrides={**TINY, "cnn_dropout": 0.0,
+                                                           "attn_dropout": 0.0}))
+    opt = torch.optim.Adam(module.parameters(), lr=3e-3)
+    losses = []
+    for _ in range(40):
+        loss = module.loss(module(x), y)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        losses.append(loss.item())
+    assert losses[-1] < 0.5 * losses[0]
+    # the positive-cell weight multiplies the error on cells with a target > 0
+    pred = torch.full_like(y, 0.5)
+    w3 = TransPathModule(tiny_config(positive_weight=3.0)).loss(pred, y)
+    expected = ((pred - y) ** 2 * torch.where(y > 0, 3.0, 1.0)).mean()
+    assert torch.allclose(w3, expected)
+
+
+def test_full_run_writes_checkpoint_logs_snapshots(full_run):
+    run, res = full_run
+    assert res.global_step == 12 and res.samples_seen == 96 and not res.stopped_on_time
+    assert {"val_loss", "val_mse", "val_hard_mse"} <= res.val_metrics.keys()
+    assert (run / "checkpoints" / "last.ckpt").is_file()
+    assert not list((run / "checkpoints").glob("*.tmp"))
+    snaps = sorted(p.name for p in (run / "snapshots").glob("*.safetensors"))
+    assert snaps == ["step_00000006.safetensors", "step_00000012.safetensors"]
+    csv = (run / "logs" / "csv" / "version_0" / "metrics.csv").read_text().splitlines()
+    header = csv[0].split(",")
+    assert {"val_loss", "samples_seen", "wall_minutes", "cpu_minutes"} <= set(header)
+    vm = json.loads((run / "val_metrics.json").read_text())
+    assert vm["global_step"] == 12 and vm["samples_seen"] == 96
+
+
+def test_kill_9_then_resume_equals_uninterrupted(full_run, tiny_data, tmp_path):
+    run = tmp_path / "killed"
+    # a real process, SIGKILLed right after the checkpoint of step 8 (mid epoch 2)
+    code = textwrap.dedent(f"""
+        import torch; torch.set_num_threads(1)
+        from transpath.train import TrainConfig, fit
+        cfg = TrainConfig(**{tiny_config(checkpoint_every_steps=4).to_dict()!r})
+        fit(cfg, {str(run)!r}, data_dir={str(tiny_data)!r}, deterministic=True,
+            _kill_after_step=8)
+    """)
+    p = subprocess.run([sys.executable, "-c", code], env={**os.environ, **ENV},
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == -9, p.stderr[-2000:]
+    assert final_weights(run)[2] == 8
+    res = fit(tiny_config(checkpoint_every_steps=4), run, data_dir=tiny_data, resume=True,
+              deterministic=True)
+    assert res.global_step == 12
+    assert_same_run(full_run[0], run)
+
+
+def test_time_limit_stops_with_checkpoint_and_resume_completes(full_run, tiny_data, tmp_path):
+    run = tmp_path / "timed"
+    res = fit(tiny_config(max_minutes=1e-6), run, data_dir=tiny_data, deterministic=True)
+    assert res.stopped_on_time and res.global_step == 1
+    assert final_weights(run)[2] == 1
+    with pytest.raises(TranspathError, match="already holds a run"):
+        fit(tiny_config(), run, data_dir=tiny_data)
+    with pytest.raises(TranspathError, match="epochs"):
+        fit(tiny_config(epochs=3), run, data_dir=tiny_data, resume=True)
+    res = fit(tiny_config(), run, data_dir=tiny_data, resume=True, deterministic=True)
+    assert res.global_step == 12 and not res.stopped_on_time
+    assert_same_run(full_run[0], run)
+    assert res.wall_seconds >= full_run[1].wall_seconds * 0.2  # summed over both sessions
+    # the learning curve survives the resume: one CSV per session + the jsonl history
+    assert (run / "logs" / "csv" / "version_0" / "metrics.csv").is_file()
+    assert (run / "logs" / "csv" / "version_1" / "metrics.csv").is_file()
+    hist = [json.loads(line) for line in (run / "val_history.jsonl").read_text().splitlines()]
+    assert [h["global_step"] for h in hist][-2:] == [6, 12]
+    assert hist[-1]["samples_seen"] == 96 and "val_loss" in hist[-1]["metrics"]
+    # resuming a finished run changes nothing
+    again = fit(tiny_config(), run, data_dir=tiny_data, resume=True)
+    assert again.global_step == 12
+    assert_same_run(full_run[0], run)
+
+
+def test_export_round_trip(full_run, tiny_data, tmp_path):
+    from transpath.data.dataset import manifest_sha256
+    from transpath.weights import load_weights
+
+    run, res = full_run
+    sd, _, _ = final_weights(run)
+    x = torch.from_numpy(np.random.default_rng(0).random((2, 2, 64, 64)).astype(np.float32))
+    ref = TransPathModule(tiny_config())
+    ref.load_state_dict(sd)
+    ref.eval()
+    with torch.no_grad():
+        expected = ref.model(x)
+    for dtype, tol in (("fp32", 0.0), ("fp16", 5e-3)):
+        out = export_run(run, tmp_path / f"w_{dtype}.safetensors", dtype=dtype)
+        model, md = load_weights(out)
+        with torch.no_grad():
+            got = model(x)
+        assert (got - expected).abs().max().item() <= tol
+        assert md["data_manifest_sha256"] == manifest_sha256(tiny_data)
+        assert md["corner_cutting"] == "true"
+        assert int(md["samples_seen"]) == res.samples_seen == 96
+        assert json.loads(md["val_metrics"]) == pytest.approx(res.val_metrics)
+        assert json.loads(md["config"])["mode"] == "ppm"
+        assert float(md["wall_time_s"]) > 0
+    with pytest.raises(FileNotFoundError, match="no checkpoint"):
+        export_run(tmp_path, tmp_path / "x.safetensors")
+
+
+def run_cli(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str]:
+    from transpath.cli import main
+
+    old = sys.argv
+    sys.argv = ["transpath", *args]
+    try:
+        with pytest.raises(SystemExit) as e:
+            main()
+    finally:
+        sys.argv = old
+    return int(e.value.code or 0), capsys.readouterr().err
+
+
+def test_cli_errors_are_one_line(tmp_path, capsys):
+    code, err = run_cli(["train", "--data", str(tmp_path / "missing"), "--out",
+                         str(tmp_path / "run")], capsys)
+    assert code == 2
+    assert err.startswith("error: --data") and "missing" in err and err.count("\n") == 1
+    (tmp_path / "empty").mkdir()
+    code, err = run_cli(["train", "--data", str(tmp_path / "empty"), "--out",
+                         str(tmp_path / "run")], capsys)
+    assert code == 2 and "manifest.json" in err and err.count("\n") == 1
+    code, err = run_cli(["train", "--resume", "--out", str(tmp_path / "run")], capsys)
+    assert code == 2 and "no run to resume" in err
+    code, err = run_cli(["export", str(tmp_path / "nothing"), "--out",
+                         str(tmp_path / "w.safetensors")], capsys)
+    assert code == 2 and err.startswith("error:")
+    assert not (tmp_path / "run").exists() and not (tmp_path / "w.safetensors").exists()
