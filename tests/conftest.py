@@ -22,3 +22,11 @@ def require_shared(*parts: str) -> Path:
     if not p.exists():
         pytest.skip(f"shared data not found: {p} (set TRANSPATH_SHARED_DATA)")
     return p
+
+
+@pytest.fixture(scope="session")
+def search_warm() -> None:
+    """Compile (or load from numba's cache) every search kernel once per session."""
+    from transpath.search import warmup
+
+    warmup()

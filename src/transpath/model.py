@@ -255,14 +255,12 @@ class PosEmbeds(nn.Module):
     def __init__(self, channels: int):
         super().__init__()
         self.linear = nn.Linear(4, channels)
-        self._cache: dict[tuple[int, int, str], torch.Tensor] = {}
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         h, w = x.shape[-2:]
-        key = (h, w, str(x.device))
-        grid = self._cache.get(key)
-        if grid is None:
-            grid = self._cache[key] = coordinate_grid(h, w, x.device)
+        # Recomputed every call (a few hundred values): a cached tensor made under
+        # torch.inference_mode() could not be reused by a later training step.
+        grid = coordinate_grid(h, w, x.device)
         return x + self.linear(grid).permute(0, 3, 1, 2)  # (1, C, h, w)
 
 

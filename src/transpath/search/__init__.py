@@ -182,22 +182,35 @@ class _Workspace(threading.local):
     def __init__(self) -> None:
         self.cells = 0
         self.bufs: tuple[np.ndarray, ...] = ()
+        self.focal_cells = 0
+        self.focal_bufs: tuple[np.ndarray, ...] = ()
 
     def get(self, cells: int) -> tuple[np.ndarray, ...]:
-        """Buffers for ``cells`` cells: (g, hval, seq, parent, state, touched, path,
-        ka, na, kb, nb, kc, nc), ``state`` all zero (the kernels leave it so)."""
+        """(g, hval, seq, parent, state, touched, path, keys, nodes) for ``cells``
+        cells, ``state`` all zero (the kernels leave it so)."""
         if cells <= self.cells:
             return self.bufs
         cap = K.heap_capacity(cells)
         bufs = (np.empty(cells), np.empty(cells), np.empty(cells), np.empty(cells, np.int64),
                 np.zeros(cells, np.uint8), np.empty(cells, np.int64), np.empty(cells, np.int64),
-                np.empty((cap, 4)), np.empty(cap, np.int64), np.empty((cap, 4)),
-                np.empty(cap, np.int64), np.empty((cap, 4)), np.empty(cap, np.int64))
+                np.empty((cap, 4)), np.empty(cap, np.int64))
         if cells <= self.MAX_CELLS:
             self.cells, self.bufs = cells, bufs
         return bufs
 
+    def get_focal(self, cells: int) -> tuple[np.ndarray, ...]:
+        """The two extra heaps of Focal Search: (kb, nb, kc, nc)."""
+        if cells <= self.focal_cells:
+            return self.focal_bufs
+        cap = K.heap_capacity(cells)
+        bufs = (np.empty((cap, 4)), np.empty(cap, np.int64), np.empty((cap, 4)),
+                np.empty(cap, np.int64))
+        if cells <= self.MAX_CELLS:
+            self.focal_cells, self.focal_bufs = cells, bufs
+        return bufs
 
+
+_NO_HEAP = (np.empty((1, 4)), np.empty(1, np.int64))
 _WORKSPACE = _Workspace()
 
 
@@ -209,7 +222,7 @@ def _single(algorithm: str, grid: np.ndarray, start: Cell, goal: Cell, cmap: np.
     t = validate_cell(grid, goal, "goal")
     weight = _check_weight(weight, algorithm)
     h, w = grid.shape
-    g, hval, seq, parent, state, touched, path, ka, na, kb, nb, kc, nc = _WORKSPACE.get(h * w)
+    g, hval, seq, parent, state, touched, path, ka, na = _WORKSPACE.get(h * w)
     expanded = np.zeros(h * w if return_expanded else 0, np.bool_)
     flat = grid.ravel()
     fs, ft = s[0] * w + s[1], t[0] * w + t[1]
@@ -221,6 +234,8 @@ def _single(algorithm: str, grid: np.ndarray, start: Cell, goal: Cell, cmap: np.
         qmode, hmode, kind, _, _ = _SPECS[algorithm]
         cell_map = _check_map(cmap, grid.shape, kind)
         dummy = np.zeros(1, np.float64)
+        kb, nb, kc, nc = (_WORKSPACE.get_focal(h * w) if qmode == K.Q_FOCAL
+                          else _NO_HEAP + _NO_HEAP)
         found, cost, exps, plen = K.best_first(
             flat, h, w, fs, ft, qmode, hmode, weight if algorithm == "astar" else 1.0,
             weight if algorithm == "focal_search" else 1.0,

@@ -290,7 +290,7 @@ def best_first(grid, H, W, s, t, qmode, hmode, hweight, fw, hmap, score, cf_floo
         if n == t:
             found = True
             break
-        if focal:  # make OPEN's top valid: it gives f_min
+        if focal:  # make OPEN's top valid: it gives f_min below
             while sa > 0 and not (state[na[0]] == 1 and seq[na[0]] == ka[0, 3]):
                 sa = heap_pop(ka, na, sa)
         # ---- expand
@@ -334,20 +334,15 @@ def best_first(grid, H, W, s, t, qmode, hmode, hweight, fw, hmap, score, cf_floo
                 sa = heap_push(ka, na, sa, -score[m], fm, -gm, counter, m)
             else:
                 sa = heap_push(ka, na, sa, fm, -gm, 0.0, counter, m)
-            if focal:
-                # OPEN's top holds f_min: it was made valid above and pushes are valid
-                # (a superseded top has the f of its replacement)
-                if fm <= fw * ka[0, 0]:
-                    if sc == kc.shape[0]:
-                        sc = heap_compact(kc, nc, sc, state, seq)
-                    sc = heap_push(kc, nc, sc, -score[m], fm, -gm, counter, m)
-                else:
-                    if sb == kb.shape[0]:
-                        sb = heap_compact(kb, nb, sb, state, seq)
-                    sb = heap_push(kb, nb, sb, fm, -gm, 0.0, counter, m)
+            if focal:  # parked outside FOCAL until f_min is known again (below)
+                if sb == kb.shape[0]:
+                    sb = heap_compact(kb, nb, sb, state, seq)
+                sb = heap_push(kb, nb, sb, fm, -gm, 0.0, counter, m)
             counter += 1.0
         if focal and sa > 0:
-            # f_min may have risen: move the open nodes now within the bound into FOCAL
+            # move the open nodes within the bound (new ones, and older ones if f_min rose)
+            # into FOCAL. OPEN's top holds f_min: it was made valid above, pushes are
+            # valid, and a superseded top has the f of its replacement.
             bound = fw * ka[0, 0]
             while sb > 0 and kb[0, 0] <= bound:
                 x = nb[0]

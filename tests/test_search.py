@@ -1,0 +1,512 @@
+"""Tests of transpath.search against independent references.
+
+References written here, independent of the compiled kernels: scipy's csgraph
+Dijkstra on an explicit grid graph, and a heapq best-first search that follows
+the documented tie-breaking and expansion-count rules exactly.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra as csgraph_dijkstra
+
+from transpath.errors import TranspathError
+from transpath.grid import MOVES, SQRT2, can_move, octile, path_cost
+from transpath.search import (
+    CF_FLOOR,
+    SearchResult,
+    astar,
+    astar_heuristic,
+    dijkstra,
+    dijkstra_batch,
+    focal_search,
+    gbfs,
+    line_of_sight,
+    search_batch,
+    theta_path_cells,
+    theta_star,
+    wastar_cf,
+)
+
+pytestmark = pytest.mark.usefixtures("search_warm")
+SETTINGS = settings(max_examples=80, deadline=None,
+                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+
+
+# ------------------------------------------------------------------ strategies
+@st.composite
+def tasks(draw, max_side: int = 12):
+    """(grid, start, goal) with free start and goal; goal may be unreachable."""
+    h = draw(st.integers(1, max_side))
+    w = draw(st.integers(1, max_side))
+    density = draw(st.sampled_from([0.0, 0.15, 0.3, 0.45]))
+    seed = draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    grid = rng.random((h, w)) < density
+    free = np.argwhere(~grid)
+    if len(free) == 0:
+        grid[0, 0] = False
+        free = np.argwhere(~grid)
+    s = tuple(int(v) for v in free[draw(st.integers(0, len(free) - 1))])
+    t = tuple(int(v) for v in free[draw(st.integers(0, len(free) - 1))])
+    return grid, s, t
+
+
+# ------------------------------------------------------------------ references
+def grid_graph(grid: np.ndarray, cc: bool) -> csr_matrix:
+    """Explicit 8-connected graph of ``grid`` built from ``transpath.grid.can_move``."""
+    h, w = grid.shape
+    rows, cols, vals = [], [], []
+    for r in range(h):
+        for c in range(w):
+            if grid[r, c]:
+                continue
+            for dr, dc in MOVES:
+                b = (r + int(dr), c + int(dc))
+                if can_move(grid, (r, c), b, cc):
+                    rows.append(r * w + c)
+                    cols.append(b[0] * w + b[1])
+                    vals.append(SQRT2 if dr and dc else 1.0)
+    return csr_matrix((vals, (rows, cols)), shape=(h * w, h * w))
+
+
+def scipy_dist(grid: np.ndarray, source, cc: bool) -> np.ndarray:
+    h, w = grid.shape
+    d = csgraph_dijkstra(grid_graph(grid, cc), indices=source[0] * w + source[1])
+    return d.reshape(h, w)
+
+
+def ref_search(grid, s, t, *, cc, mode="f", hfun=None, score=None, weight=1.0, reopen=True):
+    """Best-first search written from the package docstring's definitions.
+
+    mode "f": smallest (f, -g, seq); "gbfs": (-score, f, -g, seq) with f = g + octile;
+    "focal": FOCAL recomputed from scratch each step. Returns (found, path, exps).
+    """
+    h, w = grid.shape
+    if hfun is None:
+        def hfun(n):
+            return octile(n, t)
+    g = {s: 0.0}
+    par = {s: None}
+    cur = {s: 0}  # node -> seq of its current entry
+    closed = set()
+    seq = 0
+    heap = []
+    hv = {}
+
+    def key(n):
+        f = g[n] + hv[n]
+        if mode == "gbfs":
+            return (-score[n], f, -g[n], cur[n])
+        return (f, -g[n], cur[n])
+
+    hv[s] = hfun(s)
+    heap.append((key(s), s))
+    exps = 0
+    while True:
+        if mode == "focal":
+            if not cur:
+                return False, None, exps
+            fmin = min(g[n] + hv[n] for n in cur)
+            n = min((n for n in cur if g[n] + hv[n] <= weight * fmin),
+                    key=lambda n: (-score[n], g[n] + hv[n], -g[n], cur[n]))
+            del cur[n]
+        else:
+            n = None
+            while heap:
+                k, x = heapq.heappop(heap)
+                if x in cur and cur[x] == k[-1]:
+                    n = x
+                    del cur[x]
+                    break
+            if n is None:
+                return False, None, exps
+        closed.add(n)
+        exps += 1
+        if n == t:
+            path = []
+            while n is not None:
+                path.append(n)
+                n = par[n]
+            return True, np.array(path[::-1]), exps
+        for dr, dc in MOVES:
+            m = (n[0] + int(dr), n[1] + int(dc))
+            if not can_move(grid, n, m, cc):
+                continue
+            gm = g[n] + (SQRT2 if dr and dc else 1.0)
+            if m not in g:
+                hv[m] = hfun(m)
+            elif m in cur:
+                if not gm < g[m]:
+                    continue
+            elif not (reopen and gm + 1e-9 < g[m]):
+                continue
+            seq += 1
+            g[m], par[m], cur[m] = gm, n, seq
+            closed.discard(m)
+            if mode != "focal":
+                heapq.heappush(heap, (key(m), m))
+
+
+def check_path(grid, res: SearchResult, s, t, cc):
+    """A found path is a legal walk from s to t whose cost is the reported one."""
+    assert res.found
+    assert res.path.dtype == np.int64 and res.path.shape[1] == 2
+    assert tuple(res.path[0]) == s and tuple(res.path[-1]) == t
+    assert path_cost(grid, res.path, cc) == pytest.approx(res.cost, abs=1e-9)
+
+
+def check_not_found(res: SearchResult):
+    assert not res.found
+    assert res.cost == math.inf
+    assert res.path.shape == (0, 2)
+
+
+# ------------------------------------------------------------------ optimal search
+@SETTINGS
+@given(tasks(), st.booleans())
+def test_astar_and_dijkstra_match_scipy(task, cc):
+    grid, s, t = task
+    ref = scipy_dist(grid, s, cc)
+    d = dijkstra(grid, s, corner_cutting=cc)
+    assert d.dtype == np.float64 and d.shape == grid.shape
+    np.testing.assert_allclose(d, ref, rtol=0, atol=1e-9)  # inf where unreachable / blocked
+    assert np.all(np.isinf(d[grid]))
+    res = astar(grid, s, t, corner_cutting=cc)
+    if np.isfinite(ref[t]):
+        check_path(grid, res, s, t, cc)
+        assert res.cost == pytest.approx(ref[t], abs=1e-9)
+    else:
+        check_not_found(res)
+
+
+@SETTINGS
+@given(tasks(), st.booleans(), st.sampled_from([1.0, 1.5, 2.0]))
+def test_astar_follows_documented_order(task, cc, weight):
+    """Same expansions and path as the reference (tie-breaking, counting, re-opening)."""
+    grid, s, t = task
+    res = astar(grid, s, t, weight=weight, corner_cutting=cc, return_expanded=True)
+    found, path, exps = ref_search(grid, s, t, cc=cc, hfun=lambda n: weight * octile(n, t))
+    assert res.found == found
+    assert res.expansions == exps
+    if found:
+        np.testing.assert_array_equal(res.path, path)
+    if weight == 1.0:  # consistent heuristic: nothing is expanded twice
+        assert res.expanded.sum() == res.expansions
+
+
+@SETTINGS
+@given(tasks(), st.booleans())
+def test_suboptimal_searches_respect_bounds(task, cc):
+    grid, s, t = task
+    opt = dijkstra(grid, s, corner_cutting=cc)[t]
+    score = np.random.default_rng(len(grid)).random(grid.shape)
+    results = {
+        "wastar": astar(grid, s, t, weight=2.0, corner_cutting=cc),
+        "focal": focal_search(grid, s, t, score, weight=2.0, corner_cutting=cc),
+        "focal_neg": focal_search(grid, s, t, -5 * score, weight=1.5, corner_cutting=cc),
+        "gbfs": gbfs(grid, s, t, score, corner_cutting=cc),
+    }
+    bounds = {"wastar": 2.0, "focal": 2.0, "focal_neg": 1.5}
+    for name, res in results.items():
+        if math.isinf(opt):
+            check_not_found(res)
+            continue
+        check_path(grid, res, s, t, cc)
+        assert res.cost >= opt - 1e-9, name
+        if name != "gbfs":
+            assert res.cost <= bounds[name] * opt + 1e-9, name
+
+
+@SETTINGS
+@given(tasks(max_side=9), st.booleans())
+def test_focal_and_gbfs_follow_documented_order(task, cc):
+    grid, s, t = task
+    score = np.round(np.random.default_rng(grid.size).random(grid.shape), 1)  # many ties
+    sc = {(r, c): score[r, c] for r in range(grid.shape[0]) for c in range(grid.shape[1])}
+    res = gbfs(grid, s, t, score, corner_cutting=cc)
+    found, path, exps = ref_search(grid, s, t, cc=cc, mode="gbfs", score=sc, reopen=False)
+    assert (res.found, res.expansions) == (found, exps)
+    if found:
+        np.testing.assert_array_equal(res.path, path)
+    res = focal_search(grid, s, t, score, weight=2.0, corner_cutting=cc)
+    found, path, exps = ref_search(grid, s, t, cc=cc, mode="focal", score=sc, weight=2.0)
+    assert (res.found, res.expansions) == (found, exps)
+    if found:
+        np.testing.assert_array_equal(res.path, path)
+
+
+@SETTINGS
+@given(tasks(), st.booleans())
+def test_learned_heuristic_searches(task, cc):
+    grid, s, t = task
+    hstar = dijkstra(grid, t, corner_cutting=cc)  # symmetric: cost-to-go to t
+    opt = hstar[s]
+    if math.isinf(opt):
+        h = np.zeros(grid.shape)
+        check_not_found(astar_heuristic(grid, s, t, h, corner_cutting=cc))
+        check_not_found(wastar_cf(grid, s, t, np.ones(grid.shape), corner_cutting=cc))
+        return
+    h = np.where(np.isfinite(hstar), hstar, 0.0)
+    res = astar_heuristic(grid, s, t, h, corner_cutting=cc)  # perfect heuristic
+    check_path(grid, res, s, t, cc)
+    assert res.cost == pytest.approx(opt, abs=1e-9)
+    oct_map = np.array([[octile((r, c), t) for c in range(grid.shape[1])]
+                        for r in range(grid.shape[0])])
+    cf = np.divide(oct_map, h, out=np.ones(grid.shape), where=h > 0)
+    res = wastar_cf(grid, s, t, cf, corner_cutting=cc)  # exact cf: f = g + h*
+    check_path(grid, res, s, t, cc)
+    assert res.cost == pytest.approx(opt, abs=1e-6)
+    # an inadmissible, inconsistent h: still a valid path; matches the reference exactly
+    noisy = h * np.random.default_rng(grid.size).uniform(0.0, 3.0, grid.shape)
+    res = astar_heuristic(grid, s, t, noisy, corner_cutting=cc)
+    check_path(grid, res, s, t, cc)
+    found, path, exps = ref_search(grid, s, t, cc=cc, hfun=lambda n: noisy[n])
+    assert res.expansions == exps
+    np.testing.assert_array_equal(res.path, path)
+    # cf of zero is clamped to the floor, never divides by zero
+    res = wastar_cf(grid, s, t, np.zeros(grid.shape), corner_cutting=cc)
+    check_path(grid, res, s, t, cc)
+    found, path, exps = ref_search(grid, s, t, cc=cc, hfun=lambda n: octile(n, t) / CF_FLOOR)
+    assert res.expansions == exps
+
+
+# ------------------------------------------------------------------ theta*
+@SETTINGS
+@given(tasks(), st.booleans())
+def test_theta_star(task, cc):
+    grid, s, t = task
+    opt = dijkstra(grid, s, corner_cutting=cc)[t]
+    res = theta_star(grid, s, t, corner_cutting=cc)
+    if math.isinf(opt):
+        check_not_found(res)
+        return
+    assert res.found
+    v = res.path
+    assert tuple(v[0]) == s and tuple(v[-1]) == t
+    assert res.cost <= opt + 1e-9
+    assert res.cost >= math.dist(s, t) - 1e-9
+    assert res.cost == pytest.approx(sum(math.dist(a, b) for a, b in zip(v[:-1], v[1:], strict=True)))
+    for a, b in zip(v[:-1], v[1:], strict=True):
+        assert line_of_sight(grid, a, b, corner_cutting=cc)
+    cells = theta_path_cells(grid, v)
+    assert tuple(cells[0]) == s and tuple(cells[-1]) == t
+    assert path_cost(grid, cells, cc) >= res.cost - 1e-9  # a legal walk under the same rule
+
+
+@SETTINGS
+@given(tasks(), st.booleans())
+def test_line_of_sight_symmetric_and_consistent_with_moves(task, cc):
+    grid, a, b = task
+    los = line_of_sight(grid, a, b, corner_cutting=cc)
+    assert los == line_of_sight(grid, b, a, corner_cutting=cc)
+    if max(abs(a[0] - b[0]), abs(a[1] - b[1])) == 1:
+        assert los == can_move(grid, a, b, cc)
+    if los:
+        cells = theta_path_cells(grid, np.array([a, b]))
+        assert not grid[cells[:, 0], cells[:, 1]].any()
+
+
+def test_line_of_sight_corner_rule():
+    grid = np.array([[0, 1], [1, 0]], dtype=bool)
+    assert line_of_sight(grid, (0, 0), (1, 1), corner_cutting=True)
+    assert not line_of_sight(grid, (0, 0), (1, 1), corner_cutting=False)
+    # a shallow line through a blocked cell
+    grid = np.zeros((3, 5), bool)
+    grid[1, 2] = True
+    assert not line_of_sight(grid, (0, 0), (2, 4))
+    cells = theta_path_cells(grid, np.array([[0, 0], [1, 4]]))
+    np.testing.assert_array_equal(cells, [[0, 0], [0, 1], [0, 2], [1, 2], [1, 3], [1, 4]])
+    assert not line_of_sight(grid, (0, 0), (1, 4))
+    assert line_of_sight(grid, (0, 0), (0, 4))
+
+
+def test_theta_star_straightens_open_ground():
+    grid = np.zeros((20, 30), bool)
+    res = theta_star(grid, (0, 0), (19, 29))
+    np.testing.assert_array_equal(res.path, [[0, 0], [19, 29]])
+    assert res.cost == pytest.approx(math.hypot(19, 29))
+
+
+# ------------------------------------------------------------------ edge cases
+ALL = {
+    "astar": lambda g, s, t: astar(g, s, t),
+    "wastar": lambda g, s, t: astar(g, s, t, weight=3.0),
+    "hl": lambda g, s, t: astar_heuristic(g, s, t, np.zeros(g.shape)),
+    "cf": lambda g, s, t: wastar_cf(g, s, t, np.ones(g.shape)),
+    "focal": lambda g, s, t: focal_search(g, s, t, np.zeros(g.shape)),
+    "gbfs": lambda g, s, t: gbfs(g, s, t, np.zeros(g.shape)),
+    "theta": lambda g, s, t: theta_star(g, s, t),
+}
+
+
+@pytest.mark.parametrize("name", list(ALL))
+def test_start_equals_goal(name):
+    grid = np.zeros((4, 5), bool)
+    res = ALL[name](grid, (2, 3), (2, 3))
+    assert res.found and res.cost == 0.0 and res.expansions == 1
+    np.testing.assert_array_equal(res.path, [[2, 3]])
+
+
+@pytest.mark.parametrize("name", list(ALL))
+def test_unreachable_goal(name):
+    grid = np.zeros((5, 5), bool)
+    grid[:, 2] = True
+    res = ALL[name](grid, (0, 0), (4, 4))
+    check_not_found(res)
+    assert res.expansions == 10  # every reachable cell, once
+
+
+def test_corner_cutting_rule_changes_paths():
+    grid = np.array([[0, 1], [1, 0]], dtype=bool)
+    assert astar(grid, (0, 0), (1, 1), corner_cutting=True).cost == pytest.approx(SQRT2)
+    check_not_found(astar(grid, (0, 0), (1, 1), corner_cutting=False))
+
+
+def test_large_grid():
+    grid = np.zeros((2048, 2048), bool)
+    res = astar(grid, (0, 0), (2047, 2047))
+    assert res.cost == pytest.approx(2047 * SQRT2)
+    assert res.expansions == 2048  # larger-g tie-breaking walks straight to the goal
+
+
+def test_numeric_grid_accepted():
+    grid = np.zeros((3, 3), np.int32)
+    grid[1, 1] = 1
+    assert astar(grid, (0, 0), (2, 2), corner_cutting=False).cost == pytest.approx(4.0)
+
+
+# ------------------------------------------------------------------ bad input
+@pytest.mark.parametrize("name", list(ALL))
+@pytest.mark.parametrize("start,goal,match", [
+    ((5, 0), (0, 0), "start"), ((0, -1), (0, 0), "start"), ((0, 0), (0, 9), "goal"),
+    ((1, 1), (0, 0), "start .* blocked"), ((0, 0), (1, 1), "goal .* blocked"),
+])
+def test_bad_cells(name, start, goal, match):
+    grid = np.zeros((3, 3), bool)
+    grid[1, 1] = True
+    with pytest.raises(ValueError, match=match):
+        ALL[name](grid, start, goal)
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -1.0])
+def test_bad_maps(bad):
+    grid = np.zeros((3, 3), bool)
+    m = np.ones((3, 3))
+    m[0, 2] = bad
+    with pytest.raises(ValueError, match="h"):
+        astar_heuristic(grid, (0, 0), (2, 2), m)
+    with pytest.raises(ValueError, match="cf"):
+        wastar_cf(grid, (0, 0), (2, 2), m)
+    if bad < 0:  # any finite score is fine
+        assert focal_search(grid, (0, 0), (2, 2), m).found
+        assert gbfs(grid, (0, 0), (2, 2), m).found
+    else:
+        with pytest.raises(ValueError, match="score"):
+            focal_search(grid, (0, 0), (2, 2), m)
+        with pytest.raises(ValueError, match="score"):
+            gbfs(grid, (0, 0), (2, 2), m)
+    with pytest.raises(ValueError, match="shape"):
+        astar_heuristic(grid, (0, 0), (2, 2), np.ones((3, 4)))
+
+
+def test_bad_arguments():
+    grid = np.zeros((3, 3), bool)
+    with pytest.raises(TranspathError, match="weight"):
+        focal_search(grid, (0, 0), (2, 2), np.ones((3, 3)), weight=0.5)
+    with pytest.raises(TranspathError, match="weight"):
+        astar(grid, (0, 0), (2, 2), weight=float("nan"))
+    with pytest.raises(TranspathError, match="cf_floor"):
+        wastar_cf(grid, (0, 0), (2, 2), np.ones((3, 3)), cf_floor=0.0)
+    with pytest.raises(ValueError, match="grid"):
+        astar(np.zeros((3, 3, 3), bool), (0, 0), (2, 2))
+    with pytest.raises(ValueError, match="grid"):
+        astar(np.full((3, 3), 2), (0, 0), (2, 2))
+    with pytest.raises(ValueError, match="source"):
+        dijkstra(grid, (3, 3))
+
+
+def test_batch_bad_input():
+    grid = np.zeros((3, 3), bool)
+    grid[1, 1] = True
+    with pytest.raises(TranspathError, match="algorithm"):
+        search_batch("dfs", grid, [(0, 0)], [(2, 2)])
+    with pytest.raises(TranspathError, match=r"goals\[1\] \(1, 1\) is a blocked"):
+        search_batch("astar", grid, [(0, 0), (0, 0)], [(2, 2), (1, 1)])
+    with pytest.raises(TranspathError, match=r"starts\[0\].*out of bounds"):
+        search_batch("astar", [grid], [(3, 0)], [(2, 2)])
+    with pytest.raises(TranspathError, match="maps"):
+        search_batch("gbfs", grid, [(0, 0)], [(2, 2)])
+    with pytest.raises(TranspathError, match="maps"):
+        search_batch("wastar_cf", grid, [(0, 0)], [(2, 2)], np.full((1, 3, 3), np.nan))
+    with pytest.raises(TranspathError, match="grids"):
+        search_batch("astar", np.zeros((2, 3, 3), bool), [(0, 0)], [(2, 2)])
+
+
+# ------------------------------------------------------------------ batches
+def test_search_batch_matches_single_calls():
+    rng = np.random.default_rng(7)
+    grids, starts, goals, maps = [], [], [], []
+    for shape in [(8, 8), (5, 9), (8, 8), (12, 3), (8, 8)]:
+        g = rng.random(shape) < 0.25
+        free = np.argwhere(~g)
+        grids.append(g)
+        starts.append(free[0])
+        goals.append(free[-1])
+        maps.append(rng.random(shape))
+    singles = {
+        "astar": lambda i: astar(grids[i], starts[i], goals[i], return_expanded=True),
+        "astar_heuristic": lambda i: astar_heuristic(grids[i], starts[i], goals[i], maps[i] * 5,
+                                                     return_expanded=True),
+        "wastar_cf": lambda i: wastar_cf(grids[i], starts[i], goals[i], maps[i],
+                                         return_expanded=True),
+        "focal_search": lambda i: focal_search(grids[i], starts[i], goals[i], maps[i],
+                                               return_expanded=True),
+        "gbfs": lambda i: gbfs(grids[i], starts[i], goals[i], maps[i], return_expanded=True),
+        "theta_star": lambda i: theta_star(grids[i], starts[i], goals[i], return_expanded=True),
+    }
+    for name, single in singles.items():
+        m = [x * 5 for x in maps] if name == "astar_heuristic" else maps
+        batch = search_batch(name, grids, np.array(starts), np.array(goals), m,
+                             return_expanded=True)
+        assert len(batch) == len(grids)
+        for i, res in enumerate(batch):
+            ref = single(i)
+            assert (res.found, res.expansions) == (ref.found, ref.expansions), (name, i)
+            assert res.cost == ref.cost
+            np.testing.assert_array_equal(res.path, ref.path)
+            np.testing.assert_array_equal(res.expanded, ref.expanded)
+
+
+def test_search_batch_shared_grid_and_aliases():
+    grid = np.zeros((6, 6), bool)
+    grid[2, 1:5] = True
+    starts = np.array([[0, 0], [5, 5], [0, 5]])
+    goals = np.array([[5, 5], [0, 0], [5, 0]])
+    a = search_batch("astar", grid, starts, goals, corner_cutting=False)
+    b = search_batch("wastar", np.broadcast_to(grid, (3, 6, 6)), starts, goals,
+                     corner_cutting=False, weight=1.0)
+    for x, y, s, t in zip(a, b, starts, goals, strict=True):
+        assert x.cost == y.cost == astar(grid, s, t, corner_cutting=False).cost
+    assert search_batch("theta", grid, starts[:0], goals[:0]) == []
+
+
+def test_dijkstra_batch_and_symmetry():
+    rng = np.random.default_rng(3)
+    grid = rng.random((10, 13)) < 0.3
+    free = np.argwhere(~grid)[:6]
+    for cc in (True, False):
+        maps = dijkstra_batch(grid, free, corner_cutting=cc)
+        for i, s in enumerate(free):
+            np.testing.assert_array_equal(maps[i], dijkstra(grid, s, corner_cutting=cc))
+            for j, t in enumerate(free):
+                assert maps[i][tuple(t)] == pytest.approx(maps[j][tuple(s)], abs=1e-9)
+    stacked = dijkstra_batch(np.stack([grid, ~grid]), [free[0], np.argwhere(grid)[0]])
+    np.testing.assert_array_equal(stacked[1], dijkstra(~grid, np.argwhere(grid)[0]))
