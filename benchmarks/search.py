@@ -22,6 +22,7 @@ import os
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -98,21 +99,40 @@ def bench_case(name: str, grid: np.ndarray, n: int, reps: int, rng) -> None:
           f"median ratio tcod/ours {mt / mo:5.2f}  total ratio {tot_t / tot_o:5.2f}")
 
 
-def first_call() -> None:
-    code = ("import time; t0 = time.perf_counter(); import numpy as np; "
-            "from transpath.search import astar; t1 = time.perf_counter(); "
-            "g = np.zeros((64, 64), bool); astar(g, (0, 0), (63, 63), corner_cutting=False); "
-            "t2 = time.perf_counter(); print(f'{t1 - t0:.3f} {t2 - t1:.3f}')")
+FRESH_OURS = (
+    "import time; t0 = time.perf_counter(); import numpy as np; "
+    "from transpath.search import astar; t1 = time.perf_counter(); "
+    "g = np.zeros((64, 64), bool); astar(g, (0, 0), (63, 63), corner_cutting=False); "
+    "t2 = time.perf_counter(); print(f'{t1 - t0:.3f} {t2 - t1:.3f}')")
+# numba's own floor: the first call of a trivial cached function in a fresh process
+FRESH_NUMBA = (
+    "import sys, time; sys.path.insert(0, sys.argv[1]); t0 = time.perf_counter(); "
+    "import _trivial_numba as m; t1 = time.perf_counter(); m.f(1); "
+    "t2 = time.perf_counter(); print(f'{t1 - t0:.3f} {t2 - t1:.3f}')")
+
+
+def _fresh(code: str, *args: str) -> tuple[float, float]:
     env = dict(os.environ, OMP_NUM_THREADS="1", NUMBA_NUM_THREADS="1")
     runs = []
     for _ in range(3):
-        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                             env=env, check=True).stdout.split()
+        out = subprocess.run([sys.executable, "-c", code, *args], capture_output=True,
+                             text=True, env=env, check=True).stdout.split()
         runs.append((float(out[0]), float(out[1])))
-    imp = statistics.median(r[0] for r in runs)
-    call = statistics.median(r[1] for r in runs)
+    return statistics.median(r[0] for r in runs), statistics.median(r[1] for r in runs)
+
+
+def first_call() -> None:
+    _fresh(FRESH_OURS)  # make sure numba's cache is written
+    imp, call = _fresh(FRESH_OURS)
     print(f"fresh process: import transpath.search {imp:.3f} s, first astar call {call:.3f} s "
-          f"(median of 3)")
+          "(median of 3)")
+    with tempfile.TemporaryDirectory() as tmp:
+        Path(tmp, "_trivial_numba.py").write_text(
+            "from numba import njit\n\n\n@njit(cache=True)\ndef f(x):\n    return x + 1\n")
+        _fresh(FRESH_NUMBA, tmp)
+        imp, call = _fresh(FRESH_NUMBA, tmp)
+    print(f"fresh process, numba floor: import numba {imp:.3f} s, first call of a trivial "
+          f"cached function {call:.3f} s")
 
 
 def main() -> None:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import heapq
 import math
+import os
 
 import numpy as np
 import pytest
@@ -36,7 +37,9 @@ from transpath.search import (
 )
 
 pytestmark = pytest.mark.usefixtures("search_warm")
-SETTINGS = settings(max_examples=80, deadline=None,
+# TRANSPATH_HYPOTHESIS_EXAMPLES raises the number of examples for a stress run
+SETTINGS = settings(max_examples=int(os.environ.get("TRANSPATH_HYPOTHESIS_EXAMPLES", "100")),
+                    deadline=None,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 

@@ -253,3 +253,44 @@ def test_cli_errors_are_one_line(tmp_path, capsys):
                          str(tmp_path / "w.safetensors")], capsys)
     assert code == 2 and err.startswith("error:")
     assert not (tmp_path / "run").exists() and not (tmp_path / "w.safetensors").exists()
+
+
+def test_init_weights_and_unreadable_checkpoint(full_run, tiny_data, tmp_path):
+    from transpath.train import _load_init_weights
+
+    run, _ = full_run
+    w = export_run(run, tmp_path / "w.safetensors")
+    module = TransPathModule(tiny_config())
+    _load_init_weights(module, str(w))
+    sd, _, _ = final_weights(run)
+    for k, v in module.state_dict().items():
+        assert torch.equal(v, sd[k]), k
+    with pytest.raises(TranspathError, match="does not match"):
+        _load_init_weights(TransPathModule(tiny_config(mode="cf")), str(w))
+    # a truncated checkpoint is refused with a clear error, not a traceback from Lightning
+    broken = tmp_path / "broken"
+    (broken / "checkpoints").mkdir(parents=True)
+    (broken / "train_config.json").write_text((run / "train_config.json").read_text())
+    data = (run / "checkpoints" / "last.ckpt").read_bytes()
+    (broken / "checkpoints" / "last.ckpt").write_bytes(data[: len(data) // 2])
+    with pytest.raises(TranspathError, match="not a readable transpath checkpoint"):
+        fit(tiny_config(), broken, data_dir=tiny_data, resume=True)
+
+
+def test_ctrl_c_stops_with_checkpoint_and_resume_completes(full_run, tiny_data, tmp_path):
+    import signal
+
+    import lightning.pytorch as pl
+
+    class CtrlCAt(pl.Callback):
+        def on_train_batch_end(self, trainer, *args):
+            if trainer.global_step == 3:
+                os.kill(os.getpid(), signal.SIGINT)
+
+    run = tmp_path / "interrupted"
+    res = fit(tiny_config(), run, data_dir=tiny_data, deterministic=True, callbacks=[CtrlCAt()])
+    assert res.stop_reason == "signal" and res.global_step == 4  # stops at the next batch
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # handler restored
+    res = fit(tiny_config(), run, data_dir=tiny_data, resume=True, deterministic=True)
+    assert res.global_step == 12 and res.stop_reason is None
+    assert_same_run(full_run[0], run)

@@ -111,7 +111,8 @@ def train(
         "run_dir": str(res.run_dir), "checkpoint": str(res.checkpoint),
         "global_step": res.global_step, "samples_seen": res.samples_seen,
         "wall_minutes": round(res.wall_seconds / 60.0, 2),
-        "stopped_on_time": res.stopped_on_time, "val_metrics": res.val_metrics,
+        "stopped_on_time": res.stopped_on_time, "stop_reason": res.stop_reason,
+        "val_metrics": res.val_metrics,
     }, indent=1, sort_keys=True))
 
 

@@ -47,7 +47,9 @@ import hashlib
 import json
 import math
 import os
+import signal
 import sys
+import threading
 import time
 import warnings
 from collections.abc import Callable, Iterator, Sequence
@@ -625,8 +627,9 @@ class RunCheckpoint(pl.Callback):
     """Writes ``last.ckpt`` (temp + rename) + a weights snapshot; enforces the time limit.
 
     Saves after every ``every_steps`` steps (if set), every ``every_minutes`` of wall
-    time, after each epoch's validation, and when ``max_minutes`` (this session) runs
-    out -- then training stops. Writes ``val_metrics.json`` after each validation.
+    time, after each epoch's validation, and -- then training stops -- when
+    ``max_minutes`` (this session) runs out, on SIGTERM, or on a first Ctrl-C (a second
+    one aborts at once). Writes ``val_metrics.json`` after each validation.
     ``kill_after_step`` (tests only): SIGKILL this process right after the checkpoint
     saved at that step, as a crash would.
     """
@@ -644,7 +647,9 @@ class RunCheckpoint(pl.Callback):
         self.every_steps = every_steps
         self.max_s = None if max_minutes is None else max_minutes * 60.0
         self.kill_after_step = kill_after_step
-        self.stopped_on_time = False
+        self.stop_reason: str | None = None  # 'time' | 'signal'
+        self._interrupted = False
+        self._old_sigint: Any = None
         self._session_t0 = time.perf_counter()
         self._last_save = self._session_t0
         self.val_metrics: dict[str, float] = {}
@@ -662,8 +667,28 @@ class RunCheckpoint(pl.Callback):
         self.val_metrics = {k: float(v) for k, v in state_dict.get("val_metrics", {}).items()}
         self.val_step = int(state_dict.get("val_step", -1))
 
+    @property
+    def stopped_on_time(self) -> bool:
+        return self.stop_reason == "time"
+
+    def _on_sigint(self, signum: int, frame: Any) -> None:
+        if self._interrupted:  # second Ctrl-C: abort now
+            signal.signal(signal.SIGINT, self._old_sigint or signal.default_int_handler)
+            raise KeyboardInterrupt
+        self._interrupted = True
+        print("\n[train] Ctrl-C: stopping after this batch with a checkpoint "
+              "(press Ctrl-C again to abort at once)", file=sys.stderr, flush=True)
+
     def on_fit_start(self, trainer: pl.Trainer, pl_module: pl.LightningModule) -> None:
         self._session_t0 = self._last_save = time.perf_counter()
+        if threading.current_thread() is threading.main_thread():
+            self._old_sigint = signal.signal(signal.SIGINT, self._on_sigint)
+
+    def teardown(self, trainer: pl.Trainer, pl_module: pl.LightningModule, stage: str) -> None:
+        if self._old_sigint is not None and \
+                threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGINT, self._old_sigint)
+            self._old_sigint = None
 
     def save(self, trainer: pl.Trainer, pl_module: pl.LightningModule) -> None:
         """Write the checkpoint atomically, then the weights snapshot (rank 0 writes)."""
@@ -681,8 +706,6 @@ class RunCheckpoint(pl.Callback):
         self._last_save = time.perf_counter()
         self.last_saved_step = trainer.global_step
         if self.kill_after_step is not None and trainer.global_step >= self.kill_after_step:
-            import signal
-
             os.kill(os.getpid(), signal.SIGKILL)
 
     @staticmethod
@@ -695,16 +718,18 @@ class RunCheckpoint(pl.Callback):
         now = time.perf_counter()
         step = trainer.global_step
         out_of_time = self.max_s is not None and now - self._session_t0 >= self.max_s
+        signalled = self._interrupted or trainer.received_sigterm
         due = (now - self._last_save >= self.every_s) or (
             self.every_steps is not None and step % self.every_steps == 0)
-        flags = trainer.strategy.broadcast((bool(out_of_time), bool(due)), src=0)
-        out_of_time, due = flags
-        if out_of_time:
-            self.stopped_on_time = True
+        flags = trainer.strategy.broadcast((bool(out_of_time), bool(signalled), bool(due)), src=0)
+        out_of_time, signalled, due = flags
+        stop = out_of_time or signalled
+        if stop and self.stop_reason is None:
+            self.stop_reason = "time" if out_of_time else "signal"
             trainer.should_stop = True
         # The last batch of an epoch is checkpointed after the validation that follows
         # it (Lightning's well-trodden resume point), never in between.
-        if (due or out_of_time) and not self._at_epoch_end(trainer):
+        if (due or stop) and not self._at_epoch_end(trainer):
             self.save(trainer, pl_module)
 
     def on_validation_end(self, trainer: pl.Trainer, pl_module: pl.LightningModule) -> None:
@@ -860,6 +885,9 @@ def _prepare_run_dir(run_dir: Path, config: TrainConfig, data_dir: str | None,
             raise TranspathError(f"--resume: {info_path} is missing or unreadable")
         saved = TrainConfig.from_dict(info["train_config"])
         sd, cd = saved.to_dict(), config.to_dict()
+        if saved.plan_minutes is not None and saved.plan_minutes == config.plan_minutes:
+            for k in ("epochs", "samples_per_epoch"):  # chosen by the plan
+                cd[k] = sd[k]
         diffs = [k for k in sd if k not in RUNTIME_FIELDS and sd[k] != cd[k]]
         if diffs:
             raise TranspathError(
@@ -988,6 +1016,7 @@ class FitResult:
     wall_seconds: float
     val_metrics: dict[str, float]
     stopped_on_time: bool
+    stop_reason: str | None = None  # None (schedule done), 'time' or 'signal'
 
 
 def fit(
@@ -1082,15 +1111,21 @@ def fit(
         deterministic=deterministic, default_root_dir=str(run_dir),
     )
     ckpt_path = ckpt_cb.ckpt_path if resume else None
+    from lightning.pytorch.utilities.exceptions import SIGTERMException
+
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message=".*does not have many workers.*")
         warnings.filterwarnings("ignore", message=".*The number of training batches.*")
         warnings.filterwarnings("ignore", message=".*LeafSpec.*is deprecated.*")
-        trainer.fit(module, datamodule=dm, ckpt_path=ckpt_path, weights_only=True)
+        try:
+            trainer.fit(module, datamodule=dm, ckpt_path=ckpt_path, weights_only=True)
+        except SIGTERMException:  # checkpoint written at the last batch; stop cleanly
+            ckpt_cb.stop_reason = "signal"
     return FitResult(
         run_dir=run_dir, checkpoint=ckpt_cb.ckpt_path, global_step=trainer.global_step,
         samples_seen=module.samples_seen(), wall_seconds=module.wall_seconds(),
         val_metrics=dict(ckpt_cb.val_metrics), stopped_on_time=ckpt_cb.stopped_on_time,
+        stop_reason=ckpt_cb.stop_reason,
     )
 
 
@@ -1155,13 +1190,13 @@ def export_run(
         if int(vm["global_step"]) == step:
             val_metrics = dict(vm["metrics"])
     tcfg = info.get("train_config", {})
-    world_bs = int(info.get("samples_seen", 0))
+    samples_seen = int(info.get("samples_seen", 0))
     md = {
         "source": f"transpath train ({run.name})",
         "train_config": json.dumps(tcfg, sort_keys=True),
         "global_step": str(step),
         "epoch": str(int(ckpt.get("epoch", 0))),
-        "samples_seen": str(world_bs),
+        "samples_seen": str(samples_seen),
         "wall_time_s": f"{float(info.get('wall_seconds', 0.0)):.1f}",
         "val_metrics": json.dumps(val_metrics, sort_keys=True),
     }

@@ -16,9 +16,10 @@ Definitions used by every function here
 ---------------------------------------
 * **expansions**: the number of nodes taken off OPEN (or FOCAL) and expanded,
   the goal included (a search stops when the goal is popped, and that pop
-  counts). Each node sits at most once in each queue (indexed heaps), so there
-  are no stale entries. A node re-opened after being expanded counts again when
-  it is expanded again.
+  counts). A node whose ``g`` improves is queued again under its new key; the
+  superseded (stale) entries are skipped when they surface, never expanded nor
+  counted. A node re-opened after being expanded counts again when it is
+  expanded again.
 * **re-opening**: an expanded (closed) node found again with a strictly smaller
   ``g`` (by more than 1e-9) is put back on OPEN when ``reopen=True``. Defaults:
   on for :func:`astar`, :func:`astar_heuristic`, :func:`wastar_cf` and
@@ -33,7 +34,8 @@ Definitions used by every function here
 * **Focal Search**: OPEN is ordered by ``f = g + octile`` (admissible and
   consistent); FOCAL holds the OPEN nodes with ``f <= weight * f_min`` and is
   ordered by the secondary ``score`` (any finite values; higher is better).
-  When ``f_min`` rises, nodes newly inside the bound move into FOCAL.
+  After each expansion ``f_min`` is recomputed and every open node now inside
+  the bound (new children included) moves into FOCAL.
 * **not found**: ``found=False``, ``cost=inf``, ``path`` of shape ``(0, 2)``.
 * **Theta***: any-angle search between cell centres (Nash et al. 2007, Euclidean
   heuristic, no re-opening); its ``path`` holds only the turning points and its

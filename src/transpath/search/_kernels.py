@@ -213,8 +213,11 @@ def _trace(parent, t, path_out, W):
     _reverse(path_out, k)
     total = 0.0
     for i in range(1, k):
-        d = abs(path_out[i] - path_out[i - 1])
-        total += 1.0 if (d == 1 or d == W) else SQRT2
+        a = path_out[i - 1]
+        b = path_out[i]
+        ra = a // W
+        rb = b // W
+        total += SQRT2 if (ra != rb and a - ra * W != b - rb * W) else 1.0
     return k, total
 
 

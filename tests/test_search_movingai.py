@@ -1,0 +1,55 @@
+"""A* (corner_cutting=False) against the optimal lengths of the MovingAI benchmark.
+
+The shared data holds 15 maps with 40,384 scenario lines in buckets of 10. A*
+over all of them takes ~10 minutes on one core (the 512x512 mazes dominate), so by
+default every bucket of every map is checked through one of its lines (the one at
+position ``bucket % 10``: 4,038 lines). Set ``TRANSPATH_MOVINGAI_FULL=1`` to check
+every line of every map.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+from conftest import require_shared
+from transpath.io.movingai import read_map, read_scen
+from transpath.search import search_batch
+
+FULL = os.environ.get("TRANSPATH_MOVINGAI_FULL") == "1"
+
+
+def _scen_files() -> list[str]:
+    root = require_shared("movingai")
+    files = sorted(p.name for p in (root / "scen").glob("*.map.scen"))
+    if not files:
+        pytest.skip(f"no .map.scen files under {root / 'scen'}")
+    return files
+
+
+@pytest.mark.usefixtures("search_warm")
+def test_astar_matches_movingai_optimal_lengths():
+    root = require_shared("movingai")
+    checked = 0
+    for name in _scen_files():
+        entries = read_scen(root / "scen" / name)
+        grid = read_map(root / "maps" / os.path.basename(entries[0].map))
+        if not FULL:
+            seen: dict[int, int] = {}
+            picked = []
+            for e in entries:  # one line per bucket, rotating its position
+                k = seen.get(e.bucket, 0)
+                seen[e.bucket] = k + 1
+                if k == e.bucket % 10:
+                    picked.append(e)
+            assert {e.bucket for e in picked} == {e.bucket for e in entries}
+            entries = picked
+        results = search_batch("astar", grid, np.array([e.start for e in entries]),
+                               np.array([e.goal for e in entries]), corner_cutting=False)
+        bad = [(i, e.optimal_length, r.cost) for i, (e, r) in
+               enumerate(zip(entries, results, strict=True)) if not e.matches(r.cost)]
+        assert not bad, f"{name}: {len(bad)} mismatches (index, optimal, ours): {bad[:5]}"
+        checked += len(entries)
+    assert checked > 0
