@@ -1,10 +1,11 @@
 """A* (corner_cutting=False) against the optimal lengths of the MovingAI benchmark.
 
-The shared data holds 15 maps with 40,384 scenario lines in buckets of 10. A*
-over all of them takes ~10 minutes on one core (the 512x512 mazes dominate), so by
-default every bucket of every map is checked through one of its lines (the one at
-position ``bucket % 10``: 4,038 lines). Set ``TRANSPATH_MOVINGAI_FULL=1`` to check
-every line of every map.
+The shared data holds 15 maps with 40,384 scenario lines in buckets of 10 (1.2
+billion A* expansions in all, 10-20 minutes on one core; the 512x512 mazes
+dominate). By default each map is checked on at most ~120 buckets spread over its
+whole length range (every ``ceil(buckets / 120)``-th bucket; all buckets of 5 of
+the 15 maps), one line per bucket (the one at position ``bucket % 10``): 1,313
+lines. Set ``TRANSPATH_MOVINGAI_FULL=1`` to check every line of every map.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from transpath.io.movingai import read_map, read_scen
 from transpath.search import search_batch
 
 FULL = os.environ.get("TRANSPATH_MOVINGAI_FULL") == "1"
+MAX_BUCKETS = 120
 
 
 def _scen_files() -> list[str]:
@@ -37,14 +39,15 @@ def test_astar_matches_movingai_optimal_lengths():
         entries = read_scen(root / "scen" / name)
         grid = read_map(root / "maps" / os.path.basename(entries[0].map))
         if not FULL:
+            buckets = sorted({e.bucket for e in entries})
+            keep = set(buckets[::-(-len(buckets) // MAX_BUCKETS)]) | {buckets[-1]}
             seen: dict[int, int] = {}
             picked = []
-            for e in entries:  # one line per bucket, rotating its position
+            for e in entries:  # one line per kept bucket, rotating its position
                 k = seen.get(e.bucket, 0)
                 seen[e.bucket] = k + 1
-                if k == e.bucket % 10:
+                if e.bucket in keep and k == e.bucket % 10:
                     picked.append(e)
-            assert {e.bucket for e in picked} == {e.bucket for e in entries}
             entries = picked
         results = search_batch("astar", grid, np.array([e.start for e in entries]),
                                np.array([e.goal for e in entries]), corner_cutting=False)

@@ -21,54 +21,54 @@ def train(
         "with --resume: the run remembers it)."),
     out: Path = typer.Option(..., "--out", help="Run folder: checkpoints, logs, snapshots."),
     mode: str | None = typer.Option(None, "--mode", help="What to learn: ppm | cf | h "
-                                    "[default: ppm]."),
+                                    "(default: ppm)."),
     preset: str | None = typer.Option(None, "--preset", help="Network: compact | paper | cnn "
-                                      "[default: compact]."),
+                                      "(default: compact)."),
     resume: bool = typer.Option(False, "--resume", help="Continue the run in --out from its "
                                 "last checkpoint (also after a crash or kill -9)."),
     max_minutes: float | None = typer.Option(
         None, "--max-minutes", help="Stop cleanly (with a checkpoint) after this many minutes "
         "of this session; continue later with --resume."),
-    epochs: int | None = typer.Option(None, "--epochs", help="Epochs [default: 10]."),
+    epochs: int | None = typer.Option(None, "--epochs", help="Epochs (default: 10)."),
     plan_minutes: float | None = typer.Option(
         None, "--plan-minutes", help="Measure the training speed first and choose --epochs "
         "(and if needed --samples-per-epoch) so the whole one-cycle schedule takes about "
         "this long."),
     samples_per_epoch: int | None = typer.Option(
-        None, "--samples-per-epoch", help="Training tasks per epoch [default: the whole "
-        "training split]."),
+        None, "--samples-per-epoch", help="Training tasks per epoch (default: the whole "
+        "training split)."),
     batch_size: int | None = typer.Option(None, "--batch-size", help="Batch size per device "
-                                          "[default: 64]."),
+                                          "(default: 64)."),
     lr: float | None = typer.Option(None, "--lr", help="Peak learning rate of the one-cycle "
-                                    "schedule [default: 4e-4, the paper's]."),
+                                    "schedule (default: 4e-4, the paper's)."),
     weight_decay: float | None = typer.Option(None, "--weight-decay", help="Adam weight "
-                                              "decay [default: 0]."),
+                                              "decay (default: 0)."),
     positive_weight: float | None = typer.Option(
         None, "--positive-weight", help="Loss weight of cells whose target is > 0 (for the "
-        "sparse PPM) [default: 1 = plain loss]."),
+        "sparse PPM) (default: 1 = plain loss)."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of init, data order, dropout "
-                                    "[default: 0]."),
+                                    "(default: 0)."),
     val_samples: int | None = typer.Option(None, "--val-samples", help="Validation tasks "
-                                           "used each epoch [default: 2048]."),
-    threads: int | None = typer.Option(None, "--threads", help="Torch threads [default: "
-                                       "torch's choice]."),
+                                           "used each epoch (default: 2048)."),
+    threads: int | None = typer.Option(None, "--threads", help="Torch threads (default: "
+                                       "torch's choice)."),
     workers: int | None = typer.Option(None, "--workers", help="DataLoader worker processes "
-                                       "[default: auto]."),
+                                       "(default: auto)."),
     precision: str | None = typer.Option(
-        None, "--precision", help="auto | 32-true | bf16-mixed | 16-mixed [default: auto = "
-        "bf16 where the hardware has it]."),
+        None, "--precision", help="auto | 32-true | bf16-mixed | 16-mixed (default: auto = "
+        "bf16 where the hardware has it)."),
     accelerator: str | None = typer.Option(None, "--accelerator", help="auto | cpu | cuda "
-                                           "[default: auto]."),
+                                           "(default: auto)."),
     devices: str | None = typer.Option(None, "--devices", help="Number of devices or 'auto' "
-                                       "[default: auto = all GPUs, 1 CPU process]."),
+                                       "(default: auto = all GPUs, 1 CPU process)."),
     checkpoint_minutes: float | None = typer.Option(
-        None, "--checkpoint-minutes", help="Checkpoint every this many minutes [default: 5]."),
+        None, "--checkpoint-minutes", help="Checkpoint every this many minutes (default: 5)."),
     init: Path | None = typer.Option(None, "--init", help="Start from these weights "
                                      "(.safetensors of the same preset and mode; 'official': "
                                      "the official TransPath weights, preset paper)."),
     progress: bool | None = typer.Option(None, "--progress/--no-progress", help="Progress "
-                                         "bar [default: when stderr is a terminal; else a "
-                                         "line every 30 s]."),
+                                         "bar (default: when stderr is a terminal; else a "
+                                         "line every 30 s)."),
 ) -> None:
     """Train a TransPath network on a built dataset (resumable; CPU or GPU)."""
     from transpath.train import _read_run_info
