@@ -1,11 +1,12 @@
 """A* (corner_cutting=False) against the optimal lengths of the MovingAI benchmark.
 
-The shared data holds 15 maps with 40,384 scenario lines in buckets of 10 (1.2
-billion A* expansions in all, 10-20 minutes on one core; the 512x512 mazes
-dominate). By default each map is checked on at most ~120 buckets spread over its
-whole length range (every ``ceil(buckets / 120)``-th bucket; all buckets of 5 of
-the 15 maps), one line per bucket (the one at position ``bucket % 10``): 1,313
-lines. Set ``TRANSPATH_MOVINGAI_FULL=1`` to check every line of every map.
+The shared data holds 15 maps with 40,384 scenario lines in buckets of 10 (about
+2.3 billion A* expansions in all, 15-30 minutes on one core; the three 512x512
+mazes are 85% of it). By default each map is checked on at most ~120 buckets
+spread over its whole length range (every ``ceil(buckets / 120)``-th bucket and
+the last; all buckets of 5 of the 15 maps), one line per bucket (the one at
+position ``bucket % 10``): 1,313 lines. Set ``TRANSPATH_MOVINGAI_FULL=1`` to
+check every line of every map.
 """
 
 from __future__ import annotations

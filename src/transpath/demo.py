@@ -5,7 +5,7 @@
    (``$TRANSPATH_DATA`` or ``~/.cache/transpath/mp``, see ``transpath data fetch-mp``),
    otherwise from the procedural MP-like generator. The build is cached in
    ``OUT/data`` and reused by a rerun.
-2. Loads the weights shipped with the package (``transpath/weights/``) or those of
+2. Loads the weights shipped with the package (``transpath/pretrained/``) or those of
    ``--weights-dir``; planners whose weights are missing are reported and left out:
    the non-learned and oracle rows always run.
 3. Evaluates every planner on the test tasks with hardness >= 1.05 (as
@@ -73,7 +73,7 @@ def run_demo(out: str | Path = "out/demo", *, base_maps: int = DEMO_BASE_MAPS,
                                      precision=precision, skip_missing=True)
     if notes:
         missing = [n.split(":")[0].removeprefix("skipped ") for n in notes]
-        where = weights_dir if weights_dir is not None else "the package (transpath/weights/)"
+        where = weights_dir if weights_dir is not None else "the package (transpath/pretrained/)"
         log(f"note: no trained weights found in {where} for {', '.join(missing)}; "
             "running the non-learned and oracle rows only. Train and export weights "
             "(`transpath train` / `transpath export`) and pass --weights-dir DIR "

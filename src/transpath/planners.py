@@ -52,7 +52,7 @@ PLANNER_NAMES: tuple[str, ...] = (
 )
 #: Learned planners that have official TransPath weights (``weights="official"``).
 OFFICIAL_PLANNERS: tuple[str, ...] = ("wastar-cf", "focal-ppm", "gbfs-ppm")
-#: Shipped weights file name (in ``transpath/weights/``) per network mode.
+#: Shipped weights file name (in ``transpath/pretrained/``) per network mode.
 WEIGHTS_FILES: dict[str, str] = {"ppm": "ppm.safetensors", "cf": "cf.safetensors",
                                  "h": "h.safetensors"}
 #: Relative tolerance of "optimal found" and bound checks.
@@ -162,7 +162,7 @@ def shipped_weights_path(mode: str) -> Path:
     """Where the weights shipped with the package for ``mode`` live (may not exist)."""
     if mode not in WEIGHTS_FILES:
         raise TranspathError(f"mode: expected one of {', '.join(WEIGHTS_FILES)}, got {mode!r}")
-    return Path(str(resources.files("transpath"))) / "weights" / WEIGHTS_FILES[mode]
+    return Path(str(resources.files("transpath"))) / "pretrained" / WEIGHTS_FILES[mode]
 
 
 def load_planner_model(mode: str, weights: str | Path | None = None
@@ -373,7 +373,7 @@ class Planner:
         """Build planner ``name`` with its network loaded.
 
         ``weights``: None = the weights shipped with the package
-        (``transpath/weights/{ppm,cf,h}.safetensors``: focal-ppm and gbfs-ppm use
+        (``transpath/pretrained/{ppm,cf,h}.safetensors``: focal-ppm and gbfs-ppm use
         ppm, wastar-cf cf, astar-hl h), ``"official"`` = the official TransPath
         weights (ppm and cf only), or a path to a ``.safetensors`` file. Planners
         without a network ignore ``weights=None`` and reject anything else.
