@@ -254,7 +254,9 @@ def astar(grid: np.ndarray, start: Cell, goal: Cell, *, weight: float = 1.0,
     """A* from ``start`` to ``goal`` ((row, col)) on ``grid`` (bool, True = blocked).
 
     ``f = g + weight * octile``; ``weight=1`` is optimal A*, ``weight > 1`` weighted
-    A* (cost <= weight * optimal).
+    A* (cost <= weight * optimal). ``reopen`` (every search has it): re-expand closed
+    nodes reached with a smaller ``g`` (package docstring); ``return_expanded``: fill
+    ``SearchResult.expanded``.
     """
     return _single("astar", grid, start, goal, None, weight, CF_FLOOR, corner_cutting,
                    return_expanded, reopen)
@@ -283,7 +285,8 @@ def focal_search(grid: np.ndarray, start: Cell, goal: Cell, score: np.ndarray, *
     """Focal Search: FOCAL = open nodes with ``f <= weight * f_min``, highest ``score`` first.
 
     ``score``: (H, W) finite floats (e.g. a PPM in [0, 1]). Returned cost is at most
-    ``weight`` times optimal (``weight >= 1``).
+    ``weight`` times optimal (``weight >= 1``). ``reopen=False`` (never re-expand, as
+    in the official TransPath code) expands fewer nodes but loses that guarantee.
     """
     return _single("focal_search", grid, start, goal, score, weight, CF_FLOOR, corner_cutting,
                    return_expanded, reopen)
