@@ -65,8 +65,11 @@ def tcod_path(graph, start, goal) -> np.ndarray:
 
 
 def queries(grid: np.ndarray, n: int, rng: np.random.Generator) -> list[tuple]:
-    """Random (start, goal) pairs inside the largest 8-connected free component."""
-    lab, k = ndimage.label(~grid, structure=np.ones((3, 3)))
+    """Random (start, goal) pairs inside the largest free component.
+
+    Without corner cutting, connectivity is 4-connectivity (a diagonal step needs
+    both orthogonal cells free), hence scipy's default structure."""
+    lab, _ = ndimage.label(~grid)
     sizes = np.bincount(lab.ravel())[1:]
     cells = np.argwhere(lab == 1 + int(np.argmax(sizes)))
     pick = rng.integers(0, len(cells), size=(n, 2))
