@@ -288,9 +288,16 @@ def test_ctrl_c_stops_with_checkpoint_and_resume_completes(full_run, tiny_data, 
                 os.kill(os.getpid(), signal.SIGINT)
 
     run = tmp_path / "interrupted"
-    res = fit(tiny_config(), run, data_dir=tiny_data, deterministic=True, callbacks=[CtrlCAt()])
-    assert res.stop_reason == "signal" and res.global_step == 4  # stops at the next batch
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # handler restored
+    # A process started in the background (nohup, CI) may inherit SIGINT ignored:
+    # install Python's default handler for this test and put the old one back after.
+    inherited = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        res = fit(tiny_config(), run, data_dir=tiny_data, deterministic=True,
+                  callbacks=[CtrlCAt()])
+        assert res.stop_reason == "signal" and res.global_step == 4  # stops at the next batch
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # handler restored
+    finally:
+        signal.signal(signal.SIGINT, inherited)
     res = fit(tiny_config(), run, data_dir=tiny_data, resume=True, deterministic=True)
     assert res.global_step == 12 and res.stop_reason is None
     assert_same_run(full_run[0], run)
