@@ -64,7 +64,7 @@ def train(
     checkpoint_minutes: float | None = typer.Option(
         None, "--checkpoint-minutes", help="Checkpoint every this many minutes (default: 5)."),
     init: Path | None = typer.Option(None, "--init", help="Start from these weights "
-                                     "(.safetensors of the same preset and mode; 'official': "
+                                     "(.safetensors of the same architecture; any mode, e.g. h from cf; 'official': "
                                      "the official TransPath weights, preset paper)."),
     progress: bool | None = typer.Option(None, "--progress/--no-progress", help="Progress "
                                          "bar (default: when stderr is a terminal; else a "

@@ -932,7 +932,11 @@ def _load_init_weights(module: TransPathModule, path: str) -> None:
                                     "`transpath weights fetch-official` first")
         path = str(p)
     model, _ = load_weights(path)
-    if model.config.to_dict() != module.model_config.to_dict():
+    # A warm start may come from another mode (e.g. h from cf: same inputs, same shapes);
+    # everything else about the architecture must match.
+    theirs = {k: v for k, v in model.config.to_dict().items() if k != "mode"}
+    ours = {k: v for k, v in module.model_config.to_dict().items() if k != "mode"}
+    if theirs != ours:
         raise TranspathError(
             f"--init {path}: its model config ({model.config.name}, {model.config.mode}) "
             f"does not match the run's ({module.model_config.name}, {module.model_config.mode})"
