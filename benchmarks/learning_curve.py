@@ -57,8 +57,21 @@ def main() -> None:
     ds = open_dataset(args.data, args.split)
     hardness = np.asarray(ds.tasks["hardness"], dtype=np.float64)
     tasks = LazyTasks(ds, select_tasks(hardness, limit=args.tasks))
+    # rows already measured on the same number of tasks (an earlier call with the same
+    # --out) are reused, so extending a curve after more training costs only the new points
+    done: dict[int, dict] = {}
+    old_md = args.out / "curve.md"
+    if (args.out / "curve.csv").is_file() and old_md.is_file() and \
+            f" on {len(tasks)} {args.split} tasks" in old_md.read_text():
+        with open(args.out / "curve.csv", newline="") as f:
+            for r in csv.DictReader(f):
+                done[int(r["step"])] = {k: (float(v) if "." in v else int(v))
+                                        for k, v in r.items()}
     rows = []
     for path, md in snapshot_points(args.run, args.every):
+        if int(md["global_step"]) in done:
+            rows.append(done[int(md["global_step"])])
+            continue
         mode = json.loads(md["config"])["mode"]
         labels = ["astar"] + [f"{p}@{path}" for p in PLANNERS[mode]]
         planners, _ = build_planners(labels)
