@@ -309,3 +309,18 @@ def test_ctrl_c_stops_with_checkpoint_and_resume_completes(full_run, tiny_data, 
     res = fit(tiny_config(), run, data_dir=tiny_data, resume=True, deterministic=True)
     assert res.global_step == 12 and res.stop_reason is None
     assert_same_run(full_run[0], run)
+
+
+def test_model_set_parsing(capsys, tmp_path):
+    from transpath.cli_train import _parse_model_set
+
+    assert _parse_model_set(["n_transformer_blocks=0", "widths=[8, 16, 32, 64]"]) == {
+        "n_transformer_blocks": 0, "widths": [8, 16, 32, 64]}
+    cfg = TrainConfig(preset="compact", model_overrides=_parse_model_set(
+        ["n_transformer_blocks=0"])).model_config()
+    assert cfg.n_transformer_blocks == 0 and cfg.widths == (16, 32, 64, 128)
+    for bad in ("nope=1", "n_transformer_blocks", "mode=cf"):
+        code, err = run_cli(["train", "--data", str(tmp_path), "--out", str(tmp_path / "r"),
+                             "--model-set", bad], capsys)
+        assert code == 2 and "--model-set" in err, err
+    assert not (tmp_path / "r").exists()

@@ -66,6 +66,11 @@ def train(
     init: Path | None = typer.Option(None, "--init", help="Start from these weights "
                                      "(.safetensors of the same architecture; any mode, e.g. h from cf; 'official': "
                                      "the official TransPath weights, preset paper)."),
+    model_set: list[str] | None = typer.Option(None, "--model-set", help="Override one "
+                                               "field of the preset's ModelConfig, KEY=VALUE "
+                                               "(VALUE as JSON), repeatable; e.g. "
+                                               "n_transformer_blocks=0 for the compact CNN "
+                                               "ablation."),
     progress: bool | None = typer.Option(None, "--progress/--no-progress", help="Progress "
                                          "bar (default: when stderr is a terminal; else a "
                                          "line every 30 s)."),
@@ -82,6 +87,8 @@ def train(
         "max_minutes": max_minutes, "progress": progress, "plan_minutes": plan_minutes,
         "init_weights": str(init) if init is not None else None,
     }
+    if model_set:
+        given["model_overrides"] = _parse_model_set(model_set)
     if devices is not None:
         given["devices"] = int(devices) if devices.isdigit() else devices
     given = {k: v for k, v in given.items() if v is not None}
@@ -114,6 +121,27 @@ def train(
         "stopped_on_time": res.stopped_on_time, "stop_reason": res.stop_reason,
         "val_metrics": res.val_metrics,
     }, indent=1, sort_keys=True))
+
+
+def _parse_model_set(items: list[str]) -> dict[str, Any]:
+    """``["KEY=VALUE", ...]`` (VALUE parsed as JSON, else kept as a string) -> dict."""
+    import dataclasses
+
+    from transpath.model import ModelConfig
+
+    fields = {f.name for f in dataclasses.fields(ModelConfig)} - {"name", "mode"}
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, raw = item.partition("=")
+        key = key.strip()
+        if not sep or key not in fields:
+            raise TranspathError(f"--model-set {item!r}: expected KEY=VALUE with KEY one of "
+                                 f"{', '.join(sorted(fields))}")
+        try:
+            out[key] = json.loads(raw)
+        except json.JSONDecodeError:
+            out[key] = raw
+    return out
 
 
 def export(
