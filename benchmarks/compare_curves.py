@@ -1,7 +1,8 @@
 """Several learning curves in one plot and one table (configurations side by side).
 
 Takes ``LABEL=DIR`` pairs, each ``DIR`` written by ``benchmarks/learning_curve.py``
-(its ``curve.csv``), and writes ``curves.png`` (expansions ratio vs training samples
+(its ``curve.csv``; ``LABEL=DIR1,DIR2`` joins a run and its warm-started
+continuation, shifting the second one's samples and minutes by the first one's end), and writes ``curves.png`` (expansions ratio vs training samples
 and vs training wall minutes, one line per configuration and planner) and ``curves.md``
 (every row of every curve) to ``--out``:
 
@@ -30,12 +31,20 @@ def main() -> None:
 
     curves: list[tuple[str, list[dict[str, float]]]] = []
     for item in args.curves:
-        label, sep, d = item.partition("=")
+        label, sep, dirs = item.partition("=")
         if not sep:
             raise SystemExit(f"error: {item!r}: expected LABEL=DIR")
-        if not (Path(d) / "curve.csv").is_file():
-            raise SystemExit(f"error: {item!r}: {Path(d) / 'curve.csv'} is missing")
-        curves.append((label, read_curve(Path(d))))
+        rows: list[dict[str, float]] = []
+        for d in dirs.split(","):
+            if not (Path(d) / "curve.csv").is_file():
+                raise SystemExit(f"error: {item!r}: {Path(d) / 'curve.csv'} is missing")
+            part = read_curve(Path(d))
+            if rows:  # a run warm-started from the previous one: continue its axes
+                off_s, off_m = rows[-1]["samples"], rows[-1]["wall_min"]
+                part = [{**r, "samples": r["samples"] + off_s, "wall_min": r["wall_min"] + off_m}
+                        for r in part]
+            rows += part
+        curves.append((label, rows))
 
     from matplotlib.figure import Figure
 
