@@ -11,7 +11,7 @@ import torch
 from transpath.planners import Planner, shipped_weights_path
 from transpath.weights import load_weights
 
-SHIPPED = ["ppm", "cf"]  # the modes whose weights this release ships
+SHIPPED = ["ppm", "cf", "h"]  # the modes whose weights this release ships
 
 
 @pytest.mark.parametrize("mode", ["ppm", "cf", "h"])
@@ -36,7 +36,7 @@ def test_shipped_weights_load_and_predict(mode):
     assert torch.isfinite(y).all() and y.min() >= 0 and y.max() <= 1
 
 
-@pytest.mark.parametrize("name", ["gbfs-ppm", "focal-ppm", "wastar-cf"])
+@pytest.mark.parametrize("name", ["gbfs-ppm", "focal-ppm", "wastar-cf", "astar-hl"])
 def test_shipped_planner_finds_valid_paths(name):
     grid = np.zeros((64, 64), dtype=bool)
     grid[10:54, 31] = True
