@@ -64,8 +64,9 @@ def train(
     checkpoint_minutes: float | None = typer.Option(
         None, "--checkpoint-minutes", help="Checkpoint every this many minutes (default: 5)."),
     init: Path | None = typer.Option(None, "--init", help="Start from these weights "
-                                     "(.safetensors of the same architecture; any mode, e.g. h from cf; 'official': "
-                                     "the official TransPath weights, preset paper)."),
+                                     "(.safetensors of the same architecture, any mode, e.g. "
+                                     "h from cf; 'official': the official TransPath weights, "
+                                     "preset paper)."),
     model_set: list[str] | None = typer.Option(None, "--model-set", help="Override one "
                                                "field of the preset's ModelConfig, KEY=VALUE "
                                                "(VALUE as JSON), repeatable; e.g. "

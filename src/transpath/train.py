@@ -938,8 +938,8 @@ def _load_init_weights(module: TransPathModule, path: str) -> None:
     ours = {k: v for k, v in module.model_config.to_dict().items() if k != "mode"}
     if theirs != ours:
         raise TranspathError(
-            f"--init {path}: its model config ({model.config.name}, {model.config.mode}) "
-            f"does not match the run's ({module.model_config.name}, {module.model_config.mode})"
+            f"--init {path}: its architecture ({model.config.name}) does not match the "
+            f"run's ({module.model_config.name}); only the mode may differ"
         )
     module.model.load_state_dict(model.state_dict())
 
