@@ -180,3 +180,45 @@ def test_cli_build_stats_show(tmp_path: Path) -> None:
     p = subprocess.run([sys.executable, "-m", "transpath.cli", "data", "stats", str(tmp_path / "none")],
                        capture_output=True, text=True)
     assert p.returncode == 2 and p.stderr.startswith("error:") and "Traceback" not in p.stderr
+
+
+def test_failed_builds_leave_nothing_behind(tmp_path: Path) -> None:
+    # missing MP files: refused before anything is written
+    out = tmp_path / "mp_missing"
+    with pytest.raises((TranspathError, FileNotFoundError)):
+        build_dataset(out, BuildConfig(source="mp", base_maps=3), mp_dir=tmp_path / "nowhere",
+                      progress=False)
+    assert not out.exists()
+    # absurd sizes: one clear line, nothing written
+    for n in (100_000_000, 999999999999999999999):
+        with pytest.raises(TranspathError, match="--base-maps"):
+            build_dataset(out, BuildConfig(source="procedural", base_maps=n), progress=False)
+        assert not out.exists()
+    with pytest.raises(TranspathError, match="GiB of disk"):
+        build_dataset(out, BuildConfig(source="procedural", base_maps=9_000_000), progress=False)
+    assert not out.exists()
+
+
+def test_a_build_that_never_wrote_a_chunk_does_not_block(tmp_path: Path) -> None:
+    out = tmp_path / "b"
+    (out / ".parts").mkdir(parents=True)
+    (out / ".parts" / "config.json").write_text('{"source": "mp"}')  # debris of a failed start
+    build_dataset(out, BuildConfig(source="procedural", base_maps=3, tasks_per_map=1),
+                  progress=False)
+    assert open_dataset(out, "test").config["source"] == "procedural"
+
+
+def test_resume_key_holds_the_source_checksums(tmp_path: Path) -> None:
+    out = tmp_path / "k"
+    cfg = BuildConfig(source="procedural", base_maps=3, tasks_per_map=1)
+    code = ("from transpath.data.build import BuildConfig, build_dataset; "
+            f"build_dataset({str(out)!r}, BuildConfig(**{cfg.__dict__!r}), progress=False)")
+    env = {**os.environ, CRASH_ENV: "1", "OMP_NUM_THREADS": "1"}
+    assert subprocess.run([sys.executable, "-c", code], env=env).returncode == -9
+    key = json.loads((out / ".parts" / "config.json").read_text())
+    assert set(key["source_checksums"]) == {"procedural-train", "procedural-val",
+                                            "procedural-test"}
+    key["source_checksums"]["procedural-train"] = "0" * 64  # as if other source files
+    (out / ".parts" / "config.json").write_text(json.dumps(key, indent=2, sort_keys=True))
+    with pytest.raises(TranspathError, match="source files"):
+        build_dataset(out, cfg, progress=False)

@@ -39,7 +39,7 @@ from transpath.cli_train import export; app.command("export")(export)  # noqa: E
 def main() -> None:
     """Console entry point: run the app, turn user errors into one-line messages."""
     try:
-        app(standalone_mode=False)
+        rc = app(standalone_mode=False)
     except typer.Exit as e:
         sys.exit(e.exit_code)
     except typer.Abort:
@@ -48,6 +48,10 @@ def main() -> None:
     except KeyboardInterrupt:
         print("Interrupted.", file=sys.stderr)
         sys.exit(130)
+    except MemoryError as e:  # numpy's _ArrayMemoryError included
+        detail = f" ({e})" if str(e) else ""
+        print(f"error: out of memory{detail}; use a smaller input or setting", file=sys.stderr)
+        sys.exit(2)
     except (ValueError, FileNotFoundError, IsADirectoryError, PermissionError) as e:
         print(f"error: {e}", file=sys.stderr)
         sys.exit(2)
@@ -61,6 +65,11 @@ def main() -> None:
             e.show()
             sys.exit(e.exit_code)
         raise
+    # typer/click (standalone_mode=False) *return* 130 after a Ctrl-C instead of raising
+    if isinstance(rc, int) and rc != 0:
+        if rc == 130:
+            print("Interrupted.", file=sys.stderr)
+        sys.exit(rc)
 
 
 if __name__ == "__main__":

@@ -262,6 +262,9 @@ def solve(
 
     Expansions: nodes taken off the open list and expanded (see the README).
 
+    Exit status: 0 when every task found a path, 1 when some goal was unreachable
+    (the results are still printed), 2 on bad input.
+
     Examples:
 
       transpath solve example
@@ -363,6 +366,11 @@ def solve(
                           overlay=overlay)
         save_figure(fig, plot)
         note.print(f"plot written to {plot}")
+    n_unfound = sum(not row["found"] for row in rows)
+    if n_unfound:
+        # the documented convention: exit 1 when any task has no path (results are printed)
+        note.print(f"{n_unfound} of {len(rows)} task(s): no path from start to goal (exit 1)")
+        raise typer.Exit(1)
 
 
 def _print_table(out, rows: list[dict], entries: list[ScenEntry] | None, algorithm: Algorithm,

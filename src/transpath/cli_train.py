@@ -20,8 +20,8 @@ def train(
         None, "--data", help="Dataset folder built by `transpath data build` (not needed "
         "with --resume: the run remembers it)."),
     out: Path = typer.Option(..., "--out", help="Run folder: checkpoints, logs, snapshots."),
-    mode: str | None = typer.Option(None, "--mode", help="What to learn: ppm | cf | h "
-                                    "(default: ppm)."),
+    mode: str | None = typer.Option(None, "--mode", help="What to learn: ppm | cf | h | "
+                                    "multi (all three heads in one network) (default: ppm)."),
     preset: str | None = typer.Option(None, "--preset", help="Network: compact | paper | cnn "
                                       "(default: compact)."),
     resume: bool = typer.Option(False, "--resume", help="Continue the run in --out from its "
@@ -46,6 +46,20 @@ def train(
     positive_weight: float | None = typer.Option(
         None, "--positive-weight", help="Loss weight of cells whose target is > 0 (for the "
         "sparse PPM) (default: 1 = plain loss)."),
+    head_weights: str | None = typer.Option(
+        None, "--head-weights", help="multi mode: loss weights of the ppm, cf and h heads, "
+        "comma-separated (default: 1,1,1)."),
+    mask_blocked: bool | None = typer.Option(
+        None, "--mask-blocked/--no-mask-blocked", help="Average the loss over free cells "
+        "only (default: no)."),
+    train_min_hardness: float | None = typer.Option(
+        None, "--train-min-hardness", help="Train only on tasks at least this hard, e.g. "
+        "1.05 (default: all; validation always uses all)."),
+    extra_data: list[Path] | None = typer.Option(
+        None, "--extra-data", help="Another dataset folder whose training split is added "
+        "(repeatable; e.g. one built with --source diverse)."),
+    grad_clip: float | None = typer.Option(None, "--grad-clip", help="Clip the gradient "
+                                           "norm to this (default: no clipping)."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of init, data order, dropout "
                                     "(default: 0)."),
     val_samples: int | None = typer.Option(None, "--val-samples", help="Validation tasks "
@@ -57,6 +71,12 @@ def train(
     precision: str | None = typer.Option(
         None, "--precision", help="auto | 32-true | bf16-mixed | 16-mixed (default: auto = "
         "bf16 where the hardware has it)."),
+    compile_model: bool | None = typer.Option(
+        None, "--compile/--no-compile", help="torch.compile the network for training "
+        "(about 10% faster on this CPU; needs a C++ compiler) (default: no)."),
+    channels_last: bool | None = typer.Option(
+        None, "--channels-last/--no-channels-last", help="Memory layout of the network "
+        "(default: channels_last on CPU and with mixed precision)."),
     accelerator: str | None = typer.Option(None, "--accelerator", help="auto | cpu | cuda "
                                            "(default: auto)."),
     devices: str | None = typer.Option(None, "--devices", help="Number of devices or 'auto' "
@@ -82,14 +102,27 @@ def train(
     given: dict[str, Any] = {
         "mode": mode, "preset": preset, "epochs": epochs, "samples_per_epoch": samples_per_epoch,
         "batch_size": batch_size, "max_lr": lr, "weight_decay": weight_decay,
-        "positive_weight": positive_weight, "seed": seed, "val_samples": val_samples,
+        "positive_weight": positive_weight, "mask_blocked": mask_blocked,
+        "train_min_hardness": train_min_hardness, "grad_clip": grad_clip, "seed": seed, "val_samples": val_samples,
         "threads": threads, "workers": workers, "precision": precision,
+        "channels_last": channels_last, "compile": compile_model,
         "accelerator": accelerator, "checkpoint_minutes": checkpoint_minutes,
         "max_minutes": max_minutes, "progress": progress, "plan_minutes": plan_minutes,
         "init_weights": str(init) if init is not None else None,
     }
     if model_set:
         given["model_overrides"] = _parse_model_set(model_set)
+    if extra_data:
+        for d in extra_data:
+            if not d.is_dir():
+                raise TranspathError(f"--extra-data {d}: no such dataset folder")
+        given["extra_train_data"] = [str(d) for d in extra_data]
+    if head_weights is not None:
+        try:
+            given["head_weights"] = [float(v) for v in head_weights.split(",")]
+        except ValueError:
+            raise TranspathError(f"--head-weights {head_weights!r}: expected three numbers "
+                                 "separated by commas, e.g. 1,2,1") from None
     if devices is not None:
         given["devices"] = int(devices) if devices.isdigit() else devices
     given = {k: v for k, v in given.items() if v is not None}

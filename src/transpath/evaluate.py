@@ -34,6 +34,7 @@ import csv
 import io
 import json
 import math
+import os
 import platform
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -271,7 +272,8 @@ def evaluate_planners(tasks: Sequence[Any], planners: Mapping[str, Planner], *,
     a_exp = np.zeros(n, np.int64)
 
     def key(p: Planner) -> tuple:
-        return (id(p.model), p.precision, str(p.device), p.channels_last)
+        # the mode too: one 'multi' network serves three planners with different heads
+        return (id(p.model), p.mode, p.precision, str(p.device), p.channels_last)
 
     # one untimed forward pass per network (allocations, kernel selection)
     warmed: set = set()
@@ -652,9 +654,7 @@ def write_report(ev: Evaluation, out: str | Path, *, title: str,
     """
     from transpath.io.atomic import atomic_write_text
 
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise TranspathError(f"--out {out}: exists and is not a folder")
+    out = check_out_dir(out)
     out.mkdir(parents=True, exist_ok=True)
     files = {name: out / name for name in ("table.md", "summary.json", "tasks.csv",
                                            "boxplots.png", "examples.png", "meta.json")}
@@ -670,6 +670,21 @@ def write_report(ev: Evaluation, out: str | Path, *, title: str,
     info["weights"] = {k: v for k, v in ev.sources.items() if v}
     atomic_write_text(files["meta.json"], json.dumps(info, indent=2, default=str) + "\n")
     return files
+
+
+def check_out_dir(out: str | Path) -> Path:
+    """Refuse an ``--out`` that cannot become the report folder (checked before the work)."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise TranspathError(f"--out {out}: exists and is not a folder")
+    probe = out
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    if probe.exists() and not probe.is_dir():
+        raise TranspathError(f"--out {out}: {probe} is a file, not a folder")
+    if not os.access(probe, os.W_OK):
+        raise TranspathError(f"--out {out}: {probe} is not writable")
+    return out
 
 
 def environment_info() -> dict[str, Any]:
@@ -709,6 +724,7 @@ def run_evaluation(data: str | Path, out: str | Path, *, split: str = "test",
 
     log = log or (lambda s: None)
     started = time.perf_counter()
+    check_out_dir(out)
     ds = open_dataset(data, split)
     cc = ds.corner_cutting if corner_cutting is None else bool(corner_cutting)
     if cc != ds.corner_cutting:

@@ -46,6 +46,7 @@ from transpath.errors import TranspathError
 from transpath.evaluate import (
     Evaluation,
     build_planners,
+    check_out_dir,
     default_planner_labels,
     environment_info,
     evaluate_planners,
@@ -214,6 +215,29 @@ def run_evaluation_ood(out: str | Path, *, maps: Sequence[str | Path] | None = N
     if not sizes or min(sizes) < 8:
         raise TranspathError(f"--sizes: need sizes >= 8, got {sizes}")
     paths = [resolve_map(m) for m in (maps or DEFAULT_OOD_MAPS)]
+    check_out_dir(out)
+    # every map is read, rescaled and given its tasks before any planner runs: a bad or
+    # degenerate map is refused or skipped up front, not after hours of work
+    todo: list[tuple[str, list[OODTask]]] = []
+    for pi, path in enumerate(paths):
+        grid = read_map(path)
+        for si, size in enumerate(sizes):
+            small = rescale_grid(grid, size, method=method, threshold=threshold)
+            name = f"{path.stem}@{size}"
+            try:
+                tasks = ood_tasks(small, n_tasks, min_hardness=min_hardness,
+                                  seed=seed * 1000 + pi * 10 + si, corner_cutting=corner_cutting)
+            except TranspathError as e:
+                log(f"warning: {name}: skipped ({e})")
+                continue
+            if not tasks:
+                log(f"warning: {name}: no tasks with hardness >= {min_hardness:g}; skipped")
+                continue
+            if len(tasks) < n_tasks:
+                log(f"{name}: only {len(tasks)} tasks with hardness >= {min_hardness:g} found")
+            todo.append((name, tasks))
+    if not todo:
+        raise TranspathError("evaluate-ood: no tasks on any map")
     explicit = planners is not None
     items = list(planners) if explicit else default_planner_labels(compare)
     if explicit and compare is not None:
@@ -226,24 +250,11 @@ def run_evaluation_ood(out: str | Path, *, maps: Sequence[str | Path] | None = N
         log(note)
     parts: list[Evaluation] = []
     groups: list[tuple[str, Evaluation]] = []
-    for pi, path in enumerate(paths):
-        grid = read_map(path)
-        for si, size in enumerate(sizes):
-            small = rescale_grid(grid, size, method=method, threshold=threshold)
-            tasks = ood_tasks(small, n_tasks, min_hardness=min_hardness,
-                              seed=seed * 1000 + pi * 10 + si, corner_cutting=corner_cutting)
-            name = f"{path.stem}@{size}"
-            if not tasks:
-                log(f"{name}: no tasks with hardness >= {min_hardness:g}; skipped")
-                continue
-            if len(tasks) < n_tasks:
-                log(f"{name}: only {len(tasks)} tasks with hardness >= {min_hardness:g} found")
-            ev = evaluate_planners(tasks, plist, batch_size=batch_size, n_examples=1,
-                                   progress=progress, desc=name, group=name)
-            parts.append(ev)
-            groups.append((name, ev))
-    if not parts:
-        raise TranspathError("evaluate-ood: no tasks on any map")
+    for name, tasks in todo:
+        ev = evaluate_planners(tasks, plist, batch_size=batch_size, n_examples=1,
+                               progress=progress, desc=name, group=name)
+        parts.append(ev)
+        groups.append((name, ev))
     total = Evaluation.concat(parts)
     tables = format_table(total, "Overall")
     for name, ev in groups:

@@ -53,15 +53,29 @@ def validate_grid(grid: np.ndarray, name: str = "grid") -> np.ndarray:
     return np.ascontiguousarray(arr)
 
 
+def _is_integral(v: object) -> bool:
+    """An int (numpy ints included) or an integral float such as 3.0; not a bool."""
+    if isinstance(v, (bool, np.bool_)):
+        return False
+    if isinstance(v, (int, np.integer)):
+        return True
+    return isinstance(v, (float, np.floating)) and bool(np.isfinite(v)) and float(v).is_integer()
+
+
 def validate_cell(grid: np.ndarray, cell: Sequence[int], name: str) -> Cell:
-    """Check that ``cell`` = (row, col) lies inside ``grid`` and is free.
+    """Check that ``cell`` = (row, col) is two integers, lies inside ``grid`` and is free.
+
+    Fractional values (``(0.5, 0.0)``) are refused, not truncated.
 
     Returns it as a tuple of Python ints; raises ``ValueError`` naming ``name``.
     """
     try:
-        r, c = (int(v) for v in cell)
-    except (TypeError, ValueError):
+        vals = list(cell)
+    except TypeError:
         raise ValueError(f"{name}: expected (row, col), got {cell!r}") from None
+    if len(vals) != 2 or not all(_is_integral(v) for v in vals):
+        raise ValueError(f"{name}: expected (row, col) as two integers, got {cell!r}")
+    r, c = int(vals[0]), int(vals[1])
     h, w = grid.shape
     if not (0 <= r < h and 0 <= c < w):
         raise ValueError(f"{name} {(r, c)} is out of bounds for a grid of shape {grid.shape}")

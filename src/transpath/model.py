@@ -4,20 +4,25 @@ A grid goes in as a 2-channel image, one map of per-cell values in [0, 1] comes 
 
     input (B, 2, H, W) float32
       channel 0: the map, 1.0 = blocked, 0.0 = free
-      channel 1: one-hot start + goal ('ppm' mode) or goal only ('cf', 'h' modes)
+      channel 1: one-hot start + goal ('ppm', 'multi') or goal only ('cf', 'h')
     -> Encoder: stem conv, then per level [ResNet block, stride-2 downsample]
     -> + learned linear map of a fixed (y, x, 1-y, 1-x) coordinate grid
     -> SpatialTransformer: GroupNorm, 1x1 conv, transformer blocks, 1x1 conv, residual
     -> + a second learned coordinate embedding
     -> Decoder: per level [ResNet block, x2 nearest upsample + conv] (+ U-Net skip)
     -> GroupNorm, SiLU, 3x3 conv, tanh;  output = (tanh + 1) / 2 in [0, 1]
-    output (B, 1, H, W), indexed (row, col) like the grid
+    output (B, C, H, W), indexed (row, col) like the grid; C = 1, or 3 for 'multi'
 
 What the output means depends on ``mode``:
 
 * ``'ppm'``: path probability map (1 on the any-angle shortest path, lower nearby);
 * ``'cf'``:  correction factor cf(n) = octile(n, goal) / h*(n);
 * ``'h'``:   h*(n) / :func:`h_scale` (height, width) -- the A*+HL baseline.
+* ``'multi'``: one network, three heads (channels, in :data:`HEADS` order) from one
+  forward pass on the start + goal input: ``ppm``; ``cf``; and ``h`` as a residual
+  over the octile distance, (h*(n) - octile(n, goal)) / :func:`residual_scale` >= 0,
+  so that h = octile + residual_scale * output is never below the consistent octile
+  bound (residuals above the scale saturate at 1).
 
 Presets (:meth:`ModelConfig.preset`):
 
@@ -52,7 +57,19 @@ from torch import nn
 
 from transpath.errors import TranspathError
 
-MODES = ("ppm", "cf", "h")
+MODES = ("ppm", "cf", "h", "multi")
+#: The output channels of a ``'multi'`` network, in order.
+HEADS = ("ppm", "cf", "h")
+
+
+def out_channels(mode: str) -> int:
+    """Output channels of a network of ``mode``: 3 for ``'multi'``, else 1."""
+    return len(HEADS) if mode == "multi" else 1
+
+
+def uses_start(mode: str) -> bool:
+    """Whether the input of a ``mode`` network marks the start (``'ppm'``, ``'multi'``)."""
+    return mode in ("ppm", "multi")
 PRESETS = ("paper", "compact", "cnn")
 
 
@@ -65,6 +82,16 @@ def h_scale(height: int, width: int) -> float:
     is bounded). Multiply a prediction by this value to get a cost.
     """
     return 4.0 * float(max(int(height), int(width)))
+
+
+def residual_scale(height: int, width: int) -> float:
+    """Scale of the ``'multi'`` h head: it predicts ``(h*(n) - octile(n)) / residual_scale``.
+
+    ``max(height, width) / 2`` (32 for 64x64): the residual h* - octile is far smaller
+    than h* itself, so this scale gives its errors the weight of the cf head's in an
+    L2 loss; larger residuals (long detours in mazes) saturate at 1.
+    """
+    return float(max(int(height), int(width))) / 2.0
 
 
 # -----------------------------------------------------------------------------
@@ -389,7 +416,7 @@ class Decoder(nn.Module):
             if cfg.skip_connections else None
         )
         self.norm = group_norm(w[0], g)
-        self.conv_out = nn.Conv2d(w[0], 1, 3, padding=1)
+        self.conv_out = nn.Conv2d(w[0], out_channels(cfg.mode), 3, padding=1)
 
     def forward(self, x: torch.Tensor, skips: list[torch.Tensor]) -> torch.Tensor:
         for j, layer in enumerate(self.layers):
@@ -407,7 +434,7 @@ class TransPathNet(nn.Module):
     """Encoder -> coordinate embedding -> transformer -> coordinate embedding -> decoder.
 
     ``forward(x)`` takes float32 ``(B, in_channels, H, W)`` (see :func:`make_input`;
-    channel 0: 1.0 = blocked) and returns ``(B, 1, H, W)`` in [0, 1] computed as
+    channel 0: 1.0 = blocked) and returns ``(B, C, H, W)`` in [0, 1] computed as
     ``(tanh(z) + 1) / 2``. H and W must be multiples of ``2 ** n_downsample``.
     """
 
@@ -475,7 +502,8 @@ def make_input(
 
     ``grids``: bool (B, H, W) or (H, W), True = blocked. ``goals`` and ``starts``:
     int (B, 2) or (2,) cells as (row, col). Channel 0 is the map (1.0 = blocked);
-    channel 1 holds one-hot start + goal for ``mode='ppm'`` (``starts`` required) or
+    channel 1 holds one-hot start + goal for ``mode='ppm'`` or ``'multi'`` (``starts``
+    required) or
     the goal only for ``'cf'`` and ``'h'`` (``starts`` ignored). Start and goal must
     lie inside the grid on free cells (a cell that is both holds 1.0); raises
     :class:`TranspathError` otherwise.
@@ -522,9 +550,9 @@ def make_input(
     x = np.zeros((b, 2, h, w), dtype=np.float32)
     x[:, 0] = g
     x[np.arange(b), 1, gl[:, 0], gl[:, 1]] = 1.0
-    if mode == "ppm":
+    if uses_start(mode):
         if starts is None:
-            raise TranspathError("make_input: mode 'ppm' needs starts")
+            raise TranspathError(f"make_input: mode {mode!r} needs starts")
         st = cells(starts, "starts")
         x[np.arange(b), 1, st[:, 0], st[:, 1]] = 1.0
     return torch.from_numpy(x).to(device) if device is not None else torch.from_numpy(x)

@@ -197,15 +197,23 @@ def load_planner_model(mode: str, weights: str | Path | None = None
         source = f"official {mode}"
     else:
         path = Path(weights)
+        if path.is_dir():
+            raise TranspathError(f"weights: {str(path)!r} is a folder, not a weights file "
+                                 "(pass a .safetensors file)")
         if not path.is_file():
             raise TranspathError(f"weights: no such file {str(path)!r}")
         model, meta = load_weights(path)
         source = str(path)
     got = getattr(getattr(model, "config", None), "mode", None)
-    if got != mode:
+    if not serves_mode(got, mode):
         raise TranspathError(f"weights {source}: the network predicts {got!r} maps, but this "
                              f"planner needs a {mode!r} network")
     return model, dict(meta), source
+
+
+def serves_mode(model_mode: str | None, mode: str | None) -> bool:
+    """Whether a network of ``model_mode`` gives the ``mode`` map (``'multi'``: all three)."""
+    return model_mode == mode or (model_mode == "multi" and mode in ("ppm", "cf", "h"))
 
 
 def _default_device() -> str:
@@ -350,7 +358,7 @@ class Planner:
                     f"planner {self.spec.name!r} needs a {self.spec.mode!r} network: pass "
                     f"model=... or use Planner.from_pretrained({self.spec.name!r}, weights=...)")
             got = getattr(getattr(model, "config", None), "mode", None)
-            if got != self.spec.mode:
+            if not serves_mode(got, self.spec.mode):
                 raise TranspathError(f"planner {self.spec.name!r} needs a {self.spec.mode!r} "
                                      f"network, got one for {got!r}")
             self.device = device or _default_device()
@@ -417,10 +425,14 @@ class Planner:
         """Predict for (N, H, W) grids of one shape; returns (maps, seconds)."""
         import torch
 
-        from transpath.model import h_scale, make_input
+        from transpath.grid import octile_map
+        from transpath.model import HEADS, h_scale, make_input, residual_scale
 
         n, h, w = grids.shape
         div = int(self.model.config.divisor)  # type: ignore[union-attr]
+        net_mode = self.model.config.mode  # type: ignore[union-attr]
+        multi = net_mode == "multi"
+        channel = HEADS.index(self.mode) if multi else 0
         ph, pw = -(-h // div) * div, -(-w // div) * div
         if (ph, pw) != (h, w):
             padded = np.ones((n, ph, pw), dtype=bool)
@@ -429,12 +441,12 @@ class Planner:
             padded = grids
         out = np.empty((n, h, w), dtype=np.float32)
         seconds = 0.0
-        scale = h_scale(ph, pw) if self.mode == "h" else 1.0
+        scale = (residual_scale if multi else h_scale)(ph, pw) if self.mode == "h" else 1.0
         # keep a call's activations bounded: at most batch_size 64x64 grids' worth of cells
         step = max(1, min(self.batch_size, (self.batch_size * 64 * 64) // (ph * pw)))
         for lo in range(0, n, step):
             hi = min(n, lo + step)
-            x = make_input(padded[lo:hi], starts[lo:hi], goals[lo:hi], self.mode)
+            x = make_input(padded[lo:hi], starts[lo:hi], goals[lo:hi], net_mode)
             t0 = time.perf_counter()
             x = x.to(self.device)
             if self.channels_last:
@@ -443,9 +455,13 @@ class Planner:
             # must stay usable by later autograd (training) calls
             with torch.no_grad(), self._autocast():
                 y = self.model(x)  # type: ignore[misc]
-            y = y.float().cpu().numpy()[:, 0, :h, :w]
+            y = y.float().cpu().numpy()[:, channel, :h, :w]
             seconds += time.perf_counter() - t0
-            out[lo:hi] = y * scale if self.mode == "h" else y
+            if self.mode == "h":
+                y = y * scale
+                if multi:  # a residual over the octile distance
+                    y += np.stack([octile_map((h, w), g) for g in goals[lo:hi]])
+            out[lo:hi] = y
         return out, seconds
 
     def _predict(self, glist: list[np.ndarray], starts: np.ndarray, goals: np.ndarray

@@ -8,7 +8,14 @@ One function does it all::
 What it does (the paper's recipe, made fault tolerant):
 
 * **Loss**: L2 for ``ppm`` and ``cf``, L1 for ``h`` (``positive_weight`` > 1 weighs
-  the cells with a target > 0 more, for the sparse PPM; 1 = the plain loss).
+  the cells with a target > 0 more, for the sparse PPM; 1 = the plain loss). Mode
+  ``multi`` trains the three heads of one network at once: the sum of the three
+  losses weighted by ``head_weights``. ``mask_blocked`` averages the loss over free
+  cells only (blocked cells have a trivial target).
+* **Data**: ``train_min_hardness`` trains on the tasks at least that hard only
+  (validation keeps all); ``extra_train_data`` adds the training splits of more
+  dataset folders (e.g. ``--source diverse`` maps, for generalisation) to the main
+  folder's, whose validation split alone is used.
 * **Optimiser**: Adam (``weight_decay`` optional), OneCycleLR stepped per batch up to
   ``max_lr`` (4e-4, the paper's) over ``epochs * batches_per_epoch`` steps.
 * **Data order**: epoch ``e`` visits ``samples_per_epoch`` training tasks in an order
@@ -64,7 +71,7 @@ from torch.utils.data import DataLoader, Dataset, Sampler, Subset
 
 from transpath.errors import TranspathError
 from transpath.io.atomic import atomic_write_text
-from transpath.model import MODES, PRESETS, ModelConfig, TransPathNet
+from transpath.model import HEADS, MODES, PRESETS, ModelConfig, TransPathNet
 
 CHECKPOINT_NAME = "last.ckpt"
 TRAIN_CONFIG_NAME = "train_config.json"
@@ -75,7 +82,7 @@ PRECISIONS = ("auto", "32-true", "bf16-mixed", "16-mixed")
 # the result, only how fast / how long this session runs).
 RUNTIME_FIELDS = frozenset(
     {"threads", "workers", "checkpoint_minutes", "checkpoint_every_steps", "max_minutes",
-     "progress"}
+     "progress", "compile"}
 )
 
 
@@ -105,6 +112,12 @@ class TrainConfig:
     weight_decay: float = 0.0
     pct_start: float = 0.3
     positive_weight: float = 1.0
+    head_weights: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    mask_blocked: bool = False
+    train_min_hardness: float | None = None
+    extra_train_data: tuple[str, ...] = ()
+    grad_clip: float | None = None
+    compile: bool = False
     seed: int = 0
     val_samples: int | None = 2048
     hard_min_hardness: float = 1.5
@@ -168,6 +181,14 @@ class TrainConfig:
                 f"train config: plan_minutes must be > 0, got {self.plan_minutes}")
         if not isinstance(self.model_overrides, dict):
             raise TranspathError("train config: model_overrides must be a dict")
+        self.head_weights = tuple(float(v) for v in self.head_weights)  # type: ignore[assignment]
+        self.extra_train_data = tuple(str(v) for v in self.extra_train_data)
+        if len(self.head_weights) != 3 or not all(v >= 0 for v in self.head_weights) \
+                or not any(self.head_weights):
+            raise TranspathError("train config: head_weights must be 3 numbers >= 0 (ppm, cf, "
+                                 f"h), not all 0; got {self.head_weights}")
+        if self.grad_clip is not None and not self.grad_clip > 0:
+            raise TranspathError(f"train config: grad_clip must be > 0, got {self.grad_clip}")
 
     def model_config(self) -> ModelConfig:
         """The network configuration: preset ``preset`` for ``mode`` plus overrides."""
@@ -177,6 +198,8 @@ class TrainConfig:
         """Plain JSON-able dict."""
         d = asdict(self)
         d["model_overrides"] = json.loads(json.dumps(self.model_overrides))
+        d["head_weights"] = list(self.head_weights)
+        d["extra_train_data"] = list(self.extra_train_data)
         return d
 
     @classmethod
@@ -355,7 +378,17 @@ class TaskDataModule(pl.LightningDataModule):
             raise TranspathError("training needs a dataset folder (--data) or a train_dataset")
         if self.data_dir is not None:
             check_data_dir(self.data_dir)
-            self.train_ds = _open_split(self.data_dir, "train", config.mode)
+            self.train_ds = _open_split(self.data_dir, "train", config.mode,
+                                        min_hardness=config.train_min_hardness)
+            if config.extra_train_data:
+                from torch.utils.data import ConcatDataset
+
+                parts = [self.train_ds]
+                for extra in config.extra_train_data:
+                    check_data_dir(Path(extra))
+                    parts.append(_open_split(Path(extra), "train", config.mode,
+                                             min_hardness=config.train_min_hardness))
+                self.train_ds = ConcatDataset(parts)
             self.val_ds = _open_split(self.data_dir, "val", config.mode)
             try:
                 self.val_hard_ds = _open_split(
@@ -502,6 +535,7 @@ class TransPathModule(pl.LightningModule):
         self._c0 = 0.0
         self._sps: float | None = None
         self._t_last: float | None = None
+        self._compiled: Any = None
 
     # --- clock -----------------------------------------------------------------
     def wall_seconds(self) -> float:
@@ -523,6 +557,9 @@ class TransPathModule(pl.LightningModule):
         self._t0, self._c0 = time.perf_counter(), time.process_time()
         if self.channels_last:
             self.model.to(memory_format=torch.channels_last)
+        if self.config.compile and self._compiled is None:
+            # kept out of the module tree (object.__setattr__): the state dict stays the model's
+            object.__setattr__(self, "_compiled", torch.compile(self.model))
 
     def on_save_checkpoint(self, checkpoint: dict[str, Any]) -> None:
         checkpoint["transpath"] = {
@@ -542,15 +579,39 @@ class TransPathModule(pl.LightningModule):
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         if self.channels_last:
             x = x.contiguous(memory_format=torch.channels_last)
-        return self.model(x)
+        return (self.model if self._compiled is None else self._compiled)(x)
 
-    def loss(self, pred: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
-        """L2 (ppm, cf) or L1 (h), cells with y > 0 weighted by ``positive_weight``."""
+    def head_errors(self, pred: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
+        """Per-cell loss terms (B, C, H, W): L2 for ppm and cf, L1 for h (L2 for the
+        ``multi`` h head, a residual scaled like cf, see :func:`transpath.model.residual_scale`).
+
+        The PPM channel's cells with y > 0 are weighted by ``positive_weight``.
+        """
         pred = pred.float()
-        err = (pred - y).abs() if self.config.mode == "h" else (pred - y).square()
-        if self.config.positive_weight != 1.0:
-            err = err * torch.where(y > 0, self.config.positive_weight, 1.0)
-        return err.mean()
+        heads = HEADS if self.config.mode == "multi" else (self.config.mode,)
+        errs = []
+        for k, head in enumerate(heads):
+            d = pred[:, k:k + 1] - y[:, k:k + 1]
+            e = d.abs() if head == "h" and self.config.mode == "h" else d.square()
+            if head == "ppm" and self.config.positive_weight != 1.0:
+                e = e * torch.where(y[:, k:k + 1] > 0, self.config.positive_weight, 1.0)
+            errs.append(e)
+        return torch.cat(errs, dim=1)
+
+    def loss(self, pred: torch.Tensor, y: torch.Tensor, x: torch.Tensor | None = None
+             ) -> torch.Tensor:
+        """The training loss: mean per-cell error (over free cells with ``mask_blocked``,
+        which needs the input ``x``), heads summed with ``head_weights`` for ``multi``."""
+        err = self.head_errors(pred, y)
+        if self.config.mask_blocked and x is not None:
+            free = (x[:, 0:1] < 0.5).float()
+            per_head = (err * free).sum(dim=(0, 2, 3)) / free.sum().clamp_min(1.0)
+        else:
+            per_head = err.mean(dim=(0, 2, 3))
+        if self.config.mode != "multi":
+            return per_head[0]
+        w = torch.tensor(self.config.head_weights, dtype=per_head.dtype, device=per_head.device)
+        return (per_head * w).sum()
 
     def on_train_batch_start(self, batch: Any, batch_idx: int) -> None:
         # dropout masks depend on (seed, step, rank) only -> exact resume
@@ -558,7 +619,7 @@ class TransPathModule(pl.LightningModule):
 
     def training_step(self, batch: tuple[torch.Tensor, torch.Tensor], batch_idx: int) -> torch.Tensor:
         x, y = batch
-        loss = self.loss(self(x), y)
+        loss = self.loss(self(x), y, x)
         self.log("train_loss", loss, prog_bar=True, on_step=True, on_epoch=False,
                  batch_size=x.shape[0])
         return loss
@@ -582,9 +643,14 @@ class TransPathModule(pl.LightningModule):
         n = x.shape[0]
         log = dict(on_step=False, on_epoch=True, batch_size=n, add_dataloader_idx=False,
                    sync_dist=True)
-        self.log(f"{name}_loss", self.loss(pred, y), prog_bar=(name == "val"), **log)
+        self.log(f"{name}_loss", self.loss(pred, y, x), prog_bar=(name == "val"), **log)
         self.log(f"{name}_mse", (pred - y).square().mean(), **log)
         self.log(f"{name}_mae", (pred - y).abs().mean(), **log)
+        if self.config.mode == "multi":
+            for k, head in enumerate(HEADS):
+                d = pred[:, k] - y[:, k]
+                self.log(f"{name}_{head}_mse", d.square().mean(), **log)
+                self.log(f"{name}_{head}_mae", d.abs().mean(), **log)
 
     def on_validation_epoch_end(self) -> None:
         if self.trainer.sanity_checking:
@@ -1000,7 +1066,7 @@ def measure_speed(config: TrainConfig, dataset: Dataset, accelerator: str, preci
             t0 = time.perf_counter()
         x, y = x.to(device, non_blocking=True), y.to(device, non_blocking=True)
         with torch.autocast(device.type, dtype=dtype or torch.float32, enabled=dtype is not None):
-            loss = module.loss(module(x), y)
+            loss = module.loss(module(x), y, x)
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()
@@ -1113,6 +1179,7 @@ def fit(
         enable_checkpointing=False, enable_progress_bar=progress, enable_model_summary=False,
         num_sanity_val_steps=0, log_every_n_steps=min(50, 10 ** 9), use_distributed_sampler=False,
         deterministic=deterministic, default_root_dir=str(run_dir),
+        gradient_clip_val=config.grad_clip,
     )
     ckpt_path = ckpt_cb.ckpt_path if resume else None
     from lightning.pytorch.utilities.exceptions import SIGTERMException

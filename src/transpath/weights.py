@@ -78,12 +78,20 @@ def read_metadata(path: str | os.PathLike[str]) -> dict[str, str]:
     p = Path(path)
     if not p.exists():
         raise TranspathError(f"{p}: weights file not found")
+    if p.is_dir():
+        raise TranspathError(f"{p}: is a folder, not a weights file (pass a .safetensors file)")
     if not p.is_file():
-        raise TranspathError(f"{p}: not a file")
+        raise TranspathError(f"{p}: not a regular file")
     try:
         with safe_open(str(p), framework="pt") as f:
             metadata = f.metadata()
     except (SafetensorError, OSError, ValueError) as e:
+        if _looks_like_torch_checkpoint(p):
+            raise TranspathError(
+                f"{p}: looks like a PyTorch checkpoint (pickle), not a safetensors file; "
+                "transpath never unpickles files. Official TransPath .pth files: convert them "
+                "with `transpath weights fetch-official --from DIR`; a transpath run: "
+                "`transpath export RUN_DIR --out FILE.safetensors`") from None
         raise TranspathError(f"{p}: not a valid safetensors file (corrupted or truncated?): {e}") \
             from None
     if not metadata or "transpath_format" not in metadata:
@@ -99,6 +107,14 @@ def read_metadata(path: str | os.PathLike[str]) -> dict[str, str]:
     if metadata["dtype"] not in _DTYPES:
         raise TranspathError(f"{p}: unknown dtype {metadata['dtype']!r} in metadata")
     return dict(metadata)
+
+
+def _looks_like_torch_checkpoint(p: Path) -> bool:
+    """A zip archive (torch.save's format) or a raw pickle stream (protocol 2+)."""
+    with open(p, "rb") as f:
+        head = f.read(4)
+    return head.startswith(b"PK\x03\x04") or (len(head) >= 2 and head[0] == 0x80
+                                               and 2 <= head[1] <= 5)
 
 
 def config_from_metadata(metadata: dict[str, str], path: str | os.PathLike[str]) -> ModelConfig:

@@ -42,10 +42,10 @@ from transpath.data.tmp import N_VARIANTS, make_variant, tile, variant_transform
 from transpath.errors import TranspathError
 from transpath.io.atomic import atomic_path, atomic_write_bytes
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2: PPM normalised by min(Theta*, best field route)
 SPLITS = ("train", "val", "test")
 _SPLIT_ID = {"train": 0, "val": 1, "test": 2}
-SOURCES = ("mp", "procedural")
+SOURCES = ("mp", "procedural", "diverse")
 CHUNK_BASE_MAPS = 8
 MAP_SIZE = 64
 QUAD = 32
@@ -66,6 +66,10 @@ TASK_DTYPE = np.dtype([
 ])
 
 
+#: Upper bound of ``--base-maps`` (the paper's dataset has 4,000).
+MAX_BASE_MAPS = 10_000_000
+
+
 @dataclass(frozen=True)
 class BuildConfig:
     """Everything that determines a dataset's bytes (stored in the manifest)."""
@@ -83,11 +87,21 @@ class BuildConfig:
         n_val = max(1, self.base_maps // 10)
         return {"train": self.base_maps - 2 * n_val, "val": n_val, "test": n_val}
 
+    def estimated_bytes(self, base_maps: int | None = None) -> float:
+        """Rough size of the finished dataset on disk (maps, tasks, sparse PPM)."""
+        n = self.base_maps if base_maps is None else base_maps
+        maps = n * N_VARIANTS
+        return maps * MAP_SIZE * MAP_SIZE + maps * self.tasks_per_map * (64 + 150 * 4)
+
     def validate(self) -> None:
         if self.source not in SOURCES:
             raise TranspathError(f"--source: expected one of {', '.join(SOURCES)}, got {self.source!r}")
         if self.base_maps < 3:
             raise TranspathError(f"--base-maps: need at least 3 (one per split), got {self.base_maps}")
+        if self.base_maps > MAX_BASE_MAPS:
+            raise TranspathError(f"--base-maps: at most {MAX_BASE_MAPS:,} (about "
+                                 f"{self.estimated_bytes(MAX_BASE_MAPS) / 2**40:.0f} TiB), got "
+                                 f"{self.base_maps:,}")
         if self.tasks_per_map < 1:
             raise TranspathError(f"--tasks-per-map: need at least 1, got {self.tasks_per_map}")
         if self.min_component < 2:
@@ -110,6 +124,14 @@ def load_source_pool(config: BuildConfig, split: str, mp_dir: Path | None
         by_class = load_mp(mp_dir, split)
         checks = mp_source_checksums(mp_dir)
         classes = list(MP_CLASSES)
+    elif config.source == "diverse":
+        from transpath.data.diverse import DIVERSE_CLASSES, generate_diverse_split
+
+        n_base = config.split_sizes()[split]
+        per_class = max(1, math.ceil(4 * n_base / len(DIVERSE_CLASSES)))
+        by_class = generate_diverse_split(split, per_class, seed=config.seed)
+        classes = list(DIVERSE_CLASSES)
+        checks = {}
     else:
         from transpath.data.mp import MP_CLASSES
         from transpath.data.procedural import generate_split
@@ -127,8 +149,8 @@ def load_source_pool(config: BuildConfig, split: str, mp_dir: Path | None
         maps.append(arr)
         ids.append(np.stack([np.full(len(arr), ci), np.arange(len(arr))], axis=1))
     pool = np.concatenate(maps)
-    if config.source == "procedural":
-        checks = {f"procedural-{split}": hashlib.sha256(pool.tobytes()).hexdigest()}
+    if config.source in ("procedural", "diverse"):
+        checks = {f"{config.source}-{split}": hashlib.sha256(pool.tobytes()).hexdigest()}
     return pool, np.concatenate(ids).astype(np.int32), checks
 
 
@@ -283,9 +305,7 @@ def build_dataset(out: Path | str, config: BuildConfig | None = None, *,
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise TranspathError(f"--out {out}: exists and is not a folder")
-    out.mkdir(parents=True, exist_ok=True)
     cfg = asdict(config)
-    cfg_bytes = json.dumps(cfg, indent=2, sort_keys=True).encode()
     manifest_path = out / MANIFEST
     if manifest_path.exists():
         try:
@@ -296,25 +316,33 @@ def build_dataset(out: Path | str, config: BuildConfig | None = None, *,
             return manifest_path
         raise TranspathError(f"--out {out}: holds a complete dataset built with other settings "
                              f"({old}); choose another folder or delete it")
-    parts_dir = out / _PARTS
-    parts_dir.mkdir(exist_ok=True)
-    cfg_file = parts_dir / "config.json"
-    if cfg_file.exists():
-        if cfg_file.read_bytes() != cfg_bytes:
-            raise TranspathError(f"--out {out}: holds an unfinished build with other settings "
-                                 f"({cfg_file}); rerun it with those settings, or delete the folder")
-    else:
-        atomic_write_bytes(cfg_file, cfg_bytes)
+    _check_disk(out, config)
     mp_dir = Path(mp_dir) if mp_dir is not None else None
-
+    # every input is read and checked before anything is written
     sizes = config.split_sizes()
+    pools = {split: load_source_pool(config, split, mp_dir) for split in SPLITS}
+    checksums: dict[str, str] = {}
+    for _, _, checks in pools.values():
+        checksums.update(checks)
+    # the resume key: the settings and the sources' sha256 (another --mp-dir with other
+    # files must not be mixed into a half-finished build)
+    cfg_bytes = json.dumps({**cfg, "source_checksums": checksums}, indent=2,
+                           sort_keys=True).encode()
+    parts_dir = out / _PARTS
+    parts_dir.mkdir(parents=True, exist_ok=True)
+    cfg_file = parts_dir / "config.json"
+    started = any(parts_dir.glob("*.npz"))
+    if cfg_file.exists() and started and cfg_file.read_bytes() != cfg_bytes:
+        raise TranspathError(f"--out {out}: holds an unfinished build with other settings or "
+                             f"source files ({cfg_file}); rerun it with those, or delete the folder")
+    if not cfg_file.exists() or cfg_file.read_bytes() != cfg_bytes:  # new, or never started
+        atomic_write_bytes(cfg_file, cfg_bytes)
+
     jobs = []
     bases: dict[str, np.ndarray] = {}
-    checksums: dict[str, str] = {}
     n_chunks: dict[str, int] = {}
     for split in SPLITS:
-        pool, ids, checks = load_source_pool(config, split, mp_dir)
-        checksums.update(checks)
+        pool, ids, _ = pools[split]
         assign = assign_quadrants(sizes[split], len(pool), config.seed, split)
         bases[split] = ids[assign]
         n_chunks[split] = math.ceil(sizes[split] / CHUNK_BASE_MAPS)
@@ -385,6 +413,19 @@ def build_dataset(out: Path | str, config: BuildConfig | None = None, *,
     atomic_write_bytes(manifest_path, (json.dumps(manifest, indent=2, sort_keys=True) + "\n").encode())
     shutil.rmtree(parts_dir, ignore_errors=True)
     return manifest_path
+
+
+def _check_disk(out: Path, config: BuildConfig) -> None:
+    """Refuse a build that cannot fit on the disk of ``out`` (before writing anything)."""
+    probe = out
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    free = shutil.disk_usage(probe).free
+    need = config.estimated_bytes() * 2  # chunks + assembled arrays exist at once
+    if need > free:
+        raise TranspathError(
+            f"--base-maps {config.base_maps:,}: the build needs about {need / 2**30:.1f} GiB "
+            f"of disk, {free / 2**30:.1f} GiB is free under {probe}")
 
 
 def _worker_init() -> None:

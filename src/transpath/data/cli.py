@@ -28,7 +28,7 @@ def fetch_mp_cmd(
 @data_app.command("build")
 def build_cmd(
     out: Path = typer.Option(..., "--out", help="Dataset folder to create (or resume)."),
-    source: str = typer.Option("mp", "--source", help="mp (the MP maps) or procedural (no download)."),
+    source: str = typer.Option("mp", "--source", help="mp (the MP maps), procedural (MP-like, no download) or diverse (rooms, mazes, caves, cities, noise, shapes; no download)."),
     mp_dir: Path = typer.Option(None, "--mp-dir", help="Folder of the MP .npz files (default: fetch-mp's folder)."),
     base_maps: int = typer.Option(4000, "--base-maps", help="Total 64x64 base maps, split 8:1:1 (x16 variants each)."),
     tasks_per_map: int = typer.Option(10, "--tasks-per-map", help="Tasks drawn on each map."),

@@ -22,14 +22,18 @@ from transpath.data import groundtruth as G
 from transpath.data.build import FORMAT_VERSION, MANIFEST, SPLITS, TASK_DTYPE
 from transpath.data.tmp import N_VARIANTS
 from transpath.errors import TranspathError
+from transpath.grid import octile_map
 
-MODES = ("ppm", "cf", "h")
+MODES = ("ppm", "cf", "h", "multi")
 _FILES = ("maps", "tasks", "ppm_index", "ppm_value", "variants", "base_sources")
 
 
 def read_manifest(folder: Path | str) -> dict[str, Any]:
     """The manifest of a complete dataset folder; raises ``TranspathError`` otherwise."""
     d = Path(folder)
+    if d.is_file():
+        raise TranspathError(f"{d}: is a file, not a dataset folder (a folder built by "
+                             "`transpath data build`)")
     if not d.is_dir():
         raise TranspathError(f"{d}: no such dataset folder (build one with `transpath data build`)")
     p = d / MANIFEST
@@ -168,9 +172,12 @@ class TorchTaskDataset:
     """A ``torch.utils.data.Dataset`` of (x, y) training pairs, worker-safe.
 
     ``x`` float32 (2, H, W): channel 0 = 1.0 where blocked; channel 1 = 1.0 at start
-    and goal (mode ``ppm``) or at the goal only (``cf``, ``h``). ``y`` float32
-    (1, H, W): the PPM target (values >= 0.95, else 0), cf, or h*/h_scale(H, W)
-    clipped to [0, 1] (1 on unreachable free cells, 0 on blocked ones).
+    and goal (modes ``ppm``, ``multi``) or at the goal only (``cf``, ``h``). ``y``
+    float32 (1, H, W): the PPM target (values >= 0.95, else 0), cf, or h*/h_scale(H, W)
+    clipped to [0, 1] (1 on unreachable free cells, 0 on blocked ones); for ``multi``
+    (3, H, W): PPM, cf and the residual (h* - octile)/residual_scale(H, W) clipped to
+    [0, 1] (1 on
+    unreachable free cells, 0 on blocked ones), see :mod:`transpath.model`.
     ``source`` is a dataset folder or an open :class:`TaskDataset`; memory maps are
     (re)opened lazily in each worker process. ``min_hardness`` keeps only tasks
     with hardness >= it.
@@ -193,10 +200,11 @@ class TorchTaskDataset:
         self._n = len(ds) if self.indices is None else len(self.indices)
         self._ds: TaskDataset | None = None
         self._pid = -1
-        from transpath.model import h_scale
+        from transpath.model import h_scale, residual_scale
 
         h, w = ds.maps.shape[1:]
         self._scale = float(h_scale(int(h), int(w)))
+        self._rscale = float(residual_scale(int(h), int(w)))
 
     def __len__(self) -> int:
         return self._n
@@ -227,20 +235,24 @@ class TorchTaskDataset:
         x[0] = grid
         gr, gc = int(t["goal"][0]), int(t["goal"][1])
         x[1, gr, gc] = 1.0
-        y = np.zeros((1, h, w), dtype=np.float32)
-        if self.mode == "ppm":
+        multi = self.mode == "multi"
+        y = np.zeros((3 if multi else 1, h, w), dtype=np.float32)
+        if self.mode in ("ppm", "multi"):
             x[1, int(t["start"][0]), int(t["start"][1])] = 1.0
             off, cnt = int(t["ppm_offset"]), int(t["ppm_count"])
-            y.reshape(-1)[ds.ppm_index[off:off + cnt].astype(np.int64)] = ds.ppm_value[off:off + cnt]
-        else:
+            y[0].reshape(-1)[ds.ppm_index[off:off + cnt].astype(np.int64)] = \
+                ds.ppm_value[off:off + cnt]
+        if self.mode != "ppm":
             flat = np.ascontiguousarray(grid, dtype=np.uint8).reshape(-1)
             dist = K.dijkstra8(flat, h, w, gr * w + gc, self.corner_cutting)
-            if self.mode == "cf":
-                y[0] = G._cf_flat(dist, h, w, gr * w + gc).reshape(h, w)
-            else:
-                v = np.where(np.isfinite(dist), dist / self._scale, 1.0)
+            if self.mode in ("cf", "multi"):
+                y[1 if multi else 0] = G._cf_flat(dist, h, w, gr * w + gc).reshape(h, w)
+            if self.mode in ("h", "multi"):
+                base = octile_map((h, w), (gr, gc)).reshape(-1) if multi else 0.0
+                scale = self._rscale if multi else self._scale
+                v = np.where(np.isfinite(dist), (dist - base) / scale, 1.0)
                 v[flat.astype(bool)] = 0.0
-                y[0] = np.minimum(v, 1.0).reshape(h, w)
+                y[2 if multi else 0] = np.clip(v, 0.0, 1.0).reshape(h, w)
         return x, y
 
     def __getitem__(self, i: int):

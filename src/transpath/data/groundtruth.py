@@ -12,7 +12,9 @@ Definitions (docs/dataset.md gives the reasoning):
 * ``cf(n) = octile(n, goal) / h*(n)``; 1 at the goal; **0 on blocked and on
   unreachable cells** (as the official TransPath files have it on blocked cells).
 * ``PPM``: 1 on the cells crossed by the Theta* path from start to goal;
-  elsewhere ``c(s, g) / (c(s, n) + c(n, g))`` clipped to [0, 1], kept where it is
+  elsewhere ``c(s, g) / (c(s, n) + c(n, g))`` (for the Theta* variants c(s, g) is
+  the smaller of the Theta* cost and ``min_n c(s, n) + c(n, g)``, so the ratio never
+  exceeds 1), kept where it is
   ``>= threshold`` (0.95) and 0 below. Which costs are used is ``ppm_costs``:
 
   - ``"theta"`` (default, chosen by measurement): c(s, g) is the Theta* path
@@ -118,6 +120,15 @@ def _ppm_flat(blocked: np.ndarray, h: int, w: int, s: int, g: int, costs: str, c
         d_g = dist_g8 if dist_g8 is not None else K.dijkstra8(blocked, h, w, g, cc)
         d_s = K.dijkstra8(blocked, h, w, s, cc)
     num = theta_cost if num_kind == "theta" else float(d_g[s])
+    if num_kind == "theta":
+        # Theta* is not optimal: some cell may have c(s,n) + c(n,g) below the Theta*
+        # cost, and its ratio would exceed 1 (clipped, it looked like a path cell).
+        # Normalise by the cheapest route through any cell instead, so ratio <= 1
+        # and only the best routes reach 1.
+        den = d_s + d_g
+        finite = den[np.isfinite(den)]
+        if finite.size:
+            num = min(num, float(finite.min()))
     K.ppm_ratio(num, d_s, d_g, out)
     if power != 1.0:
         out **= power

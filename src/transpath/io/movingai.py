@@ -140,11 +140,27 @@ def read_map(path: str | os.PathLike[str]) -> np.ndarray:
         raise fail(where, f"row count mismatch: header says height {height}, "
                           f"found {len(body)} map rows")
     for r, row in enumerate(body):
+        if not row.isascii():
+            col = next(i for i, b in enumerate(row) if b >= 0x80)
+            ch = _describe_non_ascii(row, col)
+            raise fail(5 + r, f"non-ASCII character {ch} in column {col + 1} (map cells are "
+                              "ASCII: '.', 'G', 'S' free; '@', 'O', 'T', 'W' ... blocked)")
         if len(row) != width:
             raise fail(5 + r, f"row width mismatch: header says width {width}, "
                               f"row {r} has {len(row)} characters")
     raw = np.frombuffer(b"".join(body), dtype=np.uint8).reshape(height, width)
     return np.ascontiguousarray(_BLOCKED_LUT[raw])
+
+
+def _describe_non_ascii(row: bytes, col: int) -> str:
+    """The non-ASCII character at byte ``col``: its UTF-8 reading if it has one, else the byte."""
+    for n in (2, 3, 4):
+        try:
+            ch = row[col:col + n].decode("utf-8")
+        except UnicodeDecodeError:
+            continue
+        return f"{ch!r} (U+{ord(ch):04X})"
+    return f"byte 0x{row[col]:02X}"
 
 
 def format_map(grid: np.ndarray) -> str:

@@ -116,6 +116,10 @@ _ALIASES = {"wastar": "astar", "hl": "astar_heuristic", "cf": "wastar_cf",
             "focal": "focal_search", "theta": "theta_star"}
 #: Names accepted by :func:`search_batch` (aliases: wastar, hl, cf, focal, theta).
 ALGORITHMS = tuple(_SPECS)
+#: The algorithms that take a ``weight`` (A*'s heuristic weight, Focal's bound).
+WEIGHTED = ("astar", "focal_search")
+#: The weight of weighted A* (``search_batch("wastar")``, the ``wastar`` planner, ``solve``).
+WASTAR_WEIGHT = 2.0
 
 
 def _check_weight(weight: float, algorithm: str) -> float:
@@ -504,7 +508,9 @@ def search_batch(algorithm: str, grids: np.ndarray | Sequence[np.ndarray], start
     (True = blocked) or a list of 2-D grids (shapes may differ); ``starts``/``goals``:
     (N, 2) (row, col); ``maps``: per-task ``h`` / ``cf`` / ``score`` maps aligned with
     the grids (required by astar_heuristic, wastar_cf, focal_search, gbfs; ignored
-    otherwise). ``weight``/``reopen``: None = the algorithm's default. Returns one
+    otherwise). ``weight``/``reopen``: None = the algorithm's default (weight 1 for
+    astar, 2 for the alias wastar and for focal_search); a weight given to an algorithm
+    that has none (gbfs, astar_heuristic, wastar_cf, theta_star) is refused. Returns one
     :class:`SearchResult` per task, in order.
     """
     name = _ALIASES.get(algorithm, algorithm)
@@ -512,6 +518,11 @@ def search_batch(algorithm: str, grids: np.ndarray | Sequence[np.ndarray], start
         raise TranspathError(f"algorithm: unknown {algorithm!r}; choose from "
                              f"{', '.join(ALGORITHMS)}")
     _, _, kind, w_default, reopen_default = _SPECS[name]
+    if algorithm == "wastar":  # the alias means weighted A*: w = 2 as in planners and solve
+        w_default = WASTAR_WEIGHT
+    if weight is not None and name not in WEIGHTED:
+        raise TranspathError(f"weight: {algorithm!r} takes no weight (only "
+                             f"{', '.join(WEIGHTED)} and the alias wastar do)")
     wt = _check_weight(w_default if weight is None else weight, name)
     ro = reopen_default if reopen is None else bool(reopen)
     floor = _check_floor(cf_floor)

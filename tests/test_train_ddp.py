@@ -1,0 +1,77 @@
+"""The distributed path: Lightning DDP on CPU (2 processes, gloo), a checkpoint, a resume.
+
+It runs ``fit`` in a real launcher process (Lightning starts the second rank by
+re-running the script), stops after one step on the time limit, resumes, and checks
+that the resumed run ends where an uninterrupted 2-process run ends, bit for bit.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+
+import pytest
+import torch
+
+SCRIPT = textwrap.dedent("""
+    import json, sys
+    import torch
+    torch.set_num_threads(1)
+    from transpath.train import TrainConfig, fit
+    run, data, resume, max_minutes = sys.argv[1], sys.argv[2], sys.argv[3] == "1", sys.argv[4]
+    cfg = TrainConfig(mode="ppm", preset="compact", epochs=2, samples_per_epoch=32,
+                      batch_size=4, val_samples=8, precision="32-true", threads=1, workers=0,
+                      progress=False, accelerator="cpu", devices=2,
+                      checkpoint_every_steps=1000,
+                      max_minutes=None if max_minutes == "none" else float(max_minutes),
+                      model_overrides=dict(widths=[8, 8, 16, 16], n_heads=2,
+                                           n_transformer_blocks=1))
+    res = fit(cfg, run, data_dir=data, resume=resume, deterministic=True)
+    import torch.distributed as dist
+    rank = dist.get_rank() if dist.is_available() and dist.is_initialized() else 0
+    if rank == 0:
+        print("RESULT " + json.dumps({"step": res.global_step, "samples": res.samples_seen,
+                                      "stopped_on_time": res.stopped_on_time}), flush=True)
+""")
+
+
+@pytest.fixture(scope="module")
+def tiny_data(tmp_path_factory: pytest.TempPathFactory):
+    from transpath.data.build import BuildConfig, build_dataset
+
+    out = tmp_path_factory.mktemp("data") / "tiny"
+    build_dataset(out, BuildConfig(source="procedural", base_maps=20, tasks_per_map=2, seed=3),
+                  progress=False)
+    return out
+
+
+def _run(script, run, data, resume: bool, max_minutes: str) -> dict:
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
+           "NUMBA_NUM_THREADS": "1", "PL_DISABLE_FORK": "1"}
+    env.pop("LOCAL_RANK", None)
+    p = subprocess.run([sys.executable, str(script), str(run), str(data), "1" if resume else "0",
+                        max_minutes], env=env, capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr[-3000:]
+    lines = [ln for ln in p.stdout.splitlines() if ln.startswith("RESULT ")]
+    assert len(lines) == 1, p.stdout[-2000:] + p.stderr[-2000:]
+    return json.loads(lines[0][7:])
+
+
+def test_ddp_two_processes_checkpoint_and_resume(tiny_data, tmp_path):
+    script = tmp_path / "ddp_fit.py"
+    script.write_text(SCRIPT)
+    # 32 samples per epoch over 2 ranks x batch 4 -> 4 steps per epoch, 8 in all
+    full = _run(script, tmp_path / "full", tiny_data, False, "none")
+    assert full == {"step": 8, "samples": 64, "stopped_on_time": False}
+    part = _run(script, tmp_path / "part", tiny_data, False, "1e-6")
+    assert part["stopped_on_time"] and part["step"] == 1
+    done = _run(script, tmp_path / "part", tiny_data, True, "none")
+    assert done["step"] == 8 and done["samples"] == 64
+    a = torch.load(tmp_path / "full" / "checkpoints" / "last.ckpt", weights_only=True)
+    b = torch.load(tmp_path / "part" / "checkpoints" / "last.ckpt", weights_only=True)
+    assert a["global_step"] == b["global_step"] == 8
+    for k, v in a["state_dict"].items():
+        assert torch.equal(v, b["state_dict"][k]), k
