@@ -177,3 +177,50 @@ def test_license_file_is_there():
     root = Path(__file__).resolve().parents[1]
     text = (root / "LICENSE").read_text()
     assert text.startswith("MIT License")
+
+
+def test_warmup_compiles_the_batch_kernels():
+    from transpath.search import _kernels as K
+    from transpath.search import warmup
+
+    warmup()
+    assert K.best_first_batch.signatures and K.theta_star_batch.signatures
+
+
+def test_help_is_readable_at_80_columns():
+    cmds = [[], ["solve"], ["evaluate"], ["evaluate-ood"], ["demo"], ["train"], ["export"],
+            ["data"], ["data", "build"], ["weights"]]
+    env = {**ENV, "COLUMNS": "80", "TERM": "dumb"}
+    for c in cmds:
+        r = subprocess.run([sys.executable, "-m", "transpath.cli", *c, "--help"],
+                           capture_output=True, text=True, env=env, timeout=120)
+        assert r.returncode == 0, (c, r.stderr[-500:])
+        assert "…" not in r.stdout, (c, [ln for ln in r.stdout.splitlines() if "…" in ln])
+        assert max(len(ln) for ln in r.stdout.splitlines()) <= 80, c
+
+
+def test_fetch_movingai_verifies_and_is_found_by_name(tmp_path, monkeypatch):
+    from conftest import require_shared
+    from transpath.data.movingai import MOVINGAI_FILES, fetch_movingai
+    from transpath.evaluate_ood import resolve_map
+
+    shared = require_shared("movingai")
+    out = fetch_movingai(["Berlin_1_256", "maze512-32-0.map"], dest=tmp_path / "mai",
+                         from_dir=shared)
+    assert sorted(p.name for p in out.iterdir()) == [
+        "Berlin_1_256.map", "Berlin_1_256.map.scen", "maze512-32-0.map",
+        "maze512-32-0.map.scen"]
+    monkeypatch.setenv("TRANSPATH_MOVINGAI_DIR", str(out))
+    assert resolve_map("Berlin_1_256") == out / "Berlin_1_256.map"
+    with pytest.raises(TranspathError, match="unknown MovingAI map"):
+        fetch_movingai(["Nowhere"], dest=tmp_path / "x")
+    # a wrong file is refused and nothing is left under the target name
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    (bad / "arena.map").write_text("type octile\n")
+    with pytest.raises(TranspathError, match="sha256"):
+        fetch_movingai(["arena"], dest=tmp_path / "y", from_dir=bad)
+    assert not (tmp_path / "y" / "arena.map").exists()
+    assert len(MOVINGAI_FILES) == 15
+    with pytest.raises(TranspathError, match="fetch-movingai Nowhere"):
+        resolve_map("Nowhere")

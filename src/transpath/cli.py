@@ -12,6 +12,7 @@ import sys
 import typer
 
 app = typer.Typer(
+    rich_markup_mode=None,  # plain help: wraps at any width instead of cutting with "…"
     name="transpath",
     help="Grid pathfinding with learned heuristics (TransPath and beyond).",
     no_args_is_help=True,

@@ -357,13 +357,15 @@ def solve(
         title = f"{label} on {map_path.name}: " + (
             f"cost {rows[0]['cost']:.4f}, {rows[0]['expansions']} expansions"
             if rows[0]["found"] else f"no path, {rows[0]['expansions']} expansions")
-        overlay = None
+        overlay, overlay_label = None, "overlay"
         if planner is not None:
             from transpath.planners import overlay_map
 
             overlay = overlay_map(results[0], lp.mode)
+            kind = "ground-truth" if lp.spec.oracle else "predicted"
+            overlay_label = f"{kind} {'PPM' if lp.mode == 'ppm' else lp.mode}"
         fig = plot_search(grid, results[0], title=title, start=tasks[0][0], goal=tasks[0][1],
-                          overlay=overlay)
+                          overlay=overlay, overlay_label=overlay_label)
         save_figure(fig, plot)
         note.print(f"plot written to {plot}")
     n_unfound = sum(not row["found"] for row in rows)

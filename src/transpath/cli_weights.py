@@ -7,7 +7,7 @@ from pathlib import Path
 
 import typer
 
-weights_app = typer.Typer(help="Weights files: fetch the official TransPath weights, inspect.",
+weights_app = typer.Typer(rich_markup_mode=None, help="Weights files: fetch the official TransPath weights, inspect.",
                           no_args_is_help=True)
 
 

@@ -576,7 +576,8 @@ def plot_boxplots(ev: Evaluation, path: str | Path, *,
             ax = axes[r, c]
             data = [ratios[k][key][m & ev.found[k]] for k in labels]
             bp = ax.boxplot(data, patch_artist=True, widths=0.6, showfliers=True,
-                            flierprops={"markersize": 2, "alpha": 0.4})
+                            flierprops={"markersize": 2, "alpha": 0.4},
+                            medianprops={"color": "black", "linewidth": 1.6})
             for i, box in enumerate(bp["boxes"]):
                 box.set_facecolor(cmap(i % 20))
             ax.axhline(100.0, color="grey", linewidth=0.8, linestyle="--")
@@ -590,6 +591,8 @@ def plot_boxplots(ev: Evaluation, path: str | Path, *,
                 ax.set_title(f"hardness [{lo:g}, {hi_s}): {int(m.sum())} tasks", fontsize=9)
             if c == 0:
                 ax.set_ylabel(name)
+    fig.suptitle(f"Cost and expansions relative to A* (100% = A*, dashed), per hardness "
+                 f"bucket; {ev.n} tasks; black line = median", fontsize=10)
     fig.tight_layout()
     return save_figure(fig, path)
 
@@ -611,9 +614,20 @@ def _example_image(grid: np.ndarray, res: PlanResult, mode: str | None) -> np.nd
     return img
 
 
+def _guide_name(spec: Any) -> str | None:
+    """What the blue shading of a planner's panel shows, e.g. 'predicted PPM'."""
+    if spec.mode is None:
+        return None
+    what = {"ppm": "PPM", "cf": "cf", "h": "h"}[spec.mode]
+    return f"{'ground-truth' if spec.oracle else 'predicted'} {what}"
+
+
 def plot_examples(ev: Evaluation, path: str | Path) -> Path:
     """examples.png: one row per sample task, one column per planner: obstacles
     (dark), the predicted or ground-truth map (blue), expanded cells (green), path (red)."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
     from transpath.plot import save_figure
 
     rows, cols = max(1, len(ev.examples)), len(ev.labels)
@@ -635,11 +649,25 @@ def plot_examples(ev: Evaluation, path: str | Path) -> Path:
             ax.plot([ex.start[1]], [ex.start[0]], "o", color=(0.95, 0.6, 0.0), markersize=4)
             ax.plot([ex.goal[1]], [ex.goal[0]], "*", color=(0.85, 0.1, 0.1), markersize=6)
             cost = f"{res.cost:.1f}" if res.found else "none"
-            ax.set_title(f"{label}\n{res.expansions} exp, cost {cost}", fontsize=7)
+            guide = _guide_name(ev.specs[label])
+            shade = f"\nblue: {guide}" if guide and r == 0 else ""
+            ax.set_title(f"{label}{shade}\n{res.expansions} exp, cost {cost}", fontsize=7)
             if c == 0:
                 grp = f"{ex.group} " if ex.group else ""
                 ax.set_ylabel(f"{grp}task {ex.index}\nhardness {ex.hardness:.2f}", fontsize=7)
-    fig.tight_layout()
+    handles = [
+        Patch(color=(0.15, 0.15, 0.18), label="obstacle"),
+        Patch(color=(0.15, 0.35, 0.95), alpha=0.7, label="guidance map (predicted or "
+              "ground-truth PPM / cf / h, darker = higher)"),
+        Patch(color=(0.1, 0.75, 0.2), alpha=0.6, label="expanded cell"),
+        Line2D([], [], color=(0.85, 0.1, 0.1), linewidth=1.2, label="path"),
+        Line2D([], [], marker="o", linestyle="", color=(0.95, 0.6, 0.0), label="start"),
+        Line2D([], [], marker="*", linestyle="", color=(0.85, 0.1, 0.1), markersize=8,
+               label="goal"),
+    ]
+    fig.suptitle("Example searches (one row per task, one column per planner)", fontsize=10)
+    fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=7, frameon=False)
+    fig.tight_layout(rect=(0, 0.07 if rows > 1 else 0.12, 1, 0.96))
     return save_figure(fig, path)
 
 

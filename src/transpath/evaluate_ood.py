@@ -67,6 +67,9 @@ def movingai_dirs() -> list[Path]:
         dirs.append(Path(os.environ["TRANSPATH_MOVINGAI_DIR"]))
     if os.environ.get("TRANSPATH_SHARED_DATA"):
         dirs.append(Path(os.environ["TRANSPATH_SHARED_DATA"]) / "movingai" / "maps")
+    from transpath.data.movingai import default_movingai_dir
+
+    dirs.append(default_movingai_dir())
     dirs.append(Path.cwd().parent / "shared" / "data" / "movingai" / "maps")
     dirs.append(Path(__file__).resolve().parents[3] / "shared" / "data" / "movingai" / "maps")
     return list(dict.fromkeys(dirs))
@@ -82,9 +85,8 @@ def resolve_map(arg: str | Path) -> Path:
         cand = d / name
         if cand.is_file():
             return cand
-    where = ", ".join(str(d) for d in movingai_dirs())
-    raise TranspathError(f"--maps: no such map file {str(arg)!r} (looked in {where}; "
-                         "give a path, or set TRANSPATH_MOVINGAI_DIR)")
+    raise TranspathError(f"--maps: no such map file {str(arg)!r}; get it with `transpath data "
+                         f"fetch-movingai {p.stem}`, or give the path of a .map file")
 
 
 def _overlap(n_src: int, n_dst: int) -> np.ndarray:

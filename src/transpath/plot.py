@@ -58,15 +58,17 @@ def grid_image(grid: np.ndarray, expanded: np.ndarray | None = None,
 
 def plot_search(grid: np.ndarray, result: object | None = None, ax: Axes | None = None,
                 overlay: np.ndarray | None = None, title: str | None = None, *,
-                start: Sequence[int] | None = None, goal: Sequence[int] | None = None) -> Figure:
+                start: Sequence[int] | None = None, goal: Sequence[int] | None = None,
+                overlay_label: str = "overlay") -> Figure:
     """Draw a grid, a search's expanded cells, its path and the start/goal markers.
 
     ``grid``: (H, W) bool, True = blocked. ``result``: a
     :class:`transpath.search.SearchResult` (or anything with ``path`` (K, 2) int
     (row, col) and optional ``expanded`` (H, W) bool / ``found`` / ``cost`` /
     ``expansions``), or None for the bare map. ``overlay``: optional (H, W) map in
-    [0, 1] drawn in blue. ``start``/``goal`` ((row, col)) default to the path's
-    ends. Draws on ``ax`` if given, else on a new figure; returns the figure.
+    [0, 1] drawn in blue, named ``overlay_label`` in the legend (e.g. "predicted
+    PPM"). ``start``/``goal`` ((row, col)) default to the path's ends; their markers
+    keep a readable size on maps of any size. Draws on ``ax`` if given, else on a new figure; returns the figure.
     """
     g = validate_grid(grid)
     path = np.zeros((0, 2), dtype=np.int64)
@@ -93,19 +95,21 @@ def plot_search(grid: np.ndarray, result: object | None = None, ax: Axes | None 
     if expanded is not None:
         handles.append(Patch(facecolor=EXPANDED, label=f"expanded ({int(np.sum(expanded))})"))
     if overlay is not None:
-        handles.append(Patch(facecolor=OVERLAY, label="overlay"))
+        handles.append(Patch(facecolor=OVERLAY, label=overlay_label))
     lw = max(1.0, min(3.0, 200.0 / max(g.shape)))
     if len(path):
         ax.plot(path[:, 1], path[:, 0], color=PATH, linewidth=lw, solid_capstyle="round")
         handles.append(Line2D([], [], color=PATH, linewidth=lw, label="path"))
-    ms = max(5.0, min(12.0, 600.0 / max(g.shape)))
+    # markers in points, not cells: as large on a 1024 x 1024 map as on a 64 x 64 one,
+    # outlined in black and drawn on top so that they never vanish in the expanded cells
+    ms = max(9.0, min(12.0, 600.0 / max(g.shape)))
     if start is not None:
         ax.plot([start[1]], [start[0]], "o", color=START, markersize=ms,
-                markeredgecolor="white")
+                markeredgecolor="black", markeredgewidth=1.2, zorder=5)
         handles.append(Line2D([], [], marker="o", color=START, linestyle="", label="start"))
     if goal is not None:
         ax.plot([goal[1]], [goal[0]], "*", color=GOAL, markersize=ms * 1.5,
-                markeredgecolor="white")
+                markeredgecolor="black", markeredgewidth=1.0, zorder=5)
         handles.append(Line2D([], [], marker="*", color=GOAL, linestyle="", label="goal"))
 
     if title is None and result is not None and hasattr(result, "found"):

@@ -647,8 +647,11 @@ class TransPathModule(pl.LightningModule):
         self.log(f"{name}_mse", (pred - y).square().mean(), **log)
         self.log(f"{name}_mae", (pred - y).abs().mean(), **log)
         if self.config.mode == "multi":
+            # per head, over free cells (what the planners read; blocked cells may be
+            # anything with mask_blocked)
+            free = x[:, 0] < 0.5
             for k, head in enumerate(HEADS):
-                d = pred[:, k] - y[:, k]
+                d = (pred[:, k] - y[:, k])[free]
                 self.log(f"{name}_{head}_mse", d.square().mean(), **log)
                 self.log(f"{name}_{head}_mae", d.abs().mean(), **log)
 
@@ -1214,6 +1217,18 @@ def load_checkpoint(path: str | os.PathLike[str]) -> dict[str, Any]:
     return ckpt
 
 
+def _machine_description(tcfg: dict[str, Any]) -> str:
+    """Where a run is exported (assumed to be where it trained): CPU/GPU, cores, threads."""
+    import platform
+
+    dev = "cuda" if tcfg.get("accelerator") == "cuda" or (
+        tcfg.get("accelerator") == "auto" and torch.cuda.is_available()) else "cpu"
+    if dev == "cuda":
+        return f"cuda ({torch.cuda.get_device_name(0)})"
+    return (f"cpu ({platform.machine()}, {os.cpu_count()} cores, "
+            f"{tcfg.get('threads') or 'default'} torch threads)")
+
+
 def export_run(
     run_dir: str | os.PathLike[str],
     out: str | os.PathLike[str],
@@ -1269,9 +1284,22 @@ def export_run(
         "epoch": str(int(ckpt.get("epoch", 0))),
         "samples_seen": str(samples_seen),
         "wall_time_s": f"{float(info.get('wall_seconds', 0.0)):.1f}",
+        # the training budget, as the project counts it: wall-clock hours of training
+        # (resumed sessions summed; data building and evaluation not included)
+        "training_hours": f"{float(info.get('wall_seconds', 0.0)) / 3600.0:.3f}",
+        "training_cpu_hours": f"{float(info.get('cpu_seconds', 0.0)) / 3600.0:.3f}",
+        "training_machine": _machine_description(tcfg),
         "val_metrics": json.dumps(val_metrics, sort_keys=True),
     }
     md.update(_grid_rules_and_hash(_read_run_info(run).get("data_dir")))
+    extra_hashes = {}
+    for d in tcfg.get("extra_train_data", []) or []:
+        with contextlib.suppress(Exception):
+            from transpath.data import manifest_sha256
+
+            extra_hashes[str(d)] = manifest_sha256(d)
+    if extra_hashes:
+        md["extra_data_manifest_sha256"] = json.dumps(extra_hashes, sort_keys=True)
     out_path = Path(out)
     if out_path.parent and not out_path.parent.exists():
         raise FileNotFoundError(f"--out {out_path}: folder {out_path.parent} does not exist")

@@ -9,7 +9,7 @@ import typer
 
 from transpath.errors import TranspathError
 
-data_app = typer.Typer(help="Datasets: fetch the MP maps, build TMP datasets, inspect them.",
+data_app = typer.Typer(rich_markup_mode=None, help="Datasets: fetch the MP maps, build TMP datasets, inspect them.",
                        no_args_is_help=True)
 
 
@@ -23,6 +23,23 @@ def fetch_mp_cmd(
 
     out = fetch_mp(dest=dest, from_dir=from_dir, progress=True)
     typer.echo(f"MP maps ready in {out}")
+
+
+@data_app.command("fetch-movingai")
+def fetch_movingai_cmd(
+    names: list[str] = typer.Argument(None, metavar="[NAMES]...", help="Map names (default: "
+                                      "the paper's OOD maps Berlin_1_256, maze512-32-0, "
+                                      "BigGameHunters; 'all': every known map)."),
+    dest: Path = typer.Option(None, "--dest", help="Target folder (default "
+                              "$TRANSPATH_MOVINGAI_DIR or ~/.cache/transpath/movingai)."),
+    from_dir: Path = typer.Option(None, "--from", help="Copy from this local folder instead "
+                                  "of downloading."),
+) -> None:
+    """Download (or copy) MovingAI maps and their scenarios, sha256-verified."""
+    from transpath.data.movingai import fetch_movingai
+
+    out = fetch_movingai(names or None, dest=dest, from_dir=from_dir, progress=True)
+    typer.echo(f"MovingAI maps ready in {out} (evaluate-ood finds them there by name)")
 
 
 @data_app.command("build")
@@ -111,15 +128,20 @@ def show_cmd(
         row[0].plot(t.goal[1], t.goal[0], "*", color="tab:red", ms=8)
         row[0].set_title(f"#{i} cost {t.optimal_cost:.1f}, hardness {t.hardness:.2f}", fontsize=8)
         hs = np.where(np.isfinite(t.hstar), t.hstar, np.nan)
-        row[1].imshow(hs, cmap="viridis", interpolation="nearest")
-        row[1].set_title("h*", fontsize=8)
-        row[2].imshow(t.cf, cmap="magma", vmin=0, vmax=1, interpolation="nearest")
+        im = row[1].imshow(hs, cmap="viridis", interpolation="nearest")
+        fig.colorbar(im, ax=row[1], fraction=0.046, pad=0.03, label="cost to goal")
+        row[1].set_title("h* (blank: blocked / unreachable)", fontsize=8)
+        im = row[2].imshow(t.cf, cmap="magma", vmin=0, vmax=1, interpolation="nearest")
+        fig.colorbar(im, ax=row[2], fraction=0.046, pad=0.03, label="octile / h*")
         row[2].set_title("cf", fontsize=8)
-        row[3].imshow(t.ppm, cmap="hot", vmin=0, vmax=1, interpolation="nearest")
-        row[3].set_title(f"PPM ({int((t.ppm > 0).sum())} cells)", fontsize=8)
+        im = row[3].imshow(t.ppm, cmap="hot", vmin=0, vmax=1, interpolation="nearest")
+        fig.colorbar(im, ax=row[3], fraction=0.046, pad=0.03, label="path probability")
+        row[3].set_title(f"PPM target ({int((t.ppm > 0).sum())} cells)", fontsize=8)
         for ax in row:
             ax.set_xticks([])
             ax.set_yticks([])
+    fig.suptitle(f"{Path(folder).name} ({split}): map with optimal path (orange), start "
+                 "(green), goal (red); ground truth per task", fontsize=10)
     fig.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
     with atomic_path(out) as tmp:

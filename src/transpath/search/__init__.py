@@ -568,4 +568,11 @@ def warmup() -> None:
         theta_star(grid, (0, 0), (2, 2), corner_cutting=cc, return_expanded=True)
         dijkstra(grid, (0, 0), corner_cutting=cc)
         line_of_sight(grid, (0, 0), (2, 2), corner_cutting=cc)
+        # the batch kernels are separate compiled functions: warm them too, or the first
+        # timed batch (demo, evaluate) would include their compilation or cache load
+        for expd in (False, True):
+            for name in ALGORITHMS:
+                m = None if _SPECS[name][2] is None else ones[None]
+                search_batch(name, grid[None], np.array([[0, 0]]), np.array([[2, 2]]), m,
+                             corner_cutting=cc, return_expanded=expd)
     theta_path_cells(grid, np.array([[0, 0], [2, 1]]))
