@@ -174,3 +174,41 @@ def test_ppm_never_marks_a_worse_route_as_path(seed):
         ones = (ppm >= 1.0 - 1e-6) & ~G.theta_path_mask(grid, s, g)
         assert np.all(den[ones] <= best * (1 + 1e-9) + 1e-9)
     assert found > 10
+
+
+def test_mode_tables_agree():
+    from transpath.data.dataset import MODE_HEADS as DATA_HEADS
+    from transpath.model import MODE_HEADS
+
+    assert DATA_HEADS == MODE_HEADS
+
+
+def test_field_mode_goal_only_targets_and_planners(tiny_data):
+    field = TorchTaskDataset(tiny_data, "train", "field")
+    multi = TorchTaskDataset(tiny_data, "train", "multi")
+    x, y = field.arrays(3)
+    xm, ym = multi.arrays(3)
+    assert y.shape == (2, 64, 64)
+    t = open_dataset(tiny_data, "train")[3]
+    assert x[1].sum() == 1 and x[1][t.goal] == 1  # the goal only
+    np.testing.assert_array_equal(y, ym[1:])  # cf and the residual h, as in multi
+    torch.manual_seed(1)
+    model = build_model("compact", "field", **TINY).eval()
+    with torch.no_grad():
+        out = model(torch.from_numpy(x)[None])
+    assert out.shape == (1, 2, 64, 64)
+    cf = Planner("wastar-cf", model).predict(t.grid[None], np.array([t.start]),
+                                             np.array([t.goal]))[0]
+    np.testing.assert_allclose(cf, out[0, 0].numpy(), rtol=1e-4, atol=1e-4)  # channels_last
+    h = Planner("astar-hl", model).predict(t.grid[None], np.array([t.start]),
+                                           np.array([t.goal]))[0]
+    np.testing.assert_allclose(h, octile_map((64, 64), t.goal) + 32.0 * out[0, 1].numpy(),
+                               rtol=2e-4, atol=1e-3)
+    with pytest.raises(TranspathError, match="needs a 'ppm'"):
+        Planner("gbfs-ppm", model)
+    cfg = TrainConfig(mode="field", head_weights=(0.0, 1.0, 2.0))
+    module = TransPathModule(cfg, model_config=cfg.model_config().__class__.preset(
+        "compact", "field", **TINY))
+    p, yy = torch.rand(2, 2, 8, 8), torch.rand(2, 2, 8, 8)
+    expected = (p[:, 0] - yy[:, 0]).square().mean() + 2 * (p[:, 1] - yy[:, 1]).square().mean()
+    assert torch.allclose(module.loss(p, yy), expected)

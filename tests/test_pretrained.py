@@ -50,3 +50,53 @@ def test_shipped_planner_finds_valid_paths(name):
         from transpath.search import astar
 
         assert res.cost <= 2 * astar(grid, (32, 5), (32, 60)).cost + 1e-9
+
+
+def _example_tasks():
+    from transpath.assets import example_map, example_scen
+    from transpath.io import read_map, read_scen
+
+    grid = read_map(example_map())
+    tasks = read_scen(example_scen())
+    return grid, np.array([t.start for t in tasks]), np.array([t.goal for t in tasks])
+
+
+def _fixed_procedural_tasks(n: int = 24):
+    """A fixed small set of built-in tasks: procedural MP-like and diverse maps."""
+    from transpath.data.diverse import generate_diverse
+    from transpath.data.groundtruth import sample_tasks
+    from transpath.data.procedural import generate_mp_like
+    from transpath.data.tmp import tile
+
+    rng = np.random.default_rng(7)
+    grids, starts, goals = [], [], []
+    quads = np.concatenate([generate_mp_like("bugtrap_forest", 4, 1),
+                            generate_mp_like("gaps_and_forest", 4, 1),
+                            generate_diverse("rooms", 4, 1), generate_diverse("caves", 4, 1)])
+    while len(grids) < n:
+        g = tile(quads[rng.choice(len(quads), 4, replace=False)])
+        for s, t, _ in sample_tasks(g, 2, rng):
+            grids.append(g)
+            starts.append(s)
+            goals.append(t)
+    return grids[:n], np.array(starts[:n]), np.array(goals[:n])
+
+
+@pytest.mark.parametrize("name", ["gbfs-ppm", "focal-ppm", "wastar-cf", "astar-hl"])
+def test_shipped_planners_beat_astar_on_builtin_tasks(name):
+    """A new user's first try: the example map's 12 tasks (corner cutting allowed, as the
+    models were trained) and a fixed set of procedural tasks; in total the learned planner
+    must expand fewer nodes than A*, at a cost within 10% of A*'s."""
+    planner = Planner.from_pretrained(name, device="cpu")
+    astar = Planner("astar")
+    for grids, s, g in ((lambda t: ([t[0]] * len(t[1]), t[1], t[2]))(_example_tasks()),
+                        _fixed_procedural_tasks()):
+        ref = astar.plan_batch(grids, s, g)
+        got = planner.plan_batch(grids, s, g)
+        assert all(r.found for r in got)
+        exp = sum(r.expansions for r in got)
+        exp_a = sum(r.expansions for r in ref)
+        cost = sum(r.cost for r in got)
+        cost_a = sum(r.cost for r in ref)
+        assert exp < exp_a, (name, exp, exp_a)
+        assert cost <= 1.10 * cost_a, (name, cost / cost_a)

@@ -21,7 +21,8 @@ def train(
         "with --resume: the run remembers it)."),
     out: Path = typer.Option(..., "--out", help="Run folder: checkpoints, logs, snapshots."),
     mode: str | None = typer.Option(None, "--mode", help="What to learn: ppm | cf | h | "
-                                    "multi (all three heads in one network) (default: ppm)."),
+                                    "multi (ppm + cf + h heads in one network) | field (cf + "
+                                    "h heads, goal-only input) (default: ppm)."),
     preset: str | None = typer.Option(None, "--preset", help="Network: compact | paper | cnn "
                                       "(default: compact)."),
     resume: bool = typer.Option(False, "--resume", help="Continue the run in --out from its "

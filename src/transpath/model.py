@@ -18,11 +18,12 @@ What the output means depends on ``mode``:
 * ``'ppm'``: path probability map (1 on the any-angle shortest path, lower nearby);
 * ``'cf'``:  correction factor cf(n) = octile(n, goal) / h*(n);
 * ``'h'``:   h*(n) / :func:`h_scale` (height, width) -- the A*+HL baseline.
-* ``'multi'``: one network, three heads (channels, in :data:`HEADS` order) from one
-  forward pass on the start + goal input: ``ppm``; ``cf``; and ``h`` as a residual
-  over the octile distance, (h*(n) - octile(n, goal)) / :func:`residual_scale` >= 0,
-  so that h = octile + residual_scale * output is never below the consistent octile
-  bound (residuals above the scale saturate at 1).
+* ``'multi'``: one network, three heads (channels ppm, cf, h) from one forward pass
+  on the start + goal input; ``'field'``: two heads (cf, h) on the goal-only input.
+  In both the ``h`` head is a residual over the octile distance, (h*(n) -
+  octile(n, goal)) / :func:`residual_scale` >= 0, so that h = octile +
+  residual_scale * output is never below the consistent octile bound (residuals
+  above the scale saturate at 1). See :data:`MODE_HEADS`.
 
 Presets (:meth:`ModelConfig.preset`):
 
@@ -57,19 +58,37 @@ from torch import nn
 
 from transpath.errors import TranspathError
 
-MODES = ("ppm", "cf", "h", "multi")
-#: The output channels of a ``'multi'`` network, in order.
+#: Every head a network can have.
 HEADS = ("ppm", "cf", "h")
+#: The output channels (heads) of a network of each mode, in order.
+MODE_HEADS: dict[str, tuple[str, ...]] = {
+    "ppm": ("ppm",), "cf": ("cf",), "h": ("h",),
+    "multi": ("ppm", "cf", "h"),  # start + goal input
+    "field": ("cf", "h"),         # goal-only input: one prediction serves every start
+}
+MODES = tuple(MODE_HEADS)
+
+
+def heads(mode: str) -> tuple[str, ...]:
+    """The heads of a network of ``mode``, in channel order."""
+    if mode not in MODE_HEADS:
+        raise TranspathError(f"mode: expected one of {MODES}, got {mode!r}")
+    return MODE_HEADS[mode]
 
 
 def out_channels(mode: str) -> int:
-    """Output channels of a network of ``mode``: 3 for ``'multi'``, else 1."""
-    return len(HEADS) if mode == "multi" else 1
+    """Output channels of a network of ``mode`` (its number of heads)."""
+    return len(heads(mode))
 
 
 def uses_start(mode: str) -> bool:
-    """Whether the input of a ``mode`` network marks the start (``'ppm'``, ``'multi'``)."""
-    return mode in ("ppm", "multi")
+    """Whether the input of a ``mode`` network marks the start (it has a PPM head)."""
+    return "ppm" in heads(mode)
+
+
+def h_is_residual(mode: str) -> bool:
+    """Whether the h head of ``mode`` is a residual over octile (every mode but ``'h'``)."""
+    return "h" in heads(mode) and mode != "h"
 PRESETS = ("paper", "compact", "cnn")
 
 

@@ -212,8 +212,10 @@ def load_planner_model(mode: str, weights: str | Path | None = None
 
 
 def serves_mode(model_mode: str | None, mode: str | None) -> bool:
-    """Whether a network of ``model_mode`` gives the ``mode`` map (``'multi'``: all three)."""
-    return model_mode == mode or (model_mode == "multi" and mode in ("ppm", "cf", "h"))
+    """Whether a network of ``model_mode`` gives the ``mode`` map (one of its heads)."""
+    from transpath.model import MODE_HEADS
+
+    return mode is not None and mode in MODE_HEADS.get(str(model_mode), ())
 
 
 def _default_device() -> str:
@@ -426,13 +428,13 @@ class Planner:
         import torch
 
         from transpath.grid import octile_map
-        from transpath.model import HEADS, h_scale, make_input, residual_scale
+        from transpath.model import h_is_residual, h_scale, heads, make_input, residual_scale
 
         n, h, w = grids.shape
         div = int(self.model.config.divisor)  # type: ignore[union-attr]
         net_mode = self.model.config.mode  # type: ignore[union-attr]
-        multi = net_mode == "multi"
-        channel = HEADS.index(self.mode) if multi else 0
+        multi = h_is_residual(net_mode)  # the h head is a residual over octile
+        channel = heads(net_mode).index(self.mode)
         ph, pw = -(-h // div) * div, -(-w // div) * div
         if (ph, pw) != (h, w):
             padded = np.ones((n, ph, pw), dtype=bool)

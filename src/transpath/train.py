@@ -71,7 +71,7 @@ from torch.utils.data import DataLoader, Dataset, Sampler, Subset
 
 from transpath.errors import TranspathError
 from transpath.io.atomic import atomic_write_text
-from transpath.model import HEADS, MODES, PRESETS, ModelConfig, TransPathNet
+from transpath.model import HEADS, MODES, PRESETS, ModelConfig, TransPathNet, heads
 
 CHECKPOINT_NAME = "last.ckpt"
 TRAIN_CONFIG_NAME = "train_config.json"
@@ -588,9 +588,8 @@ class TransPathModule(pl.LightningModule):
         The PPM channel's cells with y > 0 are weighted by ``positive_weight``.
         """
         pred = pred.float()
-        heads = HEADS if self.config.mode == "multi" else (self.config.mode,)
         errs = []
-        for k, head in enumerate(heads):
+        for k, head in enumerate(heads(self.config.mode)):
             d = pred[:, k:k + 1] - y[:, k:k + 1]
             e = d.abs() if head == "h" and self.config.mode == "h" else d.square()
             if head == "ppm" and self.config.positive_weight != 1.0:
@@ -608,9 +607,11 @@ class TransPathModule(pl.LightningModule):
             per_head = (err * free).sum(dim=(0, 2, 3)) / free.sum().clamp_min(1.0)
         else:
             per_head = err.mean(dim=(0, 2, 3))
-        if self.config.mode != "multi":
+        names = heads(self.config.mode)
+        if len(names) == 1:
             return per_head[0]
-        w = torch.tensor(self.config.head_weights, dtype=per_head.dtype, device=per_head.device)
+        w = torch.tensor([self.config.head_weights[HEADS.index(h)] for h in names],
+                         dtype=per_head.dtype, device=per_head.device)
         return (per_head * w).sum()
 
     def on_train_batch_start(self, batch: Any, batch_idx: int) -> None:
@@ -646,11 +647,11 @@ class TransPathModule(pl.LightningModule):
         self.log(f"{name}_loss", self.loss(pred, y, x), prog_bar=(name == "val"), **log)
         self.log(f"{name}_mse", (pred - y).square().mean(), **log)
         self.log(f"{name}_mae", (pred - y).abs().mean(), **log)
-        if self.config.mode == "multi":
+        if len(heads(self.config.mode)) > 1:
             # per head, over free cells (what the planners read; blocked cells may be
             # anything with mask_blocked)
             free = x[:, 0] < 0.5
-            for k, head in enumerate(HEADS):
+            for k, head in enumerate(heads(self.config.mode)):
                 d = (pred[:, k] - y[:, k])[free]
                 self.log(f"{name}_{head}_mse", d.square().mean(), **log)
                 self.log(f"{name}_{head}_mae", d.abs().mean(), **log)

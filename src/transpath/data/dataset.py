@@ -24,7 +24,13 @@ from transpath.data.tmp import N_VARIANTS
 from transpath.errors import TranspathError
 from transpath.grid import octile_map
 
-MODES = ("ppm", "cf", "h", "multi")
+#: The heads (target channels) of each mode; the same table as transpath.model.MODE_HEADS
+#: (a test asserts they agree).
+MODE_HEADS: dict[str, tuple[str, ...]] = {
+    "ppm": ("ppm",), "cf": ("cf",), "h": ("h",), "multi": ("ppm", "cf", "h"),
+    "field": ("cf", "h"),
+}
+MODES = tuple(MODE_HEADS)
 _FILES = ("maps", "tasks", "ppm_index", "ppm_value", "variants", "base_sources")
 
 
@@ -172,12 +178,14 @@ class TorchTaskDataset:
     """A ``torch.utils.data.Dataset`` of (x, y) training pairs, worker-safe.
 
     ``x`` float32 (2, H, W): channel 0 = 1.0 where blocked; channel 1 = 1.0 at start
-    and goal (modes ``ppm``, ``multi``) or at the goal only (``cf``, ``h``). ``y``
+    and goal (modes with a PPM head: ``ppm``, ``multi``) or at the goal only (``cf``,
+    ``h``, ``field``). ``y``
     float32 (1, H, W): the PPM target (values >= 0.95, else 0), cf, or h*/h_scale(H, W)
     clipped to [0, 1] (1 on unreachable free cells, 0 on blocked ones); for ``multi``
     (3, H, W): PPM, cf and the residual (h* - octile)/residual_scale(H, W) clipped to
     [0, 1] (1 on
-    unreachable free cells, 0 on blocked ones), see :mod:`transpath.model`.
+    unreachable free cells, 0 on blocked ones), see :mod:`transpath.model`; for
+    ``field`` (2, H, W): cf and that residual.
     ``source`` is a dataset folder or an open :class:`TaskDataset`; memory maps are
     (re)opened lazily in each worker process. ``min_hardness`` keeps only tasks
     with hardness >= it.
@@ -235,24 +243,25 @@ class TorchTaskDataset:
         x[0] = grid
         gr, gc = int(t["goal"][0]), int(t["goal"][1])
         x[1, gr, gc] = 1.0
-        multi = self.mode == "multi"
-        y = np.zeros((3 if multi else 1, h, w), dtype=np.float32)
-        if self.mode in ("ppm", "multi"):
+        names = MODE_HEADS[self.mode]
+        residual = "h" in names and self.mode != "h"  # the h head of a multi-head network
+        y = np.zeros((len(names), h, w), dtype=np.float32)
+        if "ppm" in names:
             x[1, int(t["start"][0]), int(t["start"][1])] = 1.0
             off, cnt = int(t["ppm_offset"]), int(t["ppm_count"])
-            y[0].reshape(-1)[ds.ppm_index[off:off + cnt].astype(np.int64)] = \
+            y[names.index("ppm")].reshape(-1)[ds.ppm_index[off:off + cnt].astype(np.int64)] = \
                 ds.ppm_value[off:off + cnt]
-        if self.mode != "ppm":
+        if "cf" in names or "h" in names:
             flat = np.ascontiguousarray(grid, dtype=np.uint8).reshape(-1)
             dist = K.dijkstra8(flat, h, w, gr * w + gc, self.corner_cutting)
-            if self.mode in ("cf", "multi"):
-                y[1 if multi else 0] = G._cf_flat(dist, h, w, gr * w + gc).reshape(h, w)
-            if self.mode in ("h", "multi"):
-                base = octile_map((h, w), (gr, gc)).reshape(-1) if multi else 0.0
-                scale = self._rscale if multi else self._scale
+            if "cf" in names:
+                y[names.index("cf")] = G._cf_flat(dist, h, w, gr * w + gc).reshape(h, w)
+            if "h" in names:
+                base = octile_map((h, w), (gr, gc)).reshape(-1) if residual else 0.0
+                scale = self._rscale if residual else self._scale
                 v = np.where(np.isfinite(dist), (dist - base) / scale, 1.0)
                 v[flat.astype(bool)] = 0.0
-                y[2 if multi else 0] = np.clip(v, 0.0, 1.0).reshape(h, w)
+                y[names.index("h")] = np.clip(v, 0.0, 1.0).reshape(h, w)
         return x, y
 
     def __getitem__(self, i: int):
