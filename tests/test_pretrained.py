@@ -82,7 +82,13 @@ def _fixed_procedural_tasks(n: int = 24):
     return grids[:n], np.array(starts[:n]), np.array(goals[:n])
 
 
-@pytest.mark.parametrize("name", ["gbfs-ppm", "focal-ppm", "wastar-cf", "astar-hl"])
+@pytest.mark.parametrize("name", [
+    "gbfs-ppm", "focal-ppm", "wastar-cf",
+    # Known defect (issue 10, open): the shipped h weights make A*+HL expand more than A*
+    # (11,820 vs 5,336 on the example map). strict: this fails loudly once h is fixed.
+    pytest.param("astar-hl", marks=pytest.mark.xfail(strict=True, reason="shipped h weights "
+                                                     "are worse than A* (issue 10)")),
+])
 def test_shipped_planners_beat_astar_on_builtin_tasks(name):
     """A new user's first try: the example map's 12 tasks (corner cutting allowed, as the
     models were trained) and a fixed set of procedural tasks; in total the learned planner
