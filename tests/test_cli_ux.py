@@ -224,3 +224,18 @@ def test_fetch_movingai_verifies_and_is_found_by_name(tmp_path, monkeypatch):
     assert len(MOVINGAI_FILES) == 15
     with pytest.raises(TranspathError, match="fetch-movingai Nowhere"):
         resolve_map("Nowhere")
+
+
+def test_huge_map_for_the_network_is_refused_before_allocating(tmp_path):
+    from transpath.model import ModelConfig
+    from transpath.planners import check_network_memory
+
+    cfg = ModelConfig.preset("compact", "ppm")
+    check_network_memory(cfg, 256, 256)  # 1,024 tokens: fine
+    with pytest.raises(TranspathError, match=r"grid 2048x2048: .*attention over 65,536 cells"):
+        check_network_memory(cfg, 2048, 2048)
+    m = tmp_path / "big.map"
+    m.write_text("type octile\nheight 2048\nwidth 2048\nmap\n" + ("." * 2048 + "\n") * 2048)
+    r = _cli("solve", str(m), "--start", "0,0", "--goal", "2047,2047", "--planner", "gbfs-ppm")
+    assert r.returncode == 2 and r.stderr.startswith("error: grid 2048x2048")
+    assert "Traceback" not in r.stderr

@@ -56,6 +56,13 @@ def main() -> None:
     except (ValueError, FileNotFoundError, IsADirectoryError, PermissionError) as e:
         print(f"error: {e}", file=sys.stderr)
         sys.exit(2)
+    except RuntimeError as e:  # torch's CPU/GPU allocators raise RuntimeError when out of memory
+        text = str(e)
+        if "allocate" not in text and "out of memory" not in text.lower():
+            raise
+        print(f"error: out of memory ({text.splitlines()[0][:200]}); use a smaller input or "
+              "setting", file=sys.stderr)
+        sys.exit(2)
     except Exception as e:  # click usage errors and the like
         try:
             from click import ClickException

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import os
 import re
 import time
 from collections.abc import Sequence
@@ -209,6 +210,35 @@ def load_planner_model(mode: str, weights: str | Path | None = None
         raise TranspathError(f"weights {source}: the network predicts {got!r} maps, but this "
                              f"planner needs a {mode!r} network")
     return model, dict(meta), source
+
+
+def _physical_memory() -> int:
+    """Bytes of physical memory (0 if unknown)."""
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE")) * int(os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):
+        return 0
+
+
+def check_network_memory(config: Any, height: int, width: int, batch: int = 1) -> None:
+    """Refuse, before allocating, a grid whose attention maps would not fit in memory.
+
+    The transformer attends over all (H / 2**n_downsample) x (W / 2**n_downsample)
+    bottleneck cells: its score matrices take tokens**2 x heads x 4 bytes per map.
+    Raises :class:`TranspathError` when that exceeds half the physical memory.
+    """
+    if not getattr(config, "n_transformer_blocks", 0):
+        return
+    tokens = (height // config.divisor) * (width // config.divisor)
+    need = float(tokens) ** 2 * config.n_heads * 4 * max(1, batch)
+    limit = _physical_memory() / 2 or 8 * 2**30
+    if need > limit:
+        side = int((limit / (config.n_heads * 4)) ** 0.25) * config.divisor
+        raise TranspathError(
+            f"grid {height}x{width}: the network's attention over {tokens:,} cells would need "
+            f"about {need / 2**30:.0f} GiB (limit {limit / 2**30:.0f} GiB, half this machine's "
+            f"memory); maps up to about {side}x{side} cells fit. Plan this map with a "
+            "non-learned algorithm (astar, wastar) or on a downscaled copy")
 
 
 def serves_mode(model_mode: str | None, mode: str | None) -> bool:
@@ -446,6 +476,7 @@ class Planner:
         scale = (residual_scale if multi else h_scale)(ph, pw) if self.mode == "h" else 1.0
         # keep a call's activations bounded: at most batch_size 64x64 grids' worth of cells
         step = max(1, min(self.batch_size, (self.batch_size * 64 * 64) // (ph * pw)))
+        check_network_memory(self.model.config, ph, pw, step)  # type: ignore[union-attr]
         for lo in range(0, n, step):
             hi = min(n, lo + step)
             x = make_input(padded[lo:hi], starts[lo:hi], goals[lo:hi], net_mode)
