@@ -239,3 +239,24 @@ def test_huge_map_for_the_network_is_refused_before_allocating(tmp_path):
     r = _cli("solve", str(m), "--start", "0,0", "--goal", "2047,2047", "--planner", "gbfs-ppm")
     assert r.returncode == 2 and r.stderr.startswith("error: grid 2048x2048")
     assert "Traceback" not in r.stderr
+
+
+def test_ctrl_c_inside_a_compiled_kernel_also_exits_130(monkeypatch, capsys):
+    """A SIGINT landing inside numba code surfaces as a SystemError chained to it."""
+    import transpath.cli as cli
+    import transpath.data.build as build
+
+    def interrupted_kernel(*a, **k):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as e:
+            raise SystemError("CPUDispatcher(<function anyangle_field>) returned a result "
+                              "with an exception set") from e
+
+    monkeypatch.setattr(build, "build_dataset", interrupted_kernel)
+    monkeypatch.setattr(sys, "argv", ["transpath", "data", "build", "--source", "procedural",
+                                      "--out", "/tmp/never-written-2", "--no-progress"])
+    with pytest.raises(SystemExit) as e:
+        cli.main()
+    assert e.value.code == 130
+    assert capsys.readouterr().err.strip() == "Interrupted."

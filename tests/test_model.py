@@ -18,6 +18,7 @@ from transpath.model import (
     coordinate_grid,
     h_scale,
     make_input,
+    out_channels,
 )
 
 torch.set_num_threads(1)
@@ -47,7 +48,7 @@ def test_forward_shapes_and_range(models, preset, mode, size):
     x = _random_input(2, *size, mode)
     with torch.no_grad():
         y = model(x)
-    assert y.shape == (2, 1, *size)
+    assert y.shape == (2, out_channels(mode), *size)
     assert y.dtype == torch.float32
     assert torch.isfinite(y).all()
     assert float(y.min()) >= 0.0 and float(y.max()) <= 1.0

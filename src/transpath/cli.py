@@ -37,6 +37,17 @@ from transpath.cli_train import export; app.command("export")(export)  # noqa: E
 # -----------------------------------------------------------------------------
 
 
+def _caused_by_interrupt(e: BaseException) -> bool:
+    """Whether ``e`` was raised because of a KeyboardInterrupt (in its cause/context chain)."""
+    seen = 0
+    while e is not None and seen < 20:
+        if isinstance(e, KeyboardInterrupt):
+            return True
+        e = e.__cause__ or e.__context__  # type: ignore[assignment]
+        seen += 1
+    return False
+
+
 def main() -> None:
     """Console entry point: run the app, turn user errors into one-line messages."""
     try:
@@ -47,6 +58,13 @@ def main() -> None:
         print("Aborted.", file=sys.stderr)
         sys.exit(130)
     except KeyboardInterrupt:
+        print("Interrupted.", file=sys.stderr)
+        sys.exit(130)
+    except SystemError as e:
+        # a Ctrl-C that lands inside a compiled (numba) kernel surfaces as "returned a
+        # result with an exception set", with the KeyboardInterrupt chained to it
+        if not _caused_by_interrupt(e):
+            raise
         print("Interrupted.", file=sys.stderr)
         sys.exit(130)
     except MemoryError as e:  # numpy's _ArrayMemoryError included
