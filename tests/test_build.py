@@ -13,12 +13,20 @@ import pytest
 
 from conftest import require_shared
 from transpath.data import groundtruth as G
-from transpath.data.build import CRASH_ENV, BuildConfig, build_dataset, load_source_pool
+from transpath.data.build import BuildConfig, build_dataset, load_source_pool
 from transpath.data.dataset import open_dataset
 from transpath.data.tmp import N_VARIANTS, make_variant, transform, variant_transforms
 from transpath.errors import TranspathError
 
 SMALL = BuildConfig(source="procedural", base_maps=20, tasks_per_map=2, seed=3)
+
+
+def _killed_after(out: Path, cfg: BuildConfig, chunks: int) -> str:
+    """Python code for a subprocess whose build SIGKILLs itself after ``chunks`` chunks
+    (fault injection lives here, through the build's on_chunk hook, not in the library)."""
+    return ("import os, signal; from transpath.data.build import BuildConfig, build_dataset; "
+            f"build_dataset({str(out)!r}, BuildConfig(**{cfg.__dict__!r}), progress=False, "
+            f"on_chunk=lambda k: os.kill(os.getpid(), signal.SIGKILL) if k >= {chunks} else None)")
 
 
 def _files(folder: Path) -> dict[str, bytes]:
@@ -47,9 +55,8 @@ def test_deterministic_across_workers(small_build: Path, tmp_path: Path) -> None
 
 def test_resume_after_kill(small_build: Path, tmp_path: Path) -> None:
     out = tmp_path / "killed"
-    code = ("from transpath.data.build import BuildConfig, build_dataset; "
-            f"build_dataset({str(out)!r}, BuildConfig(**{SMALL.__dict__!r}), progress=False)")
-    env = {**os.environ, CRASH_ENV: "2", "OMP_NUM_THREADS": "1"}
+    code = _killed_after(out, SMALL, 2)
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
     proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True)
     assert proc.returncode == -9  # SIGKILL mid-build
     assert not (out / "manifest.json").exists()
@@ -78,11 +85,22 @@ def test_counts_and_manifest(small_build: Path) -> None:
 
 
 def test_maps_are_the_source_quadrants(small_build: Path) -> None:
-    """Every stored map is its base map's variant; no source map crosses splits."""
-    seen = {}
+    """Every stored map is its base map's variant, built from its own split's maps only.
+
+    Split disjointness is checked by content: the quadrant content of a map of split s
+    (read from the stored map itself, not from its recorded source id) must occur in
+    s's source pool. Layouts that a generator draws in several splits (the gap classes
+    have few) are allowed; content that exists only in another split's pool is not.
+    """
+    pools = {split: load_source_pool(SMALL, split, None) for split in ("train", "val", "test")}
+    owners: dict[bytes, set[str]] = {}
+    for split, (pool, _, _) in pools.items():
+        for m in pool:
+            owners.setdefault(m.tobytes(), set()).add(split)
+    exclusive = 0
     for split in ("train", "val", "test"):
         ds = open_dataset(small_build, split)
-        pool, ids, _ = load_source_pool(SMALL, split, None)
+        pool, ids, _ = pools[split]
         index = {(int(a), int(b)): k for k, (a, b) in enumerate(ids)}
         for b in range(len(ds.base_sources)):
             quads = np.stack([pool[index[tuple(int(x) for x in ds.base_sources[b, q])]]
@@ -91,12 +109,17 @@ def test_maps_are_the_source_quadrants(small_build: Path) -> None:
             assert len({v.tobytes() for v in variants}) == N_VARIANTS  # 16 distinct
             for v in range(N_VARIANTS):
                 np.testing.assert_array_equal(variants[v], make_variant(quads, ds.variants[b, v]))
-            for q in range(4):
-                seen.setdefault((split, *map(int, ds.base_sources[b, q])), split)
+            base = ds.maps[b * N_VARIANTS]  # variant 0: the quadrants as drawn (transformed)
+            for q, (r, c) in enumerate(((0, 0), (0, 32), (32, 0), (32, 32))):
+                cell = base[r:r + 32, c:c + 32]
+                # undo the quadrant's symmetry: try the 8 (one of them is the original)
+                found = [owners.get(transform(cell, k).tobytes(), set()) for k in range(8)]
+                splits = set().union(*found)
+                assert split in splits, (split, b, q)
+                exclusive += splits == {split}
         # tasks of a map belong to that map, and maps are grouped by base map
         assert np.array_equal(ds.tasks["map"], np.repeat(np.arange(len(ds.maps)), 2))
-    # the source ids are per split (MP keeps its own train/val/test arrays)
-    assert all(k[0] == v for k, v in seen.items())
+    assert exclusive > 0  # the check has teeth: many quadrants exist in one split only
 
 
 def test_tasks_follow_the_rule(small_build: Path) -> None:
@@ -211,9 +234,8 @@ def test_a_build_that_never_wrote_a_chunk_does_not_block(tmp_path: Path) -> None
 def test_resume_key_holds_the_source_checksums(tmp_path: Path) -> None:
     out = tmp_path / "k"
     cfg = BuildConfig(source="procedural", base_maps=3, tasks_per_map=1)
-    code = ("from transpath.data.build import BuildConfig, build_dataset; "
-            f"build_dataset({str(out)!r}, BuildConfig(**{cfg.__dict__!r}), progress=False)")
-    env = {**os.environ, CRASH_ENV: "1", "OMP_NUM_THREADS": "1"}
+    code = _killed_after(out, cfg, 1)
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
     assert subprocess.run([sys.executable, "-c", code], env=env).returncode == -9
     key = json.loads((out / ".parts" / "config.json").read_text())
     assert set(key["source_checksums"]) == {"procedural-train", "procedural-val",

@@ -207,8 +207,13 @@ def test_bad_input() -> None:
     walled[:, 2] = True
     with pytest.raises(TranspathError, match="not reachable"):
         G.task_ground_truth(walled, (0, 0), (0, 4))
+    # free cells, but no two connected: a checkerboard, corner cutting forbidden
+    checker = (np.add.outer(np.arange(6), np.arange(6)) % 2).astype(bool)
+    assert (~checker).sum() == 18
     with pytest.raises(TranspathError, match="no two connected"):
-        G.sample_tasks(np.ones((4, 4), dtype=bool) | np.eye(4, dtype=bool), 1, np.random.default_rng())
+        G.sample_tasks(checker, 1, np.random.default_rng(), corner_cutting=False)
+    with pytest.raises(TranspathError, match="no two connected"):  # no free cell at all
+        G.sample_tasks(np.ones((4, 4), dtype=bool), 1, np.random.default_rng())
 
 
 def test_official_examples_h_and_cf() -> None:

@@ -11,14 +11,12 @@ import torch
 from transpath.planners import Planner, shipped_weights_path
 from transpath.weights import load_weights
 
-SHIPPED = ["ppm", "cf", "h"]  # the modes whose weights this release ships
+SHIPPED = ["ppm", "cf", "h"]  # the modes whose weights this release ships (all of them)
 
 
-@pytest.mark.parametrize("mode", ["ppm", "cf", "h"])
+@pytest.mark.parametrize("mode", SHIPPED)
 def test_shipped_weights_load_and_predict(mode):
     path = shipped_weights_path(mode)
-    if mode not in SHIPPED and not path.exists():
-        pytest.skip(f"no shipped weights for mode {mode!r} in this release")
     assert path.is_file(), f"shipped weights missing: {path}"
     assert path.stat().st_size < 10 * 2**20  # "a few MB"
     model, md = load_weights(path)

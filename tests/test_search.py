@@ -513,3 +513,30 @@ def test_dijkstra_batch_and_symmetry():
                 assert maps[i][tuple(t)] == pytest.approx(maps[j][tuple(s)], abs=1e-9)
     stacked = dijkstra_batch(np.stack([grid, ~grid]), [free[0], np.argwhere(grid)[0]])
     np.testing.assert_array_equal(stacked[1], dijkstra(~grid, np.argwhere(grid)[0]))
+
+
+def test_focal_bound_holds_with_reopening_and_not_without():
+    """Focal Search keeps cost <= w * optimal with re-opening (the default); without it
+    (reopen=False, the official code's variant) there is no bound: this finds a task
+    where it breaks, as documented."""
+    from transpath.search import search_batch
+
+    rng = np.random.default_rng(123)
+    n, size = 1500, 24
+    grids = rng.random((n, size, size)) < 0.3
+    starts = rng.integers(0, size, (n, 2))
+    goals = rng.integers(0, size, (n, 2))
+    for i in range(n):
+        grids[i, starts[i][0], starts[i][1]] = grids[i, goals[i][0], goals[i][1]] = False
+    scores = rng.random((n, size, size))
+    opt = search_batch("astar", grids, starts, goals)
+    with_reopen = search_batch("focal_search", grids, starts, goals, scores, weight=1.2)
+    without = search_batch("focal_search", grids, starts, goals, scores, weight=1.2,
+                           reopen=False)
+    broken = 0
+    for a, f, g in zip(opt, with_reopen, without, strict=True):
+        if not a.found:
+            continue
+        assert f.cost <= 1.2 * a.cost + 1e-9
+        broken += g.cost > 1.2 * a.cost + 1e-9
+    assert broken > 0

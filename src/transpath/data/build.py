@@ -29,7 +29,6 @@ import math
 import multiprocessing
 import os
 import shutil
-import signal
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -52,7 +51,6 @@ QUAD = 32
 MANIFEST = "manifest.json"
 _PARTS = ".parts"
 #: env hook for tests: kill the build process (SIGKILL) after this many chunks
-CRASH_ENV = "TRANSPATH_BUILD_CRASH_AFTER"
 
 TASK_DTYPE = np.dtype([
     ("map", "<i4"),            # row of maps.npy
@@ -357,7 +355,6 @@ def build_dataset(out: Path | str, config: BuildConfig | None = None, *,
 
     total = sum(sizes.values()) * N_VARIANTS * config.tasks_per_map
     done_tasks = total - sum(j[-1] for j in jobs)
-    crash_after = int(os.environ.get(CRASH_ENV, "0") or 0)
     from tqdm import tqdm
 
     bar = tqdm(total=total, initial=done_tasks, unit="task", desc="build", disable=not progress,
@@ -370,8 +367,6 @@ def build_dataset(out: Path | str, config: BuildConfig | None = None, *,
         finished += 1
         if on_chunk is not None:
             on_chunk(finished)
-        if crash_after and finished >= crash_after:
-            os.kill(os.getpid(), signal.SIGKILL)
 
     try:
         if workers == 1 or len(jobs) <= 1:
