@@ -86,7 +86,8 @@ def scipy_dist(grid: np.ndarray, source, cc: bool) -> np.ndarray:
     return d.reshape(h, w)
 
 
-def ref_search(grid, s, t, *, cc, mode="f", hfun=None, score=None, weight=1.0, reopen=True):
+def ref_search(grid, s, t, *, cc, mode="f", hfun=None, score=None, weight=1.0, reopen=True,
+               stats=None):
     """Best-first search written from the package docstring's definitions.
 
     mode "f": smallest (f, -g, seq); "gbfs": (-score, f, -g, seq) with f = g + octile;
@@ -156,6 +157,9 @@ def ref_search(grid, s, t, *, cc, mode="f", hfun=None, score=None, weight=1.0, r
             closed.discard(m)
             if mode != "focal":
                 heapq.heappush(heap, (key(m), m))
+            if stats is not None:  # heap rows (live + stale) and live open nodes
+                stats["heap"] = max(stats.get("heap", 0), len(heap))
+                stats["open"] = max(stats.get("open", 0), len(cur))
 
 
 def check_path(grid, res: SearchResult, s, t, cc):
@@ -540,3 +544,38 @@ def test_focal_bound_holds_with_reopening_and_not_without():
         assert f.cost <= 1.2 * a.cost + 1e-9
         broken += g.cost > 1.2 * a.cost + 1e-9
     assert broken > 0
+
+
+def test_heap_compaction_with_a_small_capacity(monkeypatch):
+    """Shrink the heap so that stale entries fill it: the kernels must compact (drop stale
+    rows and re-heapify) and give exactly the result of the full-size heap.
+
+    The capacity is chosen from the heapq reference (same pushes): above the largest live
+    open set (so no overflow is possible) and below the largest heap the search builds (so
+    compaction must happen)."""
+    from transpath.search import _WORKSPACE, astar_heuristic
+    from transpath.search import _kernels as K
+
+    rng = np.random.default_rng(5)
+    checked = 0
+    for _ in range(40):
+        grid = rng.random((20, 20)) < 0.2
+        free = np.argwhere(~grid)
+        s, t = (tuple(int(v) for v in free[i]) for i in rng.choice(len(free), 2, replace=False))
+        noisy = rng.random((20, 20)) * 40.0  # inconsistent: many re-openings, many stale rows
+        stats: dict = {}
+        found, _, _ = ref_search(grid, s, t, cc=True, hfun=lambda n, h=noisy: h[n],
+                                 stats=stats)
+        if not found or stats["heap"] - stats["open"] < 8:
+            continue
+        cap = stats["open"] + 4
+        full = astar_heuristic(grid, s, t, noisy)
+        monkeypatch.setattr(K, "heap_capacity", lambda cells, cap=cap: cap)
+        monkeypatch.setattr(_WORKSPACE, "cells", 0)
+        small = astar_heuristic(grid, s, t, noisy)
+        monkeypatch.undo()
+        _WORKSPACE.cells = 0  # later tests get full-size buffers again
+        assert small.expansions == full.expansions and small.cost == full.cost
+        np.testing.assert_array_equal(small.path, full.path)
+        checked += 1
+    assert checked >= 5
