@@ -30,3 +30,15 @@ def search_warm() -> None:
     from transpath.search import warmup
 
     warmup()
+
+
+@pytest.fixture(scope="session")
+def tiny_data(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A tiny procedural TMP dataset (20 base maps, 2 tasks per map), built once per session
+    for the training tests (test_evaluate.py has its own, smaller one)."""
+    from transpath.data.build import BuildConfig, build_dataset
+
+    out = tmp_path_factory.mktemp("data") / "tiny"
+    build_dataset(out, BuildConfig(source="procedural", base_maps=20, tasks_per_map=2, seed=3),
+                  progress=False)
+    return out

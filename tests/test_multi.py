@@ -21,16 +21,6 @@ TINY = dict(widths=[8, 8, 16, 16], n_heads=2, n_transformer_blocks=1)
 
 
 @pytest.fixture(scope="module")
-def tiny_data(tmp_path_factory: pytest.TempPathFactory):
-    from transpath.data.build import BuildConfig, build_dataset
-
-    out = tmp_path_factory.mktemp("data") / "tiny"
-    build_dataset(out, BuildConfig(source="procedural", base_maps=20, tasks_per_map=2, seed=3),
-                  progress=False)
-    return out
-
-
-@pytest.fixture(scope="module")
 def diverse_data(tmp_path_factory: pytest.TempPathFactory):
     from transpath.data.build import BuildConfig, build_dataset
 

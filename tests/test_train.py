@@ -37,16 +37,6 @@ def tiny_config(**kw: object) -> TrainConfig:
     return TrainConfig(**base)  # type: ignore[arg-type]
 
 
-@pytest.fixture(scope="session")
-def tiny_data(tmp_path_factory: pytest.TempPathFactory):
-    from transpath.data.build import BuildConfig, build_dataset
-
-    out = tmp_path_factory.mktemp("data") / "tiny"
-    build_dataset(out, BuildConfig(source="procedural", base_maps=20, tasks_per_map=2, seed=3),
-                  progress=False)
-    return out
-
-
 def final_weights(run_dir) -> dict[str, torch.Tensor]:
     ck = torch.load(run_dir / "checkpoints" / "last.ckpt", map_location="cpu", weights_only=True)
     return ck["state_dict"], ck["optimizer_states"][0], ck["global_step"]

@@ -14,7 +14,6 @@ import subprocess
 import sys
 import textwrap
 
-import pytest
 import torch
 
 SCRIPT = textwrap.dedent("""
@@ -37,16 +36,6 @@ SCRIPT = textwrap.dedent("""
         print("RESULT " + json.dumps({"step": res.global_step, "samples": res.samples_seen,
                                       "stopped_on_time": res.stopped_on_time}), flush=True)
 """)
-
-
-@pytest.fixture(scope="module")
-def tiny_data(tmp_path_factory: pytest.TempPathFactory):
-    from transpath.data.build import BuildConfig, build_dataset
-
-    out = tmp_path_factory.mktemp("data") / "tiny"
-    build_dataset(out, BuildConfig(source="procedural", base_maps=20, tasks_per_map=2, seed=3),
-                  progress=False)
-    return out
 
 
 def _run(script, run, data, resume: bool, max_minutes: str) -> dict:
