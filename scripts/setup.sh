@@ -17,6 +17,21 @@ if [ ! -x "$VENV/bin/python" ]; then
     "$PYTHON" -m venv "$VENV"
 fi
 
+# Debian's chromium + chromedriver drive the playground's end-to-end browser test
+# (tests/test_web_e2e.py); installed when missing and possible (root with apt-get).
+if ! command -v chromium >/dev/null 2>&1 || ! command -v chromedriver >/dev/null 2>&1; then
+    if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+        echo "setup: installing chromium and chromium-driver (apt-get)" >&2
+        export DEBIAN_FRONTEND=noninteractive
+        apt-get install -y -q chromium chromium-driver >/dev/null 2>&1 \
+            || { apt-get update -q >/dev/null 2>&1 \
+                 && apt-get install -y -q chromium chromium-driver >/dev/null 2>&1; } \
+            || echo "setup: could not install chromium; the browser test will be skipped" >&2
+    else
+        echo "setup: chromium/chromedriver not found; the browser test will be skipped" >&2
+    fi
+fi
+
 stamp="$VENV/.transpath-setup"
 want="$(sha256sum < pyproject.toml | cut -d' ' -f1) $(pwd)"
 if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ] \

@@ -34,6 +34,7 @@ from transpath.data.cli import data_app; app.add_typer(data_app, name="data")  #
 from transpath.cli_eval import register as _register_eval; _register_eval(app)  # noqa: E402, E702, I001
 from transpath.cli_train import train; app.command("train")(train)  # noqa: E402, E702, I001
 from transpath.cli_train import export; app.command("export")(export)  # noqa: E402, E702, I001
+from transpath.cli_serve import serve; app.command("serve")(serve)  # noqa: E402, E702, I001
 # -----------------------------------------------------------------------------
 
 

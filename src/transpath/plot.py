@@ -127,6 +127,77 @@ def plot_search(grid: np.ndarray, result: object | None = None, ax: Axes | None 
     return fig
 
 
+def plot_comparison(grid: np.ndarray,
+                    panels: Sequence[tuple[str, np.ndarray, np.ndarray | None,
+                                           np.ndarray | None, str | None]],
+                    *, start: Sequence[int], goal: Sequence[int], suptitle: str | None = None,
+                    per_row: int = 4) -> Figure:
+    """Several searches of one task side by side, one panel each.
+
+    ``grid``: (H, W) bool, True = blocked; ``start``/``goal``: (row, col). Each panel is
+    ``(title, path, expanded, overlay, overlay_label)``: ``path`` (K, 2) int (row, col),
+    ``expanded`` (H, W) bool or None, ``overlay`` (H, W) float in its own units (PPM,
+    cf or h*) or None, drawn in blue with a colour bar named ``overlay_label``.
+    """
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.colors import LinearSegmentedColormap, Normalize
+
+    g = validate_grid(grid)
+    if not panels:
+        raise TranspathError("plot_comparison: no panels")
+    n = len(panels)
+    cols = min(n, max(1, per_row))
+    rows = (n + cols - 1) // cols
+    h, w = g.shape
+    aspect = min(1.6, max(w / h, 0.6))
+    fig = Figure(figsize=(cols * (3.6 * aspect + 1.0), rows * 3.9 + (0.5 if suptitle else 0)))
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(rows, cols, squeeze=False)
+    blue = np.asarray(FREE) * 0.15 + np.asarray(OVERLAY) * 0.85
+    cmap = LinearSegmentedColormap.from_list("overlay", [FREE, tuple(blue)])
+    lw = max(1.0, min(2.5, 160.0 / max(g.shape)))
+    ms = max(7.0, min(10.0, 500.0 / max(g.shape)))
+    for k, (title, path, expanded, overlay, label) in enumerate(panels):
+        ax = axes[k // cols, k % cols]
+        norm_ov = None
+        lo = hi = 0.0
+        if overlay is not None:
+            ov = np.asarray(overlay, dtype=np.float64)
+            free = ~g & np.isfinite(ov)
+            lo = float(ov[free].min()) if free.any() else 0.0
+            hi = float(ov[free].max()) if free.any() else 1.0
+            span = hi - lo if hi > lo else 1.0
+            norm_ov = np.clip(np.where(free, (ov - lo) / span, 0.0), 0.0, 1.0)
+        ax.imshow(grid_image(g, expanded, norm_ov), interpolation="nearest", origin="upper")
+        p = np.asarray(path, dtype=np.int64).reshape(-1, 2)
+        if len(p):
+            ax.plot(p[:, 1], p[:, 0], color=PATH, linewidth=lw, solid_capstyle="round")
+        ax.plot([start[1]], [start[0]], "o", color=START, markersize=ms,
+                markeredgecolor="black", markeredgewidth=1.0, zorder=5)
+        ax.plot([goal[1]], [goal[0]], "*", color=GOAL, markersize=ms * 1.5,
+                markeredgecolor="black", markeredgewidth=1.0, zorder=5)
+        ax.set_title(title, fontsize="medium")
+        ax.set_xticks([])
+        ax.set_yticks([])
+        if overlay is not None:
+            sm = ScalarMappable(norm=Normalize(lo, hi if hi > lo else lo + 1.0), cmap=cmap)
+            cb = fig.colorbar(sm, ax=ax, fraction=0.046, pad=0.02)
+            cb.set_label(label or "predicted map", fontsize="small")
+    for k in range(n, rows * cols):
+        axes[k // cols, k % cols].set_axis_off()
+    handles = [Patch(facecolor=BLOCKED, label="blocked"),
+               Patch(facecolor=EXPANDED, label="expanded"),
+               Line2D([], [], color=PATH, linewidth=2, label="path"),
+               Line2D([], [], marker="o", color=START, linestyle="", label="start"),
+               Line2D([], [], marker="*", color=GOAL, linestyle="", label="goal")]
+    fig.legend(handles=handles, loc="lower center", ncol=len(handles), frameon=False,
+               fontsize="small")
+    if suptitle:
+        fig.suptitle(suptitle)
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    return fig
+
+
 def save_figure(fig: Figure, path: str | os.PathLike[str], *, dpi: int = 120) -> Path:
     """Save ``fig`` to ``path`` atomically; the format comes from the suffix.
 

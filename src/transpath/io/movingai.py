@@ -71,9 +71,8 @@ class ScenEntry:
         return bool(math.isfinite(cost) and abs(cost - self.optimal_length) <= self.tolerance(rel))
 
 
-def _lines(path: Path) -> list[bytes]:
-    """The file's lines as bytes, without line endings (LF or CRLF)."""
-    data = path.read_bytes()
+def _lines(data: bytes) -> list[bytes]:
+    """``data``'s lines as bytes, without line endings (LF or CRLF)."""
     lines = data.split(b"\n")
     if lines and lines[-1] == b"":
         lines.pop()
@@ -94,10 +93,19 @@ def read_map(path: str | os.PathLike[str]) -> np.ndarray:
     wrong or missing header, a non-integer size, or a row count / width mismatch.
     """
     p = Path(path)
-    lines = _lines(p)
+    return parse_map(p.read_bytes(), str(p))
+
+
+def parse_map(data: bytes | str, name: str = "<map>") -> np.ndarray:
+    """Parse MovingAI ``.map`` text (bytes or str) as :func:`read_map` reads a file.
+
+    ``name`` stands for the file in error messages (``name:line: ...``). Returns an
+    (H, W) ``bool`` array indexed ``(row, col)``, ``True`` = blocked.
+    """
+    lines = _lines(data.encode("utf-8") if isinstance(data, str) else bytes(data))
 
     def fail(lineno: int, msg: str) -> TranspathError:
-        return TranspathError(f"{p}:{lineno}: {msg}")
+        return TranspathError(f"{name}:{lineno}: {msg}")
 
     def header(i: int, key: str) -> str:
         if i >= len(lines):
@@ -219,10 +227,18 @@ def read_scen(path: str | os.PathLike[str]) -> list[ScenEntry]:
     count, non-numeric value, coordinate outside width x height).
     """
     p = Path(path)
-    lines = _lines(p)
+    return parse_scen(p.read_bytes(), str(p))
+
+
+def parse_scen(data: bytes | str, name: str = "<scen>") -> list[ScenEntry]:
+    """Parse MovingAI ``.scen`` text (bytes or str) as :func:`read_scen` reads a file.
+
+    ``name`` stands for the file in error messages (``name:line: ...``).
+    """
+    lines = _lines(data.encode("utf-8") if isinstance(data, str) else bytes(data))
 
     def fail(lineno: int, msg: str) -> TranspathError:
-        return TranspathError(f"{p}:{lineno}: {msg}")
+        return TranspathError(f"{name}:{lineno}: {msg}")
 
     first = lines[0].decode("latin-1").split() if lines else []
     ok = len(first) == 2 and first[0].lower() == "version"
