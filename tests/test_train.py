@@ -275,6 +275,31 @@ def test_init_weights_and_unreadable_checkpoint(full_run, tiny_data, tmp_path):
         fit(tiny_config(), broken, data_dir=tiny_data, resume=True)
 
 
+def test_warm_start_counts_the_init_weights_training_hours(full_run, tiny_data, tmp_path):
+    from transpath.weights import load_weights
+
+    from transpath.weights import RESERVED_KEYS, save_weights
+
+    run, _ = full_run
+    model, meta = load_weights(export_run(run, tmp_path / "w.safetensors"))
+    # the starting weights say they took 1.5 training hours (CPU: 2.75)
+    meta.update(training_hours="1.500", training_cpu_hours="2.750")
+    w0 = tmp_path / "w0.safetensors"
+    save_weights(w0, model, model.config, extra_metadata={
+        k: v for k, v in meta.items() if k not in RESERVED_KEYS})
+    _, m0 = load_weights(w0)
+    assert m0["training_hours"] == "1.500"
+    warm = tmp_path / "warm"
+    fit(tiny_config(epochs=1, init_weights=str(w0)), warm, data_dir=tiny_data)
+    w1 = export_run(warm, tmp_path / "w1.safetensors")
+    _, m1 = load_weights(w1)
+    own = float(m1["wall_time_s"]) / 3600.0
+    assert m1["init_weights"] == str(w0)
+    assert m1["init_training_hours"] == m0["training_hours"]
+    assert float(m1["training_hours"]) == pytest.approx(1.5 + own, abs=1e-3)
+    assert float(m1["training_cpu_hours"]) >= 2.75
+
+
 def test_ctrl_c_stops_with_checkpoint_and_resume_completes(full_run, tiny_data, tmp_path):
     import signal
 

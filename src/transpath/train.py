@@ -989,6 +989,26 @@ def _write_run_info(run_dir: Path, config: TrainConfig, data_dir: str | None,
                       + "\n")
 
 
+def _init_training_hours(path: str) -> tuple[float | None, float | None]:
+    """``(training_hours, training_cpu_hours)`` recorded in an ``--init`` weights file
+    (None where unknown: the official weights, or a file without the metadata)."""
+    if path == "official":
+        return None, None
+    try:
+        from safetensors import safe_open
+
+        with safe_open(path, framework="pt") as f:
+            meta = f.metadata() or {}
+        h = float(meta["training_hours"])
+    except Exception:  # noqa: BLE001 - missing file or key: unknown, said so in the metadata
+        return None, None
+    try:
+        cpu = float(meta.get("training_cpu_hours", "nan"))
+    except ValueError:
+        cpu = None
+    return h, (cpu if cpu == cpu else None)
+
+
 def _load_init_weights(module: TransPathModule, path: str) -> None:
     """Copy weights from a .safetensors file (``'official'``: the official port)."""
     from transpath.weights import load_weights
@@ -1292,6 +1312,18 @@ def export_run(
         "training_machine": _machine_description(tcfg),
         "val_metrics": json.dumps(val_metrics, sort_keys=True),
     }
+    init = tcfg.get("init_weights")
+    if init:
+        # a warm start counts the training that made its starting weights: the budget is
+        # "from scratch", so training_hours sums this run and its --init chain
+        own_h = float(info.get("wall_seconds", 0.0)) / 3600.0
+        own_cpu = float(info.get("cpu_seconds", 0.0)) / 3600.0
+        prev_h, prev_cpu = _init_training_hours(str(init))
+        md["init_weights"] = str(init)
+        md["init_training_hours"] = "unknown" if prev_h is None else f"{prev_h:.3f}"
+        if prev_h is not None:
+            md["training_hours"] = f"{own_h + prev_h:.3f}"
+            md["training_cpu_hours"] = f"{own_cpu + (prev_cpu or 0.0):.3f}"
     md.update(_grid_rules_and_hash(_read_run_info(run).get("data_dir")))
     extra_hashes = {}
     for d in tcfg.get("extra_train_data", []) or []:
