@@ -101,3 +101,26 @@ def test_dataloader_workers(ds_dir: Path) -> None:
     xs = torch.cat([x for x, _ in dl])
     assert xs.shape == (len(td), 2, 64, 64)
     assert torch.equal(xs[5], td[5][0])
+
+
+def test_ppm_floor_sharpens_the_target_and_keeps_its_ranking(tiny_data):
+    from transpath.data import TorchTaskDataset
+
+    plain = TorchTaskDataset(tiny_data, "train", "ppm")
+    sharp = TorchTaskDataset(tiny_data, "train", "ppm", ppm_floor=0.95)
+    checked = sharper = 0
+    for i in range(0, len(plain), 7):
+        x0, y0 = plain.arrays(i)
+        x1, y1 = sharp.arrays(i)
+        assert np.array_equal(x0, x1)
+        v0, v1 = y0[0], y1[0]
+        assert np.allclose(v1, np.clip((v0 - 0.95) / 0.05, 0, 1) * (v0 > 0), atol=1e-5)
+        on = v0 > 0
+        order0 = np.argsort(v0[on], kind="stable")
+        assert np.all(np.diff(v1[on][order0]) >= -1e-6)  # same ranking of the band's cells
+        assert v1.max() == pytest.approx(1.0) and v1[on].mean() <= v0[on].mean()
+        sharper += bool(v1[on].mean() < v0[on].mean() - 1e-3)
+        checked += 1
+    assert checked >= 3 and sharper >= 1
+    with pytest.raises(TranspathError, match="ppm_floor"):
+        TorchTaskDataset(tiny_data, "train", "ppm", ppm_floor=1.5)

@@ -56,6 +56,9 @@ def train(
     train_min_hardness: float | None = typer.Option(
         None, "--train-min-hardness", help="Train only on tasks at least this hard, e.g. "
         "1.05 (default: all; validation always uses all)."),
+    ppm_floor: float | None = typer.Option(
+        None, "--ppm-floor", help="Rescale the PPM target's values v >= 0.95 to "
+        "(v - F) / (1 - F), e.g. 0.95: a sharper ridge, same ranking (default: as stored)."),
     extra_data: list[Path] | None = typer.Option(
         None, "--extra-data", help="Another dataset folder whose training split is added "
         "(repeatable; e.g. one built with --source diverse)."),
@@ -104,7 +107,7 @@ def train(
         "mode": mode, "preset": preset, "epochs": epochs, "samples_per_epoch": samples_per_epoch,
         "batch_size": batch_size, "max_lr": lr, "weight_decay": weight_decay,
         "positive_weight": positive_weight, "mask_blocked": mask_blocked,
-        "train_min_hardness": train_min_hardness, "grad_clip": grad_clip, "seed": seed, "val_samples": val_samples,
+        "train_min_hardness": train_min_hardness, "ppm_floor": ppm_floor, "grad_clip": grad_clip, "seed": seed, "val_samples": val_samples,
         "threads": threads, "workers": workers, "precision": precision,
         "channels_last": channels_last, "compile": compile_model,
         "accelerator": accelerator, "checkpoint_minutes": checkpoint_minutes,

@@ -12,6 +12,8 @@ What it does (the paper's recipe, made fault tolerant):
   ``multi`` trains the three heads of one network at once: the sum of the three
   losses weighted by ``head_weights``. ``mask_blocked`` averages the loss over free
   cells only (blocked cells have a trivial target).
+* **Target**: ``ppm_floor`` (e.g. 0.95) rescales the PPM target's band of near-optimal
+  cells to ``(v - floor) / (1 - floor)``: a sharper ridge, the same cell ranking.
 * **Data**: ``train_min_hardness`` trains on the tasks at least that hard only
   (validation keeps all); ``extra_train_data`` adds the training splits of more
   dataset folders (e.g. ``--source diverse`` maps, for generalisation) to the main
@@ -115,6 +117,7 @@ class TrainConfig:
     head_weights: tuple[float, float, float] = (1.0, 1.0, 1.0)
     mask_blocked: bool = False
     train_min_hardness: float | None = None
+    ppm_floor: float | None = None
     extra_train_data: tuple[str, ...] = ()
     grad_clip: float | None = None
     compile: bool = False
@@ -162,6 +165,8 @@ class TrainConfig:
             raise TranspathError(f"train config: weight_decay must be >= 0, got {self.weight_decay}")
         if not 0 < self.pct_start < 1:
             raise TranspathError(f"train config: pct_start must be in (0, 1), got {self.pct_start}")
+        if self.ppm_floor is not None and not 0.0 <= self.ppm_floor < 1.0:
+            raise TranspathError(f"train config: ppm_floor must be in [0, 1), got {self.ppm_floor}")
         if not self.positive_weight > 0:
             raise TranspathError(
                 f"train config: positive_weight must be > 0, got {self.positive_weight}"
@@ -342,13 +347,17 @@ def _fixed_subset(ds: Dataset, n: int | None, seed: int) -> Dataset:
     return Subset(ds, idx.tolist())
 
 
-def _open_split(data_dir: Path, split: str, mode: str, min_hardness: float | None = None) -> Dataset:
+def _open_split(data_dir: Path, split: str, mode: str, min_hardness: float | None = None,
+                ppm_floor: float | None = None) -> Dataset:
     """``TorchTaskDataset(data_dir, split, mode)`` with a clear error for a bad folder."""
     from transpath.data import TorchTaskDataset
 
-    if min_hardness is None:
-        return TorchTaskDataset(data_dir, split, mode)
-    return TorchTaskDataset(data_dir, split, mode, min_hardness=min_hardness)
+    kw: dict[str, Any] = {}
+    if min_hardness is not None:
+        kw["min_hardness"] = min_hardness
+    if ppm_floor is not None:
+        kw["ppm_floor"] = ppm_floor
+    return TorchTaskDataset(data_dir, split, mode, **kw)
 
 
 class TaskDataModule(pl.LightningDataModule):
@@ -378,8 +387,9 @@ class TaskDataModule(pl.LightningDataModule):
             raise TranspathError("training needs a dataset folder (--data) or a train_dataset")
         if self.data_dir is not None:
             check_data_dir(self.data_dir)
+            pf = config.ppm_floor
             self.train_ds = _open_split(self.data_dir, "train", config.mode,
-                                        min_hardness=config.train_min_hardness)
+                                        min_hardness=config.train_min_hardness, ppm_floor=pf)
             if config.extra_train_data:
                 from torch.utils.data import ConcatDataset
 
@@ -387,13 +397,14 @@ class TaskDataModule(pl.LightningDataModule):
                 for extra in config.extra_train_data:
                     check_data_dir(Path(extra))
                     parts.append(_open_split(Path(extra), "train", config.mode,
-                                             min_hardness=config.train_min_hardness))
+                                             min_hardness=config.train_min_hardness,
+                                             ppm_floor=pf))
                 self.train_ds = ConcatDataset(parts)
-            self.val_ds = _open_split(self.data_dir, "val", config.mode)
+            self.val_ds = _open_split(self.data_dir, "val", config.mode, ppm_floor=pf)
             try:
                 self.val_hard_ds = _open_split(
-                    self.data_dir, "val", config.mode, min_hardness=config.hard_min_hardness
-                )
+                    self.data_dir, "val", config.mode, min_hardness=config.hard_min_hardness,
+                    ppm_floor=pf)
             except TypeError:  # a TorchTaskDataset without a min_hardness filter
                 self.val_hard_ds = None
             if self.val_hard_ds is not None and len(self.val_hard_ds) == 0:  # type: ignore[arg-type]

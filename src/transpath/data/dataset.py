@@ -188,11 +188,18 @@ class TorchTaskDataset:
     ``field`` (2, H, W): cf and that residual.
     ``source`` is a dataset folder or an open :class:`TaskDataset`; memory maps are
     (re)opened lazily in each worker process. ``min_hardness`` keeps only tasks
-    with hardness >= it.
+    with hardness >= it. ``ppm_floor`` (in [0.95, 1)) rescales the stored PPM values
+    ``v`` in [0.95, 1] to ``max(0, (v - ppm_floor) / (1 - ppm_floor))``: the same
+    order of cells (the search sees the same ranking in the ground truth), but a
+    sharper ridge to learn (the cells on an optimal path at 1, the band around it
+    falling to 0 at its edge).
     """
 
     def __init__(self, source: Path | str | TaskDataset, split: str = "train", mode: str = "ppm",
-                 *, min_hardness: float | None = None):
+                 *, min_hardness: float | None = None, ppm_floor: float | None = None):
+        if ppm_floor is not None and not 0.0 <= float(ppm_floor) < 1.0:
+            raise TranspathError(f"ppm_floor: expected a value in [0, 1), got {ppm_floor!r}")
+        self.ppm_floor = None if ppm_floor is None else float(ppm_floor)
         if mode not in MODES:
             raise TranspathError(f"mode: expected one of {', '.join(MODES)}, got {mode!r}")
         ds = source if isinstance(source, TaskDataset) else open_dataset(source, split)
@@ -249,8 +256,10 @@ class TorchTaskDataset:
         if "ppm" in names:
             x[1, int(t["start"][0]), int(t["start"][1])] = 1.0
             off, cnt = int(t["ppm_offset"]), int(t["ppm_count"])
-            y[names.index("ppm")].reshape(-1)[ds.ppm_index[off:off + cnt].astype(np.int64)] = \
-                ds.ppm_value[off:off + cnt]
+            v = np.asarray(ds.ppm_value[off:off + cnt], dtype=np.float32)
+            if self.ppm_floor is not None:
+                v = np.clip((v - self.ppm_floor) / (1.0 - self.ppm_floor), 0.0, 1.0)
+            y[names.index("ppm")].reshape(-1)[ds.ppm_index[off:off + cnt].astype(np.int64)] = v
         if "cf" in names or "h" in names:
             flat = np.ascontiguousarray(grid, dtype=np.uint8).reshape(-1)
             dist = K.dijkstra8(flat, h, w, gr * w + gc, self.corner_cutting)
