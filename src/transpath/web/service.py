@@ -137,17 +137,14 @@ def decode_map(enc: dict[str, Any], shape: tuple[int, int]) -> np.ndarray:
 
 
 def check_cell(grid: np.ndarray, cell: Sequence[int], name: str) -> tuple[int, int]:
-    """``cell`` as a (row, col) tuple inside ``grid`` and free, else a clear error."""
-    if not isinstance(cell, (list, tuple)) or len(cell) != 2 or not all(
-            isinstance(v, int) and not isinstance(v, bool) for v in cell):
-        raise TranspathError(f"{name}: expected [row, col] integers, got {cell!r}")
-    r, c = int(cell[0]), int(cell[1])
-    h, w = grid.shape
-    if not (0 <= r < h and 0 <= c < w):
-        raise TranspathError(f"{name}: (row {r}, col {c}) is outside the {h} x {w} grid")
-    if grid[r, c]:
-        raise TranspathError(f"{name}: (row {r}, col {c}) is a blocked cell")
-    return r, c
+    """``cell`` as a (row, col) tuple inside ``grid`` and free, else a :class:`TranspathError`
+    (:func:`transpath.grid.validate_cell`'s message)."""
+    from transpath.grid import validate_cell
+
+    try:
+        return validate_cell(grid, cell, name)
+    except ValueError as e:
+        raise TranspathError(str(e)) from None
 
 
 # --------------------------------------------------------------------------- playground
