@@ -15,12 +15,13 @@ from typer.testing import CliRunner
 from conftest import require_shared
 from transpath.assets import example_map, example_scen
 from transpath.cli import app
-from transpath.cli_solve import JSON_KEYS, solve_task
+from transpath.cli_solve import JSON_KEYS
 from transpath.errors import TranspathError
 from transpath.grid import path_cost
 from transpath.io import read_map, read_scen, write_map, write_scen
 from transpath.plot import plot_search, save_figure
 from transpath.search import astar, dijkstra
+from transpath.search import solve as solve_task
 
 runner = CliRunner()
 
@@ -209,3 +210,25 @@ def test_real_movingai_scen_all_matched() -> None:
         assert all(row["found"] and e.matches(row["cost"])
                    for row, e in zip(rows, entries, strict=True)), name
         assert not any(math.isnan(row["cost"]) for row in rows)
+
+
+def test_path_from_distances_follows_either_field_to_an_optimal_path():
+    from transpath.data.groundtruth import hstar_map
+    from transpath.grid import path_cost
+    from transpath.search import astar, dijkstra, path_from_distances
+
+    rng = np.random.default_rng(4)
+    for cc in (True, False):
+        for _ in range(20):
+            g = rng.random((17, 23)) < 0.3
+            free = np.argwhere(~g)
+            s, t = (tuple(int(v) for v in free[k]) for k in rng.choice(len(free), 2, replace=False))
+            ref = astar(g, s, t, corner_cutting=cc)
+            fwd = path_from_distances(g, dijkstra(g, s, corner_cutting=cc), s, t, cc)
+            back = path_from_distances(g, hstar_map(g, t, corner_cutting=cc), t, s, cc)[::-1]
+            if not ref.found:
+                assert len(fwd) == 0 and len(back) == 0
+                continue
+            for p in (fwd, back):
+                assert tuple(p[0]) == s and tuple(p[-1]) == t
+                assert path_cost(g, p, cc) == pytest.approx(ref.cost)

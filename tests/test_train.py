@@ -276,9 +276,7 @@ def test_init_weights_and_unreadable_checkpoint(full_run, tiny_data, tmp_path):
 
 
 def test_warm_start_counts_the_init_weights_training_hours(full_run, tiny_data, tmp_path):
-    from transpath.weights import load_weights
-
-    from transpath.weights import RESERVED_KEYS, save_weights
+    from transpath.weights import RESERVED_KEYS, load_weights, save_weights
 
     run, _ = full_run
     model, meta = load_weights(export_run(run, tmp_path / "w.safetensors"))

@@ -11,119 +11,22 @@ import json
 import math
 from enum import Enum
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 import typer
 
+from transpath.algorithms import DEFAULT_WEIGHT, SOLVE_ALGORITHMS
 from transpath.errors import TranspathError
-from transpath.grid import MOVE_COSTS, MOVES, can_move, octile_map, validate_cell
+from transpath.grid import validate_cell
 from transpath.io import ScenEntry, read_map, read_scen
 
-if TYPE_CHECKING:
-    from transpath.search import SearchResult
+#: Search algorithms offered by ``transpath solve`` (:data:`transpath.search.SOLVE_ALGORITHMS`).
+Algorithm = Enum("Algorithm", {name: name for name in SOLVE_ALGORITHMS}, type=str)
 
-
-class Algorithm(str, Enum):
-    """Search algorithms offered by ``transpath solve``."""
-
-    astar = "astar"
-    wastar = "wastar"
-    focal = "focal"
-    gbfs = "gbfs"
-    dijkstra = "dijkstra"
-    theta = "theta"
-
-
-#: Default suboptimality weight of WA* and Focal Search (the paper's w = 2).
-DEFAULT_WEIGHT = 2.0
 #: Relative tolerance of a scen match (see :meth:`ScenEntry.matches`).
 MATCH_REL_TOL = 1e-4
 #: The keys of one ``--json`` line, in order.
 JSON_KEYS = ("start", "goal", "found", "cost", "expansions", "path_len", "scen_optimal")
-
-
-def goal_closeness(shape: tuple[int, int], goal: tuple[int, int]) -> np.ndarray:
-    """Stand-in secondary score for focal/gbfs without a learned model.
-
-    The negated octile distance to ``goal``: float64 (H, W), highest (0) at the
-    goal. With it GBFS is plain greedy best-first search, and Focal Search prefers,
-    among the open nodes with ``f <= w * f_min``, the one closest to the goal.
-    """
-    return -octile_map(shape, goal)
-
-
-def path_from_distances(grid: np.ndarray, dist: np.ndarray, source: tuple[int, int],
-                        target: tuple[int, int], corner_cutting: bool) -> np.ndarray:
-    """Shortest path source -> target read off a Dijkstra distance field from ``source``.
-
-    Walks back from ``target`` to the neighbour minimising ``dist[n] + step cost``;
-    returns (K, 2) int64 (row, col), empty if ``target`` is unreachable.
-    """
-    if not math.isfinite(dist[target]):
-        return np.zeros((0, 2), dtype=np.int64)
-    h, w = grid.shape
-    cells = [target]
-    cur = target
-    for _ in range(h * w):
-        if cur == source:
-            break
-        best, best_d = None, math.inf
-        for k in range(8):
-            n = (cur[0] - int(MOVES[k, 0]), cur[1] - int(MOVES[k, 1]))
-            if 0 <= n[0] < h and 0 <= n[1] < w and can_move(grid, n, cur, corner_cutting):
-                d = dist[n] + MOVE_COSTS[k]
-                if d < best_d:
-                    best, best_d = n, d
-        if best is None or not dist[best] < dist[cur]:
-            raise RuntimeError(f"inconsistent distance field at {cur}")
-        cur = best
-        cells.append(cur)
-    return np.array(cells[::-1], dtype=np.int64)
-
-
-def solve_task(grid: np.ndarray, start: tuple[int, int], goal: tuple[int, int],
-               algorithm: Algorithm | str = Algorithm.astar, *, weight: float | None = None,
-               corner_cutting: bool = True, return_expanded: bool = False,
-               score: np.ndarray | None = None) -> SearchResult:
-    """Run one ``transpath solve`` algorithm on ``grid`` ((H, W) bool, True = blocked).
-
-    ``start``/``goal`` are (row, col). ``weight``: WA* / Focal weight (default 2).
-    ``score``: the focal/gbfs secondary score (higher = better); defaults to
-    :func:`goal_closeness` (a learned PPM map plugs in here).
-
-    ``dijkstra`` runs a full single-source Dijkstra from ``start``: cost is the
-    distance to ``goal``, expansions the number of settled cells (every cell
-    reachable from ``start``), the path is read off the distance field. ``theta``
-    (Theta*, any-angle) returns the path's turning points and its Euclidean length.
-    """
-    from transpath import search  # compiled kernels: imported when first needed
-
-    alg = Algorithm(algorithm)
-    w = DEFAULT_WEIGHT if weight is None else float(weight)
-    if alg is Algorithm.astar:
-        return search.astar(grid, start, goal, weight=1.0, corner_cutting=corner_cutting,
-                            return_expanded=return_expanded)
-    if alg is Algorithm.wastar:
-        return search.astar(grid, start, goal, weight=w, corner_cutting=corner_cutting,
-                            return_expanded=return_expanded)
-    if alg in (Algorithm.focal, Algorithm.gbfs):
-        s = goal_closeness(grid.shape, goal) if score is None else score
-        if alg is Algorithm.focal:
-            return search.focal_search(grid, start, goal, s, weight=w,
-                                       corner_cutting=corner_cutting,
-                                       return_expanded=return_expanded)
-        return search.gbfs(grid, start, goal, s, corner_cutting=corner_cutting,
-                           return_expanded=return_expanded)
-    if alg is Algorithm.theta:
-        return search.theta_star(grid, start, goal, corner_cutting=corner_cutting,
-                                 return_expanded=return_expanded)
-    dist = search.dijkstra(grid, start, corner_cutting=corner_cutting)
-    settled = np.isfinite(dist)
-    path = path_from_distances(grid, dist, start, goal, corner_cutting)
-    return search.SearchResult(found=bool(len(path)), path=path, cost=float(dist[goal]),
-                               expansions=int(settled.sum()),
-                               expanded=settled if return_expanded else None)
 
 
 # --- argument handling -------------------------------------------------------
@@ -326,9 +229,11 @@ def solve(
         lp = resolve_planner(planner, weights, corner_cutting=corner_cutting, weight=w)
         results = plan_on_grid(lp, grid, tasks, expanded_first=plot is not None)
         algorithm = lp.name  # type: ignore[assignment]  # the label of tables and plots
+    if planner is None:
+        from transpath.search import solve as solve_algorithm
     for i, (s, t) in enumerate(tasks if planner is None else []):
         want_mask = plot is not None and i == 0
-        results.append(solve_task(grid, s, t, algorithm, weight=w, corner_cutting=corner_cutting,
+        results.append(solve_algorithm(grid, s, t, algorithm, weight=w, corner_cutting=corner_cutting,
                                   return_expanded=want_mask))
 
     rows = []

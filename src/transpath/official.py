@@ -30,8 +30,8 @@ from pathlib import Path
 
 import torch
 
-from transpath.data.download import copy_verified, download_verified
 from transpath.errors import TranspathError
+from transpath.io.download import copy_verified, download_verified
 from transpath.model import ModelConfig, TransPathNet, coordinate_grid
 from transpath.weights import load_weights, save_weights
 

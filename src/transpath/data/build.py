@@ -40,6 +40,7 @@ from transpath.data import groundtruth as G
 from transpath.data.tmp import N_VARIANTS, make_variant, tile, variant_transforms
 from transpath.errors import TranspathError
 from transpath.io.atomic import atomic_path, atomic_write_bytes
+from transpath.io.download import sha256_file
 
 FORMAT_VERSION = 2  # 2: PPM normalised by min(Theta*, best field route)
 SPLITS = ("train", "val", "test")
@@ -240,14 +241,6 @@ def _save_npy(path: Path, arr: np.ndarray) -> None:
     with atomic_path(path) as tmp:
         with open(tmp, "wb") as f:
             np.save(f, arr, allow_pickle=False)
-
-
-def sha256_file(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 def _part_name(split: str, chunk: int) -> str:

@@ -71,31 +71,6 @@ def build_cmd(
         f"{s} {counts[s]['maps']} maps / {counts[s]['tasks']} tasks" for s in ("train", "val", "test")))
 
 
-def optimal_path(hstar: np.ndarray, start: tuple[int, int], corner_cutting: bool) -> np.ndarray:
-    """An optimal 8-connected path start -> goal traced down h*; (K, 2) (row, col)."""
-    from transpath.grid import MOVE_COSTS, MOVES
-
-    h, w = hstar.shape
-    path = [start]
-    cur = start
-    while hstar[cur] > 0:
-        best = None
-        for (dr, dc), cost in zip(MOVES, MOVE_COSTS, strict=True):
-            r, c = cur[0] + dr, cur[1] + dc
-            if not (0 <= r < h and 0 <= c < w) or not np.isfinite(hstar[r, c]):
-                continue
-            if dr and dc and not corner_cutting and not (
-                    np.isfinite(hstar[cur[0] + dr, cur[1]]) and np.isfinite(hstar[cur[0], cur[1] + dc])):
-                continue
-            if abs(cost + hstar[r, c] - hstar[cur]) < 1e-9 and (best is None or hstar[r, c] < hstar[best]):
-                best = (r, c)
-        if best is None:  # cannot happen on a consistent h*
-            break
-        path.append(best)
-        cur = best
-    return np.array(path, dtype=np.int64)
-
-
 @data_app.command("show")
 def show_cmd(
     folder: Path = typer.Argument(..., help="Dataset folder."),
@@ -119,9 +94,12 @@ def show_cmd(
     ds = open_dataset(folder, split)
     idx = np.linspace(0, len(ds) - 1, min(n, len(ds))).astype(int)
     fig, axes = plt.subplots(len(idx), 4, figsize=(10, 2.6 * len(idx)), squeeze=False)
+    from transpath.search import path_from_distances
+
     for row, i in zip(axes, idx, strict=True):
         t = ds[int(i)]
-        path = optimal_path(t.hstar, t.start, t.corner_cutting)
+        # h* is the distance field from the goal: the path read off it runs goal -> start
+        path = path_from_distances(t.grid, t.hstar, t.goal, t.start, t.corner_cutting)[::-1]
         row[0].imshow(t.grid, cmap="gray_r", interpolation="nearest")
         row[0].plot(path[:, 1], path[:, 0], "-", color="tab:orange", lw=1.5)
         row[0].plot(t.start[1], t.start[0], "o", color="tab:green", ms=5)

@@ -13,8 +13,8 @@ import os
 from collections.abc import Sequence
 from pathlib import Path
 
-from transpath.data.download import copy_verified, download_verified, has_sha256
 from transpath.errors import TranspathError
+from transpath.io.download import copy_verified, download_verified, has_sha256
 
 #: Public origin: hog2 at a pinned commit; ``{path}`` is ``maps/<set>/<name>.map`` or
 #: ``scenarios/<set>/<name>.map.scen``.

@@ -18,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from transpath.data.download import copy_verified, download_verified, has_sha256, sha256_file
 from transpath.errors import TranspathError
+from transpath.io.download import copy_verified, download_verified, has_sha256, sha256_file
 
 #: The eight map classes, in a fixed order.
 MP_CLASSES: tuple[str, ...] = (

@@ -58,6 +58,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from transpath.algorithms import ALIASES, DEFAULT_WEIGHT
 from transpath.errors import TranspathError
 from transpath.grid import validate_cell, validate_cell_map, validate_grid
 from transpath.search import _kernels as K
@@ -65,6 +66,7 @@ from transpath.search import _kernels as K
 __all__ = [
     "ALGORITHMS",
     "CF_FLOOR",
+    "SOLVE_ALGORITHMS",
     "SearchResult",
     "astar",
     "astar_heuristic",
@@ -72,8 +74,11 @@ __all__ = [
     "dijkstra_batch",
     "focal_search",
     "gbfs",
+    "goal_closeness",
     "line_of_sight",
+    "path_from_distances",
     "search_batch",
+    "solve",
     "theta_path_cells",
     "theta_star",
     "wastar_cf",
@@ -112,14 +117,13 @@ _SPECS: dict[str, tuple[int, int, str | None, float, bool]] = {
     "gbfs": (K.Q_GBFS, K.H_OCTILE, "score", 1.0, False),
     "theta_star": (-1, -1, None, 1.0, False),
 }
-_ALIASES = {"wastar": "astar", "hl": "astar_heuristic", "cf": "wastar_cf",
-            "focal": "focal_search", "theta": "theta_star"}
+_ALIASES = ALIASES
 #: Names accepted by :func:`search_batch` (aliases: wastar, hl, cf, focal, theta).
 ALGORITHMS = tuple(_SPECS)
 #: The algorithms that take a ``weight`` (A*'s heuristic weight, Focal's bound).
 WEIGHTED = ("astar", "focal_search")
 #: The weight of weighted A* (``search_batch("wastar")``, the ``wastar`` planner, ``solve``).
-WASTAR_WEIGHT = 2.0
+WASTAR_WEIGHT = DEFAULT_WEIGHT
 
 
 def _check_weight(weight: float, algorithm: str) -> float:
@@ -576,3 +580,11 @@ def warmup() -> None:
                 search_batch(name, grid[None], np.array([[0, 0]]), np.array([[2, 2]]), m,
                              corner_cutting=cc, return_expanded=expd)
     theta_path_cells(grid, np.array([[0, 0], [2, 1]]))
+
+
+from transpath.search.solve import (  # noqa: E402 - after SearchResult, which it returns
+    SOLVE_ALGORITHMS,
+    goal_closeness,
+    path_from_distances,
+    solve,
+)
