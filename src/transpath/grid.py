@@ -151,3 +151,25 @@ def path_cost(grid: np.ndarray, path: np.ndarray, corner_cutting: bool) -> float
             raise ValueError(f"path: illegal step {i}: {a} -> {b}")
         total += SQRT2 if (a[0] != b[0] and a[1] != b[1]) else 1.0
     return total
+
+
+# --------------------------------------------------------------------------- target scales
+def h_scale(height: int, width: int) -> float:
+    """Scale of the ``'h'`` mode target: the network predicts ``h*(n) / h_scale(H, W)``.
+
+    Defined as ``4 * max(height, width)`` (256 for a 64x64 grid). The longest
+    cost-to-go measured on 64x64 TMP maps built from MP mazes is about 152, so
+    targets stay well inside [0, 1]; larger true values saturate at 1 (the output
+    is bounded). Multiply a prediction by this value to get a cost.
+    """
+    return 4.0 * float(max(int(height), int(width)))
+
+
+def residual_scale(height: int, width: int) -> float:
+    """Scale of the residual h head (modes ``multi`` and ``field``): it predicts ``(h*(n) - octile(n)) / residual_scale``.
+
+    ``max(height, width) / 2`` (32 for 64x64): the residual h* - octile is far smaller
+    than h* itself, so this scale gives its errors the weight of the cf head's in an
+    L2 loss; larger residuals (long detours in mazes) saturate at 1.
+    """
+    return float(max(int(height), int(width))) / 2.0

@@ -57,6 +57,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from transpath.errors import TranspathError
+from transpath.grid import h_scale, residual_scale  # noqa: F401 - the model's target scales
 
 #: Every head a network can have.
 HEADS = ("ppm", "cf", "h")
@@ -90,27 +91,6 @@ def h_is_residual(mode: str) -> bool:
     """Whether the h head of ``mode`` is a residual over octile (every mode but ``'h'``)."""
     return "h" in heads(mode) and mode != "h"
 PRESETS = ("paper", "compact", "cnn")
-
-
-def h_scale(height: int, width: int) -> float:
-    """Scale of the ``'h'`` mode target: the network predicts ``h*(n) / h_scale(H, W)``.
-
-    Defined as ``4 * max(height, width)`` (256 for a 64x64 grid). The longest
-    cost-to-go measured on 64x64 TMP maps built from MP mazes is about 152, so
-    targets stay well inside [0, 1]; larger true values saturate at 1 (the output
-    is bounded). Multiply a prediction by this value to get a cost.
-    """
-    return 4.0 * float(max(int(height), int(width)))
-
-
-def residual_scale(height: int, width: int) -> float:
-    """Scale of the ``'multi'`` h head: it predicts ``(h*(n) - octile(n)) / residual_scale``.
-
-    ``max(height, width) / 2`` (32 for 64x64): the residual h* - octile is far smaller
-    than h* itself, so this scale gives its errors the weight of the cf head's in an
-    L2 loss; larger residuals (long detours in mazes) saturate at 1.
-    """
-    return float(max(int(height), int(width))) / 2.0
 
 
 # -----------------------------------------------------------------------------

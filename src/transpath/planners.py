@@ -627,6 +627,27 @@ def resolve_planner(name: str, weights: str | Path | None = None, *,
                                    **kwargs)
 
 
+_PLANNERS: dict[tuple[str, str | None, bool, str], Planner] = {}
+
+
+def plan(grid: np.ndarray, start: Sequence[int], goal: Sequence[int], planner: str = "astar",
+         *, weights: str | Path | None = None, corner_cutting: bool = True,
+         precision: str = "fp32", return_expanded: bool = False) -> PlanResult:
+    """Plan one task with a named planner: the one-line entry of the library.
+
+    ``grid``: (H, W) bool, True = blocked; ``start``/``goal``: (row, col).
+    ``planner``: a name of :data:`PLANNER_NAMES` (``official-`` prefix for the official
+    weights, ``-w<weight>`` suffixes); ``weights`` as in :func:`resolve_planner`. The
+    planner and its network are loaded once per (name, weights, rule, precision) and
+    kept for later calls. Returns a :class:`PlanResult`.
+    """
+    key = (planner, None if weights is None else str(weights), bool(corner_cutting), precision)
+    if key not in _PLANNERS:
+        _PLANNERS[key] = resolve_planner(planner, weights, corner_cutting=corner_cutting,
+                                         precision=precision)
+    return _PLANNERS[key].plan(grid, start, goal, return_expanded=return_expanded)
+
+
 def plan_on_grid(planner: Planner, grid: np.ndarray, tasks: Sequence[tuple[Sequence[int],
                                                                            Sequence[int]]], *,
                  expanded_first: bool = False, chunk: int = 64) -> list[PlanResult]:

@@ -215,7 +215,7 @@ class TorchTaskDataset:
         self._n = len(ds) if self.indices is None else len(self.indices)
         self._ds: TaskDataset | None = None
         self._pid = -1
-        from transpath.model import h_scale, residual_scale
+        from transpath.grid import h_scale, residual_scale
 
         h, w = ds.maps.shape[1:]
         self._scale = float(h_scale(int(h), int(w)))
