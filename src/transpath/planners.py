@@ -45,6 +45,7 @@ from typing import Any
 import numpy as np
 
 from transpath.errors import TranspathError
+from transpath.search import SearchResult
 
 #: The planners, in the order of the paper's tables (oracle rows last).
 PLANNER_NAMES: tuple[str, ...] = (
@@ -138,25 +139,21 @@ def planner_spec(name: str, weight: float | None = None) -> PlannerSpec:
 
 
 @dataclass(frozen=True)
-class PlanResult:
-    """Outcome of one planned task: the :class:`~transpath.search.SearchResult` fields
-    plus the per-cell map the search used and the time it took.
+class PlanResult(SearchResult):
+    """Outcome of one planned task: a :class:`~transpath.search.SearchResult` (``found``,
+    ``path`` (K, 2) int64 (row, col), ``cost`` (inf if not found), ``expansions``,
+    ``expanded`` (H, W) bool or None) plus the per-cell map the search used and the
+    time it took.
 
-    ``path``: (K, 2) int64 (row, col); ``cost``: inf if not found; ``expanded``:
-    (H, W) bool or None; ``predicted``: (H, W) float32 map (PPM, cf or h* in cost
-    units; ground truth for oracle planners) or None; ``network_ms``: this task's
-    share of the network time of its batch (0 without a network); ``search_ms``:
-    its share of the compiled batch search's CPU time.
+    ``predicted``: (H, W) float32 map (PPM, cf or h* in cost units; ground truth for
+    oracle planners) or None; ``network_ms``: this task's share of the network time
+    of its batch (0 without a network); ``search_ms``: its share of the compiled
+    batch search's CPU time.
     """
 
-    found: bool
-    path: np.ndarray
-    cost: float
-    expansions: int
-    expanded: np.ndarray | None
-    predicted: np.ndarray | None
-    network_ms: float
-    search_ms: float
+    predicted: np.ndarray | None = None
+    network_ms: float = 0.0
+    search_ms: float = 0.0
 
 
 def shipped_weights_path(mode: str) -> Path:
