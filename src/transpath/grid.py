@@ -44,13 +44,27 @@ def validate_grid(grid: np.ndarray, name: str = "grid") -> np.ndarray:
         raise ValueError(f"{name}: expected a 2-D array, got shape {arr.shape}")
     if arr.shape[0] == 0 or arr.shape[1] == 0:
         raise ValueError(f"{name}: empty grid of shape {arr.shape}")
-    if arr.dtype != np.bool_:
-        if not np.issubdtype(arr.dtype, np.number):
-            raise ValueError(f"{name}: expected a bool or numeric array, got dtype {arr.dtype}")
-        if not np.all((arr == 0) | (arr == 1)):
-            raise ValueError(f"{name}: numeric grids must hold only 0 (free) and 1 (blocked)")
-        arr = arr.astype(np.bool_)
-    return np.ascontiguousarray(arr)
+    return as_bool_cells(arr, name)
+
+
+def as_bool_cells(arr: np.ndarray, name: str = "grid") -> np.ndarray:
+    """Any-shape array of grid cells as C-contiguous ``bool`` (True = blocked).
+
+    Accepts bool, or numbers that are all 0 (free) / 1 (blocked); raises
+    :class:`~transpath.errors.TranspathError` (a ``ValueError``) naming ``name``
+    otherwise. The one 0/1 check behind :func:`validate_grid`, the batched searches
+    and the network's input encoding.
+    """
+    from transpath.errors import TranspathError
+
+    a = np.asarray(arr)
+    if a.dtype != np.bool_:
+        if not np.issubdtype(a.dtype, np.number):
+            raise TranspathError(f"{name}: expected a bool or numeric array, got dtype {a.dtype}")
+        if not np.all((a == 0) | (a == 1)):
+            raise TranspathError(f"{name}: numeric grids must hold only 0 (free) and 1 (blocked)")
+        a = a.astype(np.bool_)
+    return np.ascontiguousarray(a)
 
 
 def _is_integral(v: object) -> bool:

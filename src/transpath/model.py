@@ -57,7 +57,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from transpath.errors import TranspathError
-from transpath.grid import h_scale, residual_scale  # noqa: F401 - the model's target scales
+from transpath.grid import as_bool_cells, h_scale, residual_scale  # noqa: F401 - scales re-exported
 
 #: Every head a network can have.
 HEADS = ("ppm", "cf", "h")
@@ -514,10 +514,7 @@ def make_input(
         g = g[None]
     if g.ndim != 3 or 0 in g.shape:
         raise TranspathError(f"make_input: grids must be (B, H, W), got shape {np.shape(grids)}")
-    if g.dtype != np.bool_:
-        if not np.issubdtype(g.dtype, np.number) or not np.all((g == 0) | (g == 1)):
-            raise TranspathError("make_input: grids must be bool or 0/1 (1 = blocked)")
-        g = g.astype(np.bool_)
+    g = as_bool_cells(g, "make_input: grids")
     b, h, w = g.shape
 
     def cells(a: object, name: str) -> np.ndarray:

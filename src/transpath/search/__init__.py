@@ -60,7 +60,7 @@ import numpy as np
 
 from transpath.algorithms import ALIASES, DEFAULT_WEIGHT
 from transpath.errors import TranspathError
-from transpath.grid import validate_cell, validate_cell_map, validate_grid
+from transpath.grid import as_bool_cells, validate_cell, validate_cell_map, validate_grid
 from transpath.search import _kernels as K
 
 __all__ = [
@@ -411,12 +411,7 @@ def _in_bounds(grid: np.ndarray, cell: Cell, name: str) -> tuple[int, int]:
     return r, c
 
 
-def _as_bool_grids(g: np.ndarray, name: str) -> np.ndarray:
-    if g.dtype != np.bool_:
-        if not np.issubdtype(g.dtype, np.number) or not np.all((g == 0) | (g == 1)):
-            raise TranspathError(f"{name}: expected bool or 0/1 values")
-        g = g.astype(np.bool_)
-    return np.ascontiguousarray(g)
+
 
 
 def _group_grids(grids: np.ndarray | Sequence[np.ndarray], n: int
@@ -435,7 +430,7 @@ def _group_grids(grids: np.ndarray | Sequence[np.ndarray], n: int
             raise TranspathError(f"grids: expected {n} grids (one per task), got {grids.shape[0]}")
         if grids.shape[1] == 0 or grids.shape[2] == 0:
             raise TranspathError(f"grids: empty grids of shape {grids.shape[1:]}")
-        return {grids.shape[1:]: (np.arange(n), _as_bool_grids(grids, "grids"), np.arange(n))}
+        return {grids.shape[1:]: (np.arange(n), as_bool_cells(grids, "grids"), np.arange(n))}
     if isinstance(grids, np.ndarray):
         raise TranspathError(f"grids: expected (H, W) or (N, H, W), got shape {grids.shape}")
     glist = list(grids)
