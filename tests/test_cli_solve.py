@@ -15,7 +15,7 @@ from typer.testing import CliRunner
 from conftest import require_shared
 from transpath.assets import example_map, example_scen
 from transpath.cli import app
-from transpath.cli_solve import JSON_KEYS
+from transpath.cli.solve import JSON_KEYS
 from transpath.errors import TranspathError
 from transpath.grid import path_cost
 from transpath.io import read_map, read_scen, write_map, write_scen

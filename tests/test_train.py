@@ -325,7 +325,7 @@ def test_ctrl_c_stops_with_checkpoint_and_resume_completes(full_run, tiny_data, 
 
 
 def test_model_set_parsing(capsys, tmp_path):
-    from transpath.cli_train import _parse_model_set
+    from transpath.cli.train import _parse_model_set
 
     assert _parse_model_set(["n_transformer_blocks=0", "widths=[8, 16, 32, 64]"]) == {
         "n_transformer_blocks": 0, "widths": [8, 16, 32, 64]}

@@ -1,7 +1,6 @@
-"""The ``transpath`` command line.
-
-Each concept keeps its commands in its own module; this file only assembles
-them. Errors meant for users (``TranspathError``, ``ValueError``,
+"""The ``transpath`` command line: one module per command group in this package
+(``solve``, ``data``, ``train``, ``evaluate``, ``weights``, ``serve``); this file only
+assembles them. Errors meant for users (``TranspathError``, ``ValueError``,
 ``FileNotFoundError``) are printed on one line and exit with status 2.
 """
 
@@ -27,14 +26,13 @@ def _root() -> None:
 
 
 # --- command registration (one line per module; keep it this way) -----------
-# e.g.: from transpath.cli_solve import solve; app.command("solve")(solve)
-from transpath.cli_solve import solve; app.command("solve")(solve)  # noqa: E402, E702, I001
-from transpath.cli_weights import weights_app; app.add_typer(weights_app, name="weights")  # noqa: E402, E702, I001
-from transpath.data.cli import data_app; app.add_typer(data_app, name="data")  # noqa: E402, E702, I001
-from transpath.cli_eval import register as _register_eval; _register_eval(app)  # noqa: E402, E702, I001
-from transpath.cli_train import train; app.command("train")(train)  # noqa: E402, E702, I001
-from transpath.cli_train import export; app.command("export")(export)  # noqa: E402, E702, I001
-from transpath.cli_serve import serve; app.command("serve")(serve)  # noqa: E402, E702, I001
+from transpath.cli.solve import solve; app.command("solve")(solve)  # noqa: E402, E702, I001
+from transpath.cli.weights import weights_app; app.add_typer(weights_app, name="weights")  # noqa: E402, E702, I001
+from transpath.cli.data import data_app; app.add_typer(data_app, name="data")  # noqa: E402, E702, I001
+from transpath.cli.evaluate import register as _register_eval; _register_eval(app)  # noqa: E402, E702, I001
+from transpath.cli.train import train; app.command("train")(train)  # noqa: E402, E702, I001
+from transpath.cli.train import export; app.command("export")(export)  # noqa: E402, E702, I001
+from transpath.cli.serve import serve; app.command("serve")(serve)  # noqa: E402, E702, I001
 # -----------------------------------------------------------------------------
 
 
@@ -97,7 +95,3 @@ def main() -> None:
         if rc == 130:
             print("Interrupted.", file=sys.stderr)
         sys.exit(rc)
-
-
-if __name__ == "__main__":
-    main()

@@ -1,0 +1,5 @@
+"""``python -m transpath.cli``: the same as the ``transpath`` command."""
+
+from transpath.cli import main
+
+main()
