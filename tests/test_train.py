@@ -246,24 +246,24 @@ def test_cli_errors_are_one_line(tmp_path, capsys):
 
 
 def test_init_weights_and_unreadable_checkpoint(full_run, tiny_data, tmp_path):
-    from transpath.train import _load_init_weights
+    from transpath.train import load_init_weights
 
     run, _ = full_run
     w = export_run(run, tmp_path / "w.safetensors")
     module = TransPathModule(tiny_config())
-    _load_init_weights(module, str(w))
+    load_init_weights(module, str(w))
     sd, _, _ = final_weights(run)
     for k, v in module.state_dict().items():
         assert torch.equal(v, sd[k]), k
     # a warm start from another mode (same architecture) is allowed: h from cf, cf from ppm
     other = TransPathModule(tiny_config(mode="cf"))
-    _load_init_weights(other, str(w))
+    load_init_weights(other, str(w))
     for k, v in other.model.state_dict().items():
         assert torch.equal(v, module.model.state_dict()[k]), k
     assert other.model_config.mode == "cf"
     # another architecture is refused
     with pytest.raises(TranspathError, match="does not match"):
-        _load_init_weights(TransPathModule(tiny_config(
+        load_init_weights(TransPathModule(tiny_config(
             model_overrides={**TINY, "widths": [8, 8, 16, 32]})), str(w))
     # a truncated checkpoint is refused with a clear error, not a traceback from Lightning
     broken = tmp_path / "broken"

@@ -101,7 +101,7 @@ def train(
                                          "line every 30 s)."),
 ) -> None:
     """Train a TransPath network on a built dataset (resumable; CPU or GPU)."""
-    from transpath.train import _read_run_info
+    from transpath.train import read_run_info
 
     given: dict[str, Any] = {
         "mode": mode, "preset": preset, "epochs": epochs, "samples_per_epoch": samples_per_epoch,
@@ -136,7 +136,7 @@ def train(
     from transpath.train import TrainConfig, fit
 
     if resume:
-        info = _read_run_info(out)
+        info = read_run_info(out)
         if "train_config" not in info:
             raise TranspathError(f"--resume: {out} holds no run to resume "
                                  f"({out / 'train_config.json'} is missing)")
