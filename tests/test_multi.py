@@ -202,3 +202,38 @@ def test_field_mode_goal_only_targets_and_planners(tiny_data):
     p, yy = torch.rand(2, 2, 8, 8), torch.rand(2, 2, 8, 8)
     expected = (p[:, 0] - yy[:, 0]).square().mean() + 2 * (p[:, 1] - yy[:, 1]).square().mean()
     assert torch.allclose(module.loss(p, yy), expected)
+
+
+def test_lines_class_is_opt_in_and_its_solid_walls_stop_corner_cutting_moves(tmp_path):
+    import json
+
+    from transpath.data.build import BuildConfig, build_dataset
+    from transpath.data.diverse import ALL_DIVERSE_CLASSES, OPT_IN_CLASSES, _segment
+    from transpath.search import astar
+
+    assert "lines" in ALL_DIVERSE_CLASSES and "lines" not in DIVERSE_CLASSES
+    assert OPT_IN_CLASSES == ("lines",)
+    a, b = generate_diverse("lines", 5, seed=4), generate_diverse("lines", 5, seed=4)
+    assert np.array_equal(a, b) and a.any(axis=(1, 2)).all()
+    # a solid diagonal wall across the map: no path from one side to the other, even with
+    # corner cutting; a 1-cell chain (not solid) lets a diagonal move through
+    for solid, passable in ((True, False), (False, True)):
+        g = np.zeros((32, 32), bool)
+        _segment(g, -1.0, -1.0, 33.0, 33.0, solid)
+        r = astar(g, (0, 31), (31, 0), corner_cutting=True)
+        assert r.found == passable
+    out = tmp_path / "lines"
+    build_dataset(out, BuildConfig(source="diverse", base_maps=3, tasks_per_map=1, seed=2,
+                                   classes=("lines", "rooms")), progress=False)
+    cfg = json.loads((out / "manifest.json").read_text())["config"]
+    assert cfg["classes"] == ["lines", "rooms"]
+    with pytest.raises(TranspathError, match="--classes"):
+        BuildConfig(source="diverse", classes=("nope",)).validate()
+    with pytest.raises(TranspathError, match="--classes"):
+        BuildConfig(source="mp", classes=("lines",)).validate()
+
+
+def test_default_diverse_manifest_has_no_classes_key(diverse_data):
+    import json
+
+    assert "classes" not in json.loads((diverse_data / "manifest.json").read_text())["config"]

@@ -54,6 +54,9 @@ def build_cmd(
     corner_cutting: bool = typer.Option(True, "--corner-cutting/--no-corner-cutting",
                                         help="Diagonal moves may pass between two blocked cells (paper rule)."),
     ppm_costs: str = typer.Option(None, "--ppm-costs", help="PPM definition (see docs/dataset.md)."),
+    classes: str = typer.Option(None, "--classes", help="--source diverse only: comma-separated "
+                                "classes (default: caves, city, maze, noise, rooms, shapes; "
+                                "'lines' adds walls at any angle)."),
     progress: bool = typer.Option(True, "--progress/--no-progress", help="Show a progress bar."),
 ) -> None:
     """Build a TMP dataset (64x64 maps x16 augmentation, tasks, PPM targets); resumable."""
@@ -62,7 +65,9 @@ def build_cmd(
 
     config = BuildConfig(source=source, base_maps=base_maps, tasks_per_map=tasks_per_map,
                          seed=seed, corner_cutting=corner_cutting,
-                         ppm_costs=ppm_costs or DEFAULT_PPM_COSTS)
+                         ppm_costs=ppm_costs or DEFAULT_PPM_COSTS,
+                         classes=None if classes is None else tuple(
+                             c.strip() for c in classes.split(",") if c.strip()))
     manifest = build_dataset(out, config, mp_dir=mp_dir, workers=workers, progress=progress)
     import json
 

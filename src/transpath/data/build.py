@@ -80,6 +80,12 @@ class BuildConfig:
     corner_cutting: bool = True
     ppm_costs: str = G.DEFAULT_PPM_COSTS
     min_component: int = G.MIN_COMPONENT
+    #: diverse source only: the classes to draw (None: the default set)
+    classes: tuple[str, ...] | None = None
+
+    def __post_init__(self) -> None:
+        if self.classes is not None and not isinstance(self.classes, tuple):
+            object.__setattr__(self, "classes", tuple(self.classes))
 
     def split_sizes(self) -> dict[str, int]:
         """Base maps per split, 8:1:1 (val and test get floor(N/10), at least 1)."""
@@ -106,6 +112,25 @@ class BuildConfig:
         if self.min_component < 2:
             raise TranspathError(f"min_component: need at least 2, got {self.min_component}")
         G.check_ppm_costs(self.ppm_costs)
+        if self.classes is not None:
+            from transpath.data.diverse import ALL_DIVERSE_CLASSES
+
+            if self.source != "diverse":
+                raise TranspathError("--classes: only for --source diverse")
+            bad = [c for c in self.classes if c not in ALL_DIVERSE_CLASSES]
+            if bad or not self.classes or len(set(self.classes)) != len(self.classes):
+                raise TranspathError(f"--classes: expected distinct names from "
+                                     f"{', '.join(ALL_DIVERSE_CLASSES)}, got {list(self.classes)}")
+
+    def manifest_config(self) -> dict:
+        """The config as the manifest stores it (``classes`` only when set, so that the
+        manifests of default builds stay as they were)."""
+        cfg = asdict(self)
+        if cfg["classes"] is None:
+            del cfg["classes"]
+        else:
+            cfg["classes"] = list(cfg["classes"])
+        return cfg
 
 
 # --------------------------------------------------------------------------- sources
@@ -126,10 +151,10 @@ def load_source_pool(config: BuildConfig, split: str, mp_dir: Path | None
     elif config.source == "diverse":
         from transpath.data.diverse import DIVERSE_CLASSES, generate_diverse_split
 
+        classes = list(DIVERSE_CLASSES if config.classes is None else config.classes)
         n_base = config.split_sizes()[split]
-        per_class = max(1, math.ceil(4 * n_base / len(DIVERSE_CLASSES)))
-        by_class = generate_diverse_split(split, per_class, seed=config.seed)
-        classes = list(DIVERSE_CLASSES)
+        per_class = max(1, math.ceil(4 * n_base / len(classes)))
+        by_class = generate_diverse_split(split, per_class, seed=config.seed, classes=classes)
         checks = {}
     else:
         from transpath.data.mp import MP_CLASSES
@@ -296,7 +321,7 @@ def build_dataset(out: Path | str, config: BuildConfig | None = None, *,
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise TranspathError(f"--out {out}: exists and is not a folder")
-    cfg = asdict(config)
+    cfg = config.manifest_config()
     manifest_path = out / MANIFEST
     if manifest_path.exists():
         try:

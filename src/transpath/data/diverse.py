@@ -15,7 +15,15 @@ the MP maps (quadrant mixing and x16 symmetries included):
   random fill;
 * ``city``: rectangular buildings in a street grid of varying block and street size,
   with courtyards and missing blocks;
-* ``shapes``: a few random rectangles, discs and bars of mixed sizes.
+* ``shapes``: a few random rectangles, discs and bars of mixed sizes;
+* ``lines`` (opt-in, not in the default set): thick line segments at any angle --
+  staircase walls that a corner-cutting move cannot cross (4-connected) and, now and
+  then, 1-cell diagonal chains that it can -- the structure of the built-in example's
+  diagonal wall, which the axis-aligned classes never show.
+
+:data:`DIVERSE_CLASSES` (the default of ``--source diverse``) is the set the shipped
+weights were trained on; :data:`ALL_DIVERSE_CLASSES` adds the opt-in classes
+(``transpath data build --source diverse --classes ...``).
 
 Arrays are ``bool`` indexed ``(map, row, col)``, ``True`` = blocked. Generation is
 deterministic per ``(class, seed, split)``.
@@ -178,6 +186,37 @@ def _shapes(rng: Rng) -> np.ndarray:
     return g
 
 
+def _segment(g: np.ndarray, r0: float, c0: float, r1: float, c1: float, solid: bool) -> None:
+    """Block the cells of the segment (r0, c0)-(r1, c1): 4-connected when ``solid``
+    (no diagonal step between two of its cells), else an 8-connected chain."""
+    n = int(max(abs(r1 - r0), abs(c1 - c0))) + 1
+    prev = None
+    for k in range(n + 1):
+        a = k / n
+        r, c = int(round(r0 + a * (r1 - r0))), int(round(c0 + a * (c1 - c0)))
+        if prev is not None and solid and r != prev[0] and c != prev[1]:
+            rr, cc = prev[0], c  # fill the corner: the wall stays 4-connected
+            if 0 <= rr < S and 0 <= cc < S:
+                g[rr, cc] = True
+        if 0 <= r < S and 0 <= c < S:
+            g[r, c] = True
+        prev = (r, c)
+
+
+def _lines(rng: Rng) -> np.ndarray:
+    g = np.zeros((S, S), dtype=bool)
+    for _ in range(int(rng.integers(2, 7))):
+        r0, c0 = rng.uniform(0, S, size=2)
+        ang = rng.uniform(0, np.pi)
+        length = rng.uniform(8, 30)
+        r1, c1 = r0 + length * np.sin(ang), c0 + length * np.cos(ang)
+        solid = rng.random() < 0.85
+        _segment(g, r0, c0, r1, c1, solid)
+        if solid and rng.random() < 0.4:  # a thicker wall: a parallel, touching segment
+            _segment(g, r0 + 1, c0, r1 + 1, c1, True)
+    return g
+
+
 _GENERATORS: dict[str, Callable[[Rng], np.ndarray]] = {
     "caves": _caves,
     "city": _city,
@@ -186,15 +225,21 @@ _GENERATORS: dict[str, Callable[[Rng], np.ndarray]] = {
     "rooms": _rooms,
     "shapes": _shapes,
 }
-#: The diverse map classes, in a fixed order.
-DIVERSE_CLASSES: tuple[str, ...] = tuple(sorted(_GENERATORS))
+#: Classes that a build includes only when asked (``--classes``).
+OPT_IN_CLASSES: tuple[str, ...] = ("lines",)
+_GENERATORS["lines"] = _lines
+#: Every diverse class, in a fixed order.
+ALL_DIVERSE_CLASSES: tuple[str, ...] = tuple(sorted(_GENERATORS))
+#: The default diverse classes (what ``--source diverse`` builds), in a fixed order.
+DIVERSE_CLASSES: tuple[str, ...] = tuple(c for c in ALL_DIVERSE_CLASSES
+                                         if c not in OPT_IN_CLASSES)
 
 
 def generate_diverse(cls: str, n: int, seed: int = 0, split: str = "train") -> np.ndarray:
     """``n`` maps of class ``cls``: ``(n, 32, 32)`` bool, ``True`` = blocked, (map, row, col)."""
     if cls not in _GENERATORS:
         raise TranspathError(f"unknown map class {cls!r}; expected one of "
-                             f"{', '.join(DIVERSE_CLASSES)}")
+                             f"{', '.join(ALL_DIVERSE_CLASSES)}")
     if split not in SPLIT_STREAMS:
         raise TranspathError(f"split: expected one of train, val, test, got {split!r}")
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
@@ -216,4 +261,5 @@ def generate_diverse_split(split: str, n_per_class: int, seed: int = 0,
             for cls in (DIVERSE_CLASSES if classes is None else classes)}
 
 
-__all__ = ["DIVERSE_CLASSES", "generate_diverse", "generate_diverse_split"]
+__all__ = ["ALL_DIVERSE_CLASSES", "DIVERSE_CLASSES", "OPT_IN_CLASSES", "generate_diverse",
+           "generate_diverse_split"]
