@@ -125,7 +125,25 @@ def test_missing_shipped_weights_clear_error(monkeypatch, tmp_path):
     with pytest.raises(TranspathError, match=r"no shipped weights.*transpath train.*--weights"):
         Planner.from_pretrained("focal-ppm")
     assert Planner.from_pretrained("astar").name == "astar"  # no network, no weights needed
-    assert shipped_weights_path("cf").name == "cf.safetensors"
+    # cf and h ship as one two-head file
+    assert shipped_weights_path("cf").name == shipped_weights_path("h").name == "field.safetensors"
+    assert shipped_weights_path("ppm").name == "ppm.safetensors"
+
+
+def test_weights_in_dir_prefers_the_mode_file_then_the_shared_one(tmp_path):
+    from transpath.planners import weights_in_dir
+
+    assert weights_in_dir(tmp_path, "cf") is None
+    (tmp_path / "field.safetensors").write_bytes(b"x")
+    assert weights_in_dir(tmp_path, "cf").name == "field.safetensors"
+    assert weights_in_dir(tmp_path, "h").name == "field.safetensors"
+    assert weights_in_dir(tmp_path, "ppm") is None
+    (tmp_path / "cf.safetensors").write_bytes(b"x")
+    assert weights_in_dir(tmp_path, "cf").name == "cf.safetensors"
+    (tmp_path / "multi.safetensors").write_bytes(b"x")
+    assert weights_in_dir(tmp_path, "ppm").name == "multi.safetensors"
+    with pytest.raises(TranspathError, match="mode"):
+        weights_in_dir(tmp_path, "nope")
 
 
 def test_official_missing_is_clear(monkeypatch, tmp_path):

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 import torch
 
-from transpath.planners import Planner, shipped_weights_path
+from transpath.model import out_channels
+from transpath.planners import Planner, serves_mode, shipped_weights_path
 from transpath.weights import load_weights
 
 SHIPPED = ["ppm", "cf", "h"]  # the modes whose weights this release ships (all of them)
@@ -20,7 +21,10 @@ def test_shipped_weights_load_and_predict(mode):
     assert path.is_file(), f"shipped weights missing: {path}"
     assert path.stat().st_size < 10 * 2**20  # "a few MB"
     model, md = load_weights(path)
-    assert json.loads(md["config"])["mode"] == mode
+    # cf and h are served by one goal-only network with both heads (mode "field")
+    got = json.loads(md["config"])["mode"]
+    assert serves_mode(got, mode), (got, mode)
+    assert float(md["training_hours"]) > 0 and md.get("training_machine")
     assert md.get("corner_cutting") == "true"
     assert md.get("data_manifest_sha256")
     grid = np.zeros((64, 64), dtype=bool)
@@ -30,8 +34,19 @@ def test_shipped_weights_load_and_predict(mode):
     x[0, 1, 32, 5] = x[0, 1, 32, 60] = 1.0
     with torch.no_grad():
         y = model(x)
-    assert y.shape == (1, 1, 64, 64)
+    assert y.shape == (1, out_channels(got), 64, 64)
     assert torch.isfinite(y).all() and y.min() >= 0 and y.max() <= 1
+
+
+def test_shipped_weights_fit_the_training_budget():
+    """Issue 10's budget: all shipped networks together <= 8 wall-clock training hours on
+    the project's 2-core CPU machine, from scratch (hours of --init chains included)."""
+    files = {shipped_weights_path(m) for m in SHIPPED}
+    hours = [float(load_weights(p)[1]["training_hours"]) for p in files]
+    assert 0 < sum(hours) <= 8.0, hours
+    for p in files:
+        md = load_weights(p)[1]
+        assert "official" not in md.get("init_weights", ""), p
 
 
 @pytest.mark.parametrize("name", ["gbfs-ppm", "focal-ppm", "wastar-cf", "astar-hl"])
@@ -80,13 +95,7 @@ def _fixed_procedural_tasks(n: int = 24):
     return grids[:n], np.array(starts[:n]), np.array(goals[:n])
 
 
-@pytest.mark.parametrize("name", [
-    "gbfs-ppm", "focal-ppm", "wastar-cf",
-    # Known defect (issue 10, open): the shipped h weights make A*+HL expand more than A*
-    # (11,820 vs 5,336 on the example map). strict: this fails loudly once h is fixed.
-    pytest.param("astar-hl", marks=pytest.mark.xfail(strict=True, reason="shipped h weights "
-                                                     "are worse than A* (issue 10)")),
-])
+@pytest.mark.parametrize("name", ["gbfs-ppm", "focal-ppm", "wastar-cf", "astar-hl"])
 def test_shipped_planners_beat_astar_on_builtin_tasks(name):
     """A new user's first try: the example map's 12 tasks (corner cutting allowed, as the
     models were trained) and a fixed set of procedural tasks; in total the learned planner

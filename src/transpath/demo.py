@@ -77,7 +77,7 @@ def run_demo(out: str | Path = "out/demo", *, base_maps: int = DEMO_BASE_MAPS,
         log(f"note: no trained weights found in {where} for {', '.join(missing)}; "
             "running the non-learned and oracle rows only. Train and export weights "
             "(`transpath train` / `transpath export`) and pass --weights-dir DIR "
-            "(holding ppm/cf/h.safetensors).")
+            "(holding ppm.safetensors and cf/h.safetensors or field.safetensors).")
     learned = [p for p in planners.values() if p.spec.learned]
     if learned:
         p = learned[0]

@@ -49,12 +49,12 @@ from transpath.planners import (
     OFFICIAL_PLANNERS,
     PLANNER_NAMES,
     REL_TOL,
-    WEIGHTS_FILES,
     Planner,
     PlannerSpec,
     PlanResult,
     ground_truth_map,
     planner_spec,
+    weights_in_dir,
 )
 
 #: Keys of each planner's entry in summary.json, in order.
@@ -415,8 +415,8 @@ def build_planners(items: Sequence[str], *, corner_cutting: bool = True,
             continue
         explicit = weights is not None
         if weights is None and weights_dir is not None:
-            cand = Path(weights_dir) / WEIGHTS_FILES[spec.mode]  # type: ignore[index]
-            if cand.is_file():
+            cand = weights_in_dir(weights_dir, spec.mode)  # type: ignore[arg-type]
+            if cand is not None:
                 weights = str(cand)
         mkey = (spec.mode, str(weights))
         if mkey not in models:

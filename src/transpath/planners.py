@@ -54,9 +54,10 @@ PLANNER_NAMES: tuple[str, ...] = (
 )
 #: Learned planners that have official TransPath weights (``weights="official"``).
 OFFICIAL_PLANNERS: tuple[str, ...] = ("wastar-cf", "focal-ppm", "gbfs-ppm")
-#: Shipped weights file name (in ``transpath/pretrained/``) per network mode.
-WEIGHTS_FILES: dict[str, str] = {"ppm": "ppm.safetensors", "cf": "cf.safetensors",
-                                 "h": "h.safetensors"}
+#: Shipped weights file name (in ``transpath/pretrained/``) per network mode: ``cf`` and
+#: ``h`` come from one goal-only network with both heads (``--mode field``).
+WEIGHTS_FILES: dict[str, str] = {"ppm": "ppm.safetensors", "cf": "field.safetensors",
+                                 "h": "field.safetensors"}
 #: Relative tolerance of "optimal found" and bound checks.
 REL_TOL = 1e-6
 
@@ -154,6 +155,19 @@ class PlanResult(SearchResult):
     predicted: np.ndarray | None = None
     network_ms: float = 0.0
     search_ms: float = 0.0
+
+
+def weights_in_dir(folder: str | Path, mode: str) -> Path | None:
+    """The weights file a folder holds for ``mode``: ``{mode}.safetensors``, else the
+    shipped layout's file (``field.safetensors`` for cf and h), else
+    ``multi.safetensors``; None when there is none."""
+    if mode not in WEIGHTS_FILES:
+        raise TranspathError(f"mode: expected one of {', '.join(WEIGHTS_FILES)}, got {mode!r}")
+    for name in dict.fromkeys((f"{mode}.safetensors", WEIGHTS_FILES[mode], "multi.safetensors")):
+        p = Path(folder) / name
+        if p.is_file():
+            return p
+    return None
 
 
 def shipped_weights_path(mode: str) -> Path:

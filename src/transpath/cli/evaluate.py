@@ -70,7 +70,7 @@ def evaluate(
              "first)."),
     weights_dir: Path | None = typer.Option(
         None, "--weights-dir", metavar="DIR",
-        help="Folder with ppm/cf/h.safetensors to use instead of the shipped weights."),
+        help="Folder with ppm.safetensors and cf/h.safetensors (or one field.safetensors for both) to use instead of the shipped weights."),
     ablation: bool = typer.Option(
         False, "--ablation",
         help="Add the paper's ablation rows focal-ppm-w4 and oracle-focal-ppm-w4 "
@@ -130,7 +130,7 @@ def evaluate_ood(
     compare: str | None = typer.Option(None, "--compare", metavar="official",
                                        help="Add the official TransPath rows."),
     weights_dir: Path | None = typer.Option(None, "--weights-dir", metavar="DIR",
-                                            help="Folder with ppm/cf/h.safetensors."),
+                                            help="Folder with ppm.safetensors and cf/h.safetensors (or field.safetensors)."),
     resample: str = typer.Option(
         "max", "--resample",
         help="max: a cell is blocked if any part of it is (keeps every wall); fraction: "
@@ -187,7 +187,7 @@ def demo(
     tasks: int = typer.Option(200, "--tasks", min=1, help="Test tasks evaluated at most."),
     weights_dir: Path | None = typer.Option(
         None, "--weights-dir", metavar="DIR",
-        help="Folder with ppm/cf/h.safetensors (default: the weights shipped with transpath)."),
+        help="Folder with ppm.safetensors and cf/h.safetensors or field.safetensors (default: the weights shipped with transpath)."),
     precision: str = typer.Option("auto", "--precision",
                                   help="Network precision: auto (bf16 where supported), "
                                        "fp32 or bf16."),
