@@ -14,7 +14,7 @@
 #   RUNS             run folders                            [default: runs/gpu]
 #   BASE_MAPS        TMP base maps (x16 maps, x10 tasks)   [default: 4000, the paper's]
 #   BUILD_WORKERS    dataset build processes                [default: 16]
-#   MODES            what to learn                          [default: "ppm cf h"]
+#   MODES            what to learn (field = cf + h heads)   [default: "ppm field"]
 #   PRESETS          networks                               [default: "paper compact"]
 #   MINUTES          training budget per model (the one-cycle schedule is sized to it
 #                    with --plan-minutes; --max-minutes stops it at MINUTES + 2)
@@ -34,7 +34,7 @@ DATA=${DATA:-data/tmp_mp}
 RUNS=${RUNS:-runs/gpu}
 BASE_MAPS=${BASE_MAPS:-4000}
 BUILD_WORKERS=${BUILD_WORKERS:-16}
-MODES=${MODES:-"ppm cf h"}
+MODES=${MODES:-"ppm field"}
 PRESETS=${PRESETS:-"paper compact"}
 MINUTES=${MINUTES:-20}
 BATCH=${BATCH:-256}
