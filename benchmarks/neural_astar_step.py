@@ -29,6 +29,10 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=3)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--bf16", action="store_true", help="bf16 autocast for the network")
+    ap.add_argument("--tmax", type=float, default=0.25,
+                    help="search iterations at most, as a fraction of H * W (Neural A*'s Tmax; "
+                    "backpropagating through all H * W iterations of a batch of 64 does not fit "
+                    "in 24 GB)")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
 
@@ -60,7 +64,8 @@ def main() -> None:
         lambda: torch.autocast("cpu", enabled=False))
     x_ppm = make_input(grids, starts, goals, "ppm")
     x_cf = make_input(grids, starts, goals, "cf")
-    da = DifferentiableAstar(corner_cutting=bool(tasks[0].corner_cutting))
+    da = DifferentiableAstar(corner_cutting=bool(tasks[0].corner_cutting),
+                             max_iters=max(1, int(args.tmax * grids.shape[1] * grids.shape[2])))
 
     enc = net("ppm")
     opt = torch.optim.Adam(enc.parameters(), 1e-3)
@@ -100,7 +105,8 @@ def main() -> None:
     tn = timed(neural_step)
     md, mn = statistics.median(td), statistics.median(tn)
     print(f"batch {args.batch} at 64 x 64, compact encoder, {args.threads} threads, "
-          f"{'bf16' if args.bf16 else 'fp32'} network")
+          f"{'bf16' if args.bf16 else 'fp32'} network, Tmax {args.tmax} "
+          f"({da.max_iters} iterations at most)")
     print(f"direct supervision step (cf, MSE):        {md * 1000:8.0f} ms  (median of {len(td)})")
     print(f"differentiable A* step (L1 on histories): {mn * 1000:8.0f} ms  (median of {len(tn)}; "
           f"up to {max(iters)} search iterations per batch)")

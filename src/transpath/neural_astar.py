@@ -150,7 +150,9 @@ class DifferentiableAstar(nn.Module):
             sel_hard = (sel.detach() > 0.5).to(dt)
             expansions += active.long()
             closed = torch.clamp(closed + sel, 0.0, 1.0)
-            opened = torch.clamp(opened - sel, 0.0, 1.0)
+            # OPEN only gates later selections (through detached masks): no gradient path,
+            # so it stays out of the autograd graph (memory)
+            opened = torch.clamp(opened - sel_hard, 0.0, 1.0)
             hit = (sel_hard * goal_map).flatten(1).sum(1) > 0.5
             found |= hit
             done |= hit
@@ -166,8 +168,8 @@ class DifferentiableAstar(nn.Module):
                 step = step + m * c
                 order = order + m * k
             g2 = gv + step + cost_maps
-            new = (1.0 - opened.detach()) * (1.0 - closed.detach())
-            better = opened.detach() * (g2.detach() < g.detach()).to(dt)
+            new = (1.0 - opened) * (1.0 - closed.detach())
+            better = opened * (g2.detach() < g.detach()).to(dt)
             upd = (nbr * (new + better) * go).detach()
             g = g2 * upd + g * (1.0 - upd)
             opened = torch.clamp(opened + upd, 0.0, 1.0)
