@@ -192,3 +192,15 @@ def test_real_movingai_files() -> None:
     assert g2.shape == (481, 530)
     assert not any(g2[e.start] or g2[e.goal] for e in e2)
     assert read_scen(root / "scen" / "AR0011SR.map.scen")[0].optimal_decimals == 2
+
+
+def test_parse_text_errors_name_the_given_source():
+    from transpath.io import parse_map, parse_scen
+
+    with pytest.raises(TranspathError) as e:
+        parse_scen("version 1\n0\tm\t4\t3\tx\t0\t1\t1\t1.0\n", "upload.scen")
+    assert str(e.value).startswith("upload.scen:2: start_x is not an integer")
+    with pytest.raises(TranspathError) as e:
+        parse_map("type octile\nheight 2\nwidth 2\nmap\n..\n.\n", "upload.map")
+    assert str(e.value).startswith("upload.map:6: row width mismatch")
+    assert parse_map(b"type octile\nheight 1\nwidth 2\nmap\n.@\n").tolist() == [[False, True]]

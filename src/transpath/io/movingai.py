@@ -103,9 +103,10 @@ def parse_map(data: bytes | str, name: str = "<map>") -> np.ndarray:
     (H, W) ``bool`` array indexed ``(row, col)``, ``True`` = blocked.
     """
     lines = _lines(data.encode("utf-8") if isinstance(data, str) else bytes(data))
+    source = name  # the loops below reuse short names; errors name the source
 
     def fail(lineno: int, msg: str) -> TranspathError:
-        return TranspathError(f"{name}:{lineno}: {msg}")
+        return TranspathError(f"{source}:{lineno}: {msg}")
 
     def header(i: int, key: str) -> str:
         if i >= len(lines):
@@ -236,9 +237,10 @@ def parse_scen(data: bytes | str, name: str = "<scen>") -> list[ScenEntry]:
     ``name`` stands for the file in error messages (``name:line: ...``).
     """
     lines = _lines(data.encode("utf-8") if isinstance(data, str) else bytes(data))
+    source = name  # the loops below reuse short names; errors name the source
 
     def fail(lineno: int, msg: str) -> TranspathError:
-        return TranspathError(f"{name}:{lineno}: {msg}")
+        return TranspathError(f"{source}:{lineno}: {msg}")
 
     first = lines[0].decode("latin-1").split() if lines else []
     ok = len(first) == 2 and first[0].lower() == "version"
