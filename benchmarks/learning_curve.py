@@ -23,7 +23,7 @@ import numpy as np
 
 PLANNERS = {"ppm": ["gbfs-ppm", "focal-ppm"], "cf": ["wastar-cf"], "h": ["astar-hl"],
             "multi": ["gbfs-ppm", "focal-ppm", "wastar-cf", "astar-hl"],
-            "field": ["wastar-cf", "astar-hl"]}
+            "field": ["wastar-cf", "astar-hl"], "cost": ["neural-astar"]}
 
 
 def snapshot_points(run: Path, every: int = 1) -> list[tuple[Path, dict]]:

@@ -90,3 +90,99 @@ def test_bad_input_is_refused() -> None:
            torch.tensor([[0, 0]]), torch.tensor([[3, 3]]))
     with pytest.raises(TranspathError, match="g_ratio"):
         DifferentiableAstar(g_ratio=1.0)
+
+
+@pytest.mark.parametrize("cc", [True, False])
+def test_exact_selection_with_a_cost_map_equals_the_compiled_costmap_astar(cc: bool) -> None:
+    """The ``neural-astar`` planner searches with the compiled engine on the learned cost
+    map: in the exact limit the differentiable search expands the same cells."""
+    from transpath.grid import path_cost
+    from transpath.search import astar_costmap, search_batch
+
+    rng = np.random.default_rng(5 + cc)
+    grids, starts, goals = _tasks(rng, 16, 17, 21, 0.25)
+    phi = rng.random(grids.shape) * rng.choice([0.0, 0.3, 1.0], size=(len(grids), 1, 1))
+    da = DifferentiableAstar(corner_cutting=cc, exact=True)
+    out = da(torch.from_numpy(phi), torch.from_numpy(grids), torch.from_numpy(starts),
+             torch.from_numpy(goals))
+    batch = search_batch("astar_costmap", grids, starts, goals, phi, corner_cutting=cc)
+    for i in range(len(grids)):
+        ref = astar_costmap(grids[i], tuple(starts[i]), tuple(goals[i]), phi[i],
+                            corner_cutting=cc, return_expanded=True)
+        assert batch[i].expansions == ref.expansions and batch[i].cost == ref.cost
+        assert int(out.expansions[i]) == ref.expansions, i
+        assert np.array_equal(out.histories[i].numpy() > 0.5, ref.expanded), i
+        if ref.found:
+            on = np.zeros(grids[i].shape, bool)
+            on[ref.path[:, 0], ref.path[:, 1]] = True
+            assert np.array_equal(out.paths[i].numpy() > 0.5, on), i
+            # the reported cost is the path's on the grid; the search's g adds the map
+            assert ref.cost == pytest.approx(path_cost(grids[i], ref.path, cc), abs=1e-9)
+            assert float(out.costs[i]) == pytest.approx(
+                ref.cost + phi[i][ref.path[1:, 0], ref.path[1:, 1]].sum(), abs=1e-9)
+
+
+def test_costmap_astar_with_zero_cost_is_astar_and_refuses_negative_costs() -> None:
+    from transpath.search import astar_costmap
+
+    rng = np.random.default_rng(8)
+    grids, starts, goals = _tasks(rng, 8, 15, 15, 0.3)
+    for g, s, t in zip(grids, starts, goals, strict=True):
+        a = astar(g, tuple(s), tuple(t), return_expanded=True)
+        b = astar_costmap(g, tuple(s), tuple(t), np.zeros(g.shape), return_expanded=True)
+        assert (a.cost, a.expansions) == (b.cost, b.expansions)
+        assert np.array_equal(a.path, b.path) and np.array_equal(a.expanded, b.expanded)
+    with pytest.raises(ValueError, match="cost: contains values below 0"):
+        astar_costmap(grids[0], tuple(starts[0]), tuple(goals[0]), -np.ones(grids[0].shape))
+
+
+def test_exact_selection_with_a_heuristic_map_equals_the_compiled_wastar_cf() -> None:
+    """``--objective diff-astar`` for cf searches with f = g + octile / cf: WA*+CF. Its
+    heuristic is inconsistent; the differentiable search never re-opens a closed cell (as
+    Neural A*), which is the compiled search with ``reopen=False``."""
+    from transpath.neural_astar import octile_maps
+    from transpath.search import wastar_cf
+
+    rng = np.random.default_rng(21)
+    grids, starts, goals = _tasks(rng, 12, 16, 16, 0.25)
+    cf = 0.2 + 0.8 * rng.random(grids.shape)
+    hm = octile_maps(torch.from_numpy(goals), 16, 16, torch.float64, "cpu") / torch.from_numpy(cf)
+    da = DifferentiableAstar(exact=True)
+    out = da(torch.zeros(grids.shape, dtype=torch.float64), torch.from_numpy(grids),
+             torch.from_numpy(starts), torch.from_numpy(goals), heuristic=hm)
+    for i in range(len(grids)):
+        ref = wastar_cf(grids[i], tuple(starts[i]), tuple(goals[i]), cf[i], return_expanded=True,
+                        reopen=False)
+        assert int(out.expansions[i]) == ref.expansions, i
+        assert np.array_equal(out.histories[i].numpy() > 0.5, ref.expanded), i
+        if ref.found:
+            assert float(out.costs[i]) == pytest.approx(ref.cost, abs=1e-9)
+
+
+def test_the_iteration_cap_truncates_the_search() -> None:
+    grid = np.zeros((1, 20, 20), dtype=bool)
+    da = DifferentiableAstar(max_iters=5, exact=True)
+    out = da(torch.zeros(1, 20, 20, dtype=torch.float64), torch.from_numpy(grid),
+             torch.tensor([[0, 0]]), torch.tensor([[19, 19]]))
+    assert int(out.expansions[0]) == 5 and not bool(out.found[0])
+    assert float(out.histories.sum()) == 5.0
+
+
+def test_checkpointing_gives_the_same_search_and_gradients() -> None:
+    rng = np.random.default_rng(4)
+    grids, starts, goals = _tasks(rng, 5, 14, 14, 0.2)
+    base = torch.from_numpy(rng.random(grids.shape))
+    target = torch.from_numpy((rng.random(grids.shape) < 0.1).astype(np.float64))
+    outs = []
+    for every in (None, 7):
+        phi = base.clone().requires_grad_(True)
+        da = DifferentiableAstar(tau=2.0, checkpoint_every=every)
+        out = da(phi, torch.from_numpy(grids), torch.from_numpy(starts), torch.from_numpy(goals))
+        (out.histories - target).abs().mean().backward()
+        outs.append((out, phi.grad))
+    (a, ga), (b, gb) = outs
+    assert torch.equal(a.histories, b.histories) and torch.equal(a.expansions, b.expansions)
+    assert torch.equal(a.paths, b.paths) and int(a.expansions.max()) > 14
+    assert ga.abs().sum() > 0 and torch.allclose(ga, gb, atol=1e-12)
+    with pytest.raises(TranspathError, match="checkpoint_every"):
+        DifferentiableAstar(checkpoint_every=0)

@@ -85,7 +85,9 @@ def test_planner_names_and_bounds():
     assert specs["wastar-cf"].mode == "cf" and specs["astar-hl"].mode == "h"
     assert all(specs[n].oracle and not specs[n].learned for n in PLANNER_NAMES if "oracle" in n)
     assert [n for n in PLANNER_NAMES if specs[n].learned] == [
-        "wastar-cf", "focal-ppm", "gbfs-ppm", "astar-hl"]
+        "wastar-cf", "focal-ppm", "gbfs-ppm", "astar-hl", "neural-astar"]
+    na = specs["neural-astar"]
+    assert (na.algorithm, na.mode, na.bound) == ("astar_costmap", "cost", None)
     w4 = planner_spec("focal-ppm-w4")
     assert (w4.name, w4.weight, w4.bound, w4.algorithm) == ("focal-ppm-w4", 4.0, 4.0,
                                                              "focal_search")
@@ -95,7 +97,7 @@ def test_planner_names_and_bounds():
 
 
 @pytest.mark.parametrize("name", ["dijkstra", "oracle-astar", "gbfs-ppm-w3", "focal-ppm-w0.5",
-                                  "oracle-wastar", ""])
+                                  "oracle-wastar", "oracle-neural-astar", "neural-astar-w2", ""])
 def test_bad_planner_names(name):
     with pytest.raises(TranspathError, match="planner"):
         planner_spec(name)

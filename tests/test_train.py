@@ -337,3 +337,82 @@ def test_model_set_parsing(capsys, tmp_path):
                              "--model-set", bad], capsys)
         assert code == 2 and "--model-set" in err, err
     assert not (tmp_path / "r").exists()
+
+
+# ----------------------------------------------------------------------------- diff-A*
+
+def test_path_targets_hold_an_optimal_path(tiny_data):
+    from transpath.data import TorchTaskDataset, open_dataset
+    from transpath.grid import path_cost
+
+    ds = TorchTaskDataset(tiny_data, "val", "cost", target="path")
+    tasks = open_dataset(tiny_data, "val")
+    for i in range(min(6, len(ds))):
+        x, y = ds.arrays(i)
+        t = tasks[i]
+        assert x[1, t.start[0], t.start[1]] == 1.0 and x[1, t.goal[0], t.goal[1]] == 1.0
+        assert y[1, t.start[0], t.start[1]] == 1.0 and y[1].sum() == 1.0
+        assert y[2, t.goal[0], t.goal[1]] == 1.0 and y[2].sum() == 1.0
+        # walk the marked cells from the start: a connected path whose cost is h*(start)
+        cells = [tuple(t.start)]
+        left = {tuple(c) for c in np.argwhere(y[0] > 0.5)} - {cells[0]}
+        while left:
+            r, c = cells[-1]
+            nxt = [n for n in left if max(abs(n[0] - r), abs(n[1] - c)) == 1]
+            assert len(nxt) == 1
+            cells.append(nxt[0])
+            left.remove(nxt[0])
+        assert cells[-1] == tuple(t.goal)
+        cost = path_cost(t.grid, np.array(cells), bool(t.corner_cutting))
+        assert cost == pytest.approx(float(t.hstar[t.start]), rel=1e-9)
+    with pytest.raises(TranspathError, match="no ground truth"):
+        TorchTaskDataset(tiny_data, "val", "cost")
+
+
+def test_diff_astar_config_is_checked():
+    with pytest.raises(TranspathError, match="no ground truth"):
+        tiny_config(mode="cost")
+    with pytest.raises(TranspathError, match="needs --mode"):
+        tiny_config(mode="ppm", objective="diff-astar")
+    with pytest.raises(TranspathError, match="objective"):
+        tiny_config(objective="rl")
+    with pytest.raises(TranspathError, match="search_tmax"):
+        tiny_config(mode="cf", objective="diff-astar", search_tmax=0.0)
+
+
+@pytest.mark.parametrize("mode", ["cost", "cf"])
+def test_diff_astar_training_runs_exports_and_plans(mode, tiny_data, tmp_path):
+    """Neural A* (mode cost) and cf through differentiable A*: a tiny run, its export,
+    and the planner that uses it."""
+    from transpath.data import open_dataset
+    from transpath.planners import Planner
+
+    torch.set_num_threads(1)
+    cfg = tiny_config(mode=mode, objective="diff-astar", epochs=1, samples_per_epoch=16,
+                      val_samples=8, search_tmax=0.1)
+    res = fit(cfg, tmp_path / "run", data_dir=tiny_data)
+    assert res.global_step == 2
+    vm = res.val_metrics
+    assert np.isfinite(vm["val_loss"]) and 0.0 < vm["val_loss"] < 1.0
+    assert 1.0 <= vm["val_expanded"] <= 0.1 * 64 * 64 + 1e-9
+    w = export_run(tmp_path / "run", tmp_path / f"{mode}.safetensors")
+    name = "neural-astar" if mode == "cost" else "wastar-cf"
+    planner = Planner.from_pretrained(name, w)
+    ds = open_dataset(tiny_data, "test")
+    t = ds[0]
+    r = planner.plan(t.grid, t.start, t.goal)
+    assert r.found and r.cost >= float(t.hstar[t.start]) - 1e-9
+    assert r.predicted is not None and r.predicted.shape == t.grid.shape
+
+
+def test_train_cli_options_map_one_to_one_onto_the_config():
+    import dataclasses
+
+    from transpath.cli.train import CONFIG_OPTIONS, OTHER_FIELDS
+
+    fields = {f.name: str(f.type).replace(" | None", "") for f in dataclasses.fields(TrainConfig)}
+    assert set(CONFIG_OPTIONS) | set(OTHER_FIELDS) == set(fields)
+    assert not set(CONFIG_OPTIONS) & set(OTHER_FIELDS)
+    for name, (kind, decl, help_text) in CONFIG_OPTIONS.items():
+        assert kind.__name__ == fields[name], name
+        assert decl.startswith("--") and help_text.endswith(".")

@@ -211,7 +211,9 @@ class Evaluation:
 
 def _task_gt(task: Any, mode: str) -> np.ndarray | None:
     """The oracle map of ``mode`` stored on a task object, or None if it has none."""
-    attr = {"ppm": "ppm", "cf": "cf", "h": "hstar"}[mode]
+    attr = {"ppm": "ppm", "cf": "cf", "h": "hstar"}.get(mode)
+    if attr is None:  # a map without ground truth (Neural A*'s cost)
+        return None
     value = getattr(task, attr, None)
     if value is None:
         return None
@@ -618,7 +620,7 @@ def _guide_name(spec: Any) -> str | None:
     """What the blue shading of a planner's panel shows, e.g. 'predicted PPM'."""
     if spec.mode is None:
         return None
-    what = {"ppm": "PPM", "cf": "cf", "h": "h"}[spec.mode]
+    what = {"ppm": "PPM", "cf": "cf", "h": "h", "cost": "cost map"}[spec.mode]
     return f"{'ground-truth' if spec.oracle else 'predicted'} {what}"
 
 

@@ -18,6 +18,9 @@ What the output means depends on ``mode``:
 * ``'ppm'``: path probability map (1 on the any-angle shortest path, lower nearby);
 * ``'cf'``:  correction factor cf(n) = octile(n, goal) / h*(n);
 * ``'h'``:   h*(n) / :func:`h_scale` (height, width) -- the A*+HL baseline.
+* ``'cost'``: Neural A*'s per-cell guidance cost in [0, 1] (start + goal input), added to
+  g at every step of the search (:mod:`transpath.neural_astar`, the ``neural-astar``
+  planner); it has no ground truth and is trained through differentiable A*;
 * ``'multi'``: one network, three heads (channels ppm, cf, h) from one forward pass
   on the start + goal input; ``'field'``: two heads (cf, h) on the goal-only input.
   In both the ``h`` head is a residual over the octile distance, (h*(n) -
@@ -59,13 +62,15 @@ from torch import nn
 from transpath.errors import TranspathError
 from transpath.grid import as_bool_cells, h_scale, residual_scale  # noqa: F401 - scales re-exported
 
-#: Every head a network can have.
+#: Every head with a ground-truth target (``TrainConfig.head_weights`` order).
 HEADS = ("ppm", "cf", "h")
 #: The output channels (heads) of a network of each mode, in order.
 MODE_HEADS: dict[str, tuple[str, ...]] = {
     "ppm": ("ppm",), "cf": ("cf",), "h": ("h",),
     "multi": ("ppm", "cf", "h"),  # start + goal input
     "field": ("cf", "h"),         # goal-only input: one prediction serves every start
+    "cost": ("cost",),            # Neural A*'s guidance cost map (start + goal input); no
+                                  # ground truth: learned through differentiable A*
 }
 MODES = tuple(MODE_HEADS)
 
@@ -83,8 +88,9 @@ def out_channels(mode: str) -> int:
 
 
 def uses_start(mode: str) -> bool:
-    """Whether the input of a ``mode`` network marks the start (it has a PPM head)."""
-    return "ppm" in heads(mode)
+    """Whether the input of a ``mode`` network marks the start (a PPM or cost head)."""
+    names = heads(mode)
+    return "ppm" in names or "cost" in names
 
 
 def h_is_residual(mode: str) -> bool:
@@ -501,8 +507,8 @@ def make_input(
 
     ``grids``: bool (B, H, W) or (H, W), True = blocked. ``goals`` and ``starts``:
     int (B, 2) or (2,) cells as (row, col). Channel 0 is the map (1.0 = blocked);
-    channel 1 holds one-hot start + goal for ``mode='ppm'`` or ``'multi'`` (``starts``
-    required) or
+    channel 1 holds one-hot start + goal for ``mode='ppm'``, ``'multi'`` or ``'cost'``
+    (``starts`` required) or
     the goal only for ``'cf'`` and ``'h'`` (``starts`` ignored). Start and goal must
     lie inside the grid on free cells (a cell that is both holds 1.0); raises
     :class:`TranspathError` otherwise.

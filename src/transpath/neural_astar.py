@@ -15,6 +15,9 @@ g, and the parents. Each iteration
    with ``c`` = 1 (cardinal) or sqrt(2) (diagonal), ``phi`` the (learned) per-cell
    cost map, and the corner-cutting rule of :mod:`transpath.grid`.
 
+A closed cell is never re-opened (Neural A*'s rule; with a consistent h -- octile, with
+or without a cost map -- nothing would re-open it anyway; with ``heuristic``, e.g.
+octile / cf, it equals the compiled search with ``reopen=False``).
 A task stops when its goal is selected (that selection counts as an expansion). With
 ``phi = 0`` and ``exact=True`` the expanded cells, the expansion count, the path and
 its cost equal :func:`transpath.search.astar` (``tests/test_neural_astar.py``).
@@ -31,9 +34,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
 import torch
 import torch.nn.functional as F
 from torch import nn
+from torch.utils.checkpoint import checkpoint
 
 from transpath.errors import TranspathError
 from transpath.grid import MOVE_COSTS, MOVES
@@ -85,11 +90,16 @@ class DifferentiableAstar(nn.Module):
     selection. ``corner_cutting``: the move rule. ``max_iters``: expansions per task
     at most (None: H * W). ``exact``: select exactly as the compiled A* does
     (smallest f, then largest g, then FIFO) instead of the straight-through softmax;
-    no gradient flows through the selection then.
+    no gradient flows through the selection then. ``checkpoint_every``: with gradients,
+    keep only every this many iterations' state for backward and recompute the
+    iterations in between (``torch.utils.checkpoint``): memory for backward grows with
+    ``iterations / checkpoint_every + checkpoint_every`` instead of ``iterations``, for
+    about one more forward pass of time; None: keep the whole graph.
     """
 
     def __init__(self, g_ratio: float = 0.5, tau: float = 1.0, corner_cutting: bool = True,
-                 max_iters: int | None = None, exact: bool = False):
+                 max_iters: int | None = None, exact: bool = False,
+                 checkpoint_every: int | None = None):
         super().__init__()
         if not 0.0 < g_ratio < 1.0:
             raise TranspathError(f"g_ratio: must be in (0, 1), got {g_ratio}")
@@ -100,10 +110,17 @@ class DifferentiableAstar(nn.Module):
         self.corner_cutting = bool(corner_cutting)
         self.max_iters = max_iters
         self.exact = bool(exact)
+        if checkpoint_every is not None and int(checkpoint_every) < 1:
+            raise TranspathError(f"checkpoint_every: must be >= 1, got {checkpoint_every}")
+        self.checkpoint_every = None if checkpoint_every is None else int(checkpoint_every)
 
     def forward(self, cost_maps: torch.Tensor, grids: torch.Tensor, starts: torch.Tensor,
-                goals: torch.Tensor) -> DiffAstarResult:
-        """Search every task of the batch; see :class:`DiffAstarResult`."""
+                goals: torch.Tensor, heuristic: torch.Tensor | None = None) -> DiffAstarResult:
+        """Search every task of the batch; see :class:`DiffAstarResult`.
+
+        ``heuristic``: (B, H, W) per-cell h replacing the octile distance (e.g.
+        ``octile / cf`` for WA*+CF trained through the search; differentiable).
+        """
         if cost_maps.ndim != 3 or grids.shape != cost_maps.shape:
             raise TranspathError(f"cost_maps and grids: expected the same (B, H, W) shape, got "
                                  f"{tuple(cost_maps.shape)} and {tuple(grids.shape)}")
@@ -116,9 +133,13 @@ class DifferentiableAstar(nn.Module):
         if not (free[ar, starts[:, 0], starts[:, 1]].all() and
                 free[ar, goals[:, 0], goals[:, 1]].all()):
             raise TranspathError("starts and goals must be free cells")
-        hmap = octile_maps(goals, h, w, dt, dev)
-        goal_map = torch.zeros(b, h, w, device=dev, dtype=dt)
-        goal_map[ar, goals[:, 0], goals[:, 1]] = 1.0
+        if heuristic is None:
+            hmap = octile_maps(goals, h, w, dt, dev)
+        elif heuristic.shape != cost_maps.shape:
+            raise TranspathError(f"heuristic: expected shape {tuple(cost_maps.shape)}, got "
+                                 f"{tuple(heuristic.shape)}")
+        else:
+            hmap = heuristic.to(dt)
 
         opened = torch.zeros(b, h, w, device=dev, dtype=dt)
         opened[ar, starts[:, 0], starts[:, 1]] = 1.0
@@ -130,60 +151,101 @@ class DifferentiableAstar(nn.Module):
         found = torch.zeros(b, device=dev, dtype=torch.bool)
         expansions = torch.zeros(b, device=dev, dtype=torch.long)
 
-        # the 8 moves in the compiled engine's order, with their side-cell masks
-        moves = []
-        for k, ((dr, dc), step) in enumerate(zip(MOVES.tolist(), MOVE_COSTS.tolist(),
-                                                 strict=True)):
+        # the 8 moves in the compiled engine's order: offsets, costs and, per task and
+        # cell n, whether the move into n is legal (n free; without corner cutting also
+        # the two side cells), (B, 8, H*W)
+        mv = torch.as_tensor(MOVES, device=dev, dtype=torch.long)
+        mcost = torch.as_tensor(MOVE_COSTS, device=dev, dtype=dt)
+        oks = []
+        for dr, dc in MOVES.tolist():
             ok = free
             if dr and dc and not self.corner_cutting:
                 ok = ok * _shift(free, 0, dc) * _shift(free, dr, 0)
-            moves.append((k, int(dr), int(dc), float(step), ok))
+            oks.append(ok.flatten(1))
+        legal = torch.stack(oks, 1)
+        korder = torch.arange(8, device=dev, dtype=dt)[None]
 
         iters = h * w if self.max_iters is None else int(self.max_iters)
-        for t in range(iters):
-            active = ~done & (opened.flatten(1).sum(1) > 0)
-            if not bool(active.any()):
+        consts = (hmap, cost_maps.flatten(1), goals[:, 0] * w + goals[:, 1], legal, mv, mcost,
+                  korder)
+        state = (g, closed, opened, seq, parents, done, found, expansions)
+        chunk = self.checkpoint_every or iters
+        grad = torch.is_grad_enabled() and (cost_maps.requires_grad or hmap.requires_grad)
+        for t0 in range(0, iters, chunk):
+            t1 = min(iters, t0 + chunk)
+            if self.checkpoint_every and grad:
+                # keep only the chunk boundaries' state for backward; the chunk's graph
+                # is rebuilt (the same selections: they are deterministic) when needed
+                state = checkpoint(self._iterate, t0, t1, consts, *state, use_reentrant=False)
+            else:
+                state = self._iterate(t0, t1, consts, *state)
+            if not bool(self._active(state).any()):
                 break
-            act = active.to(dt)[:, None, None]
-            f = self.g_ratio * g + (1.0 - self.g_ratio) * hmap
-            sel = self._select(f, g, seq, opened) * act
-            sel_hard = (sel.detach() > 0.5).to(dt)
-            expansions += active.long()
-            closed = torch.clamp(closed + sel, 0.0, 1.0)
-            # OPEN only gates later selections (through detached masks): no gradient path,
-            # so it stays out of the autograd graph (memory)
-            opened = torch.clamp(opened - sel_hard, 0.0, 1.0)
-            hit = (sel_hard * goal_map).flatten(1).sum(1) > 0.5
-            found |= hit
-            done |= hit
-            go = (active & ~hit).to(dt)[:, None, None]
-            # neighbours of the selected cell, their g and their push order
-            gv = (sel * g).flatten(1).sum(1)[:, None, None]
-            nbr = torch.zeros_like(opened)
-            step = torch.zeros_like(opened)
-            order = torch.zeros_like(opened)
-            for k, dr, dc, c, ok in moves:
-                m = _shift(sel_hard, dr, dc) * ok
-                nbr = nbr + m
-                step = step + m * c
-                order = order + m * k
-            g2 = gv + step + cost_maps
-            new = (1.0 - opened) * (1.0 - closed.detach())
-            better = opened * (g2.detach() < g.detach()).to(dt)
-            upd = (nbr * (new + better) * go).detach()
-            g = g2 * upd + g * (1.0 - upd)
-            opened = torch.clamp(opened + upd, 0.0, 1.0)
-            seq = torch.where(upd > 0, 8.0 * (t + 1) + order, seq)
-            vidx = sel_hard.flatten(1).argmax(1)
-            parents = torch.where(upd.flatten(1) > 0, vidx[:, None], parents)
+        g, closed, opened, seq, parents, done, found, expansions = state
 
         paths = self._trace(parents, starts, goals, found, h, w, dt)
         costs = torch.where(found, g[ar, goals[:, 0], goals[:, 1]].detach(),
                             torch.full((b,), math.inf, device=dev, dtype=dt))
         return DiffAstarResult(closed, paths, expansions, found, costs)
 
+    @staticmethod
+    def _active(state: tuple[torch.Tensor, ...]) -> torch.Tensor:
+        """Tasks still searching: not done, something open."""
+        opened, done = state[2], state[5]
+        return ~done & (opened.flatten(1).amax(1) > 0.5)
+
+    def _iterate(self, t0: int, t1: int, consts: tuple[torch.Tensor, ...],
+                 *state: torch.Tensor) -> tuple[torch.Tensor, ...]:
+        """Iterations ``t0 .. t1 - 1`` of the search (functional: new state tensors)."""
+        hmap, cost_flat, goal_flat, legal, mv, mcost, korder = consts
+        g, closed, opened, seq, parents, done, found, expansions = state
+        b, h, w = g.shape
+        dev, dt = g.device, g.dtype
+        for t in range(t0, t1):
+            active = self._active((g, closed, opened, seq, parents, done))
+            if not bool(active.any()):
+                break
+            f = self.g_ratio * g + (1.0 - self.g_ratio) * hmap
+            sel, vidx = self._select(f, g, seq, opened)
+            sel = sel * active.to(dt)[:, None, None]
+            expansions = expansions + active.long()
+            closed = torch.clamp(closed + sel, 0.0, 1.0)
+            hit = active & (vidx == goal_flat)
+            found = found | hit
+            done = done | hit
+            go = active & ~hit
+            # OPEN only gates later selections (through detached masks): no gradient path,
+            # so it stays out of the autograd graph (memory)
+            opened = opened.flatten(1).scatter(1, vidx[:, None], torch.where(
+                active[:, None], 0.0, opened.flatten(1).gather(1, vidx[:, None]))).reshape(b, h, w)
+            # the selected cell's g (differentiable through the selection) and its 8
+            # neighbours by index arithmetic; an illegal move points at the selected cell
+            # itself with nothing to update, so the scatters below never collide
+            gv = (sel * g).flatten(1).sum(1, keepdim=True)
+            rr = (vidx // w)[:, None] + mv[None, :, 0]
+            cc = (vidx % w)[:, None] + mv[None, :, 1]
+            inb = (rr >= 0) & (rr < h) & (cc >= 0) & (cc < w)
+            nidx = torch.where(inb, rr * w + cc, vidx[:, None])
+            legal_k = (legal.gather(2, nidx[:, :, None])[:, :, 0] > 0.5) & inb & go[:, None]
+            g2 = gv + mcost + cost_flat.gather(1, nidx)
+            g_old = g.detach().flatten(1).gather(1, nidx)
+            op_k = opened.flatten(1).gather(1, nidx) > 0.5
+            cl_k = closed.detach().flatten(1).gather(1, nidx) > 0.5
+            upd_k = legal_k & ((~op_k & ~cl_k) | (op_k & (g2.detach() < g_old)))
+            upd = torch.zeros(b, h * w, device=dev, dtype=torch.bool).scatter(1, nidx, upd_k)
+            g2map = torch.zeros(b, h * w, device=dev, dtype=dt).scatter(1, nidx, g2)
+            g = torch.where(upd.reshape(b, h, w), g2map.reshape(b, h, w), g)
+            opened = torch.where(upd.reshape(b, h, w), 1.0, opened)
+            seqk = (8.0 * (t + 1) + korder).expand(b, 8)
+            seq = torch.where(upd, torch.zeros_like(upd, dtype=dt).scatter(1, nidx, seqk),
+                              seq.flatten(1)).reshape(b, h, w)
+            parents = torch.where(upd, vidx[:, None], parents)
+        return g, closed, opened, seq, parents, done, found, expansions
+
     def _select(self, f: torch.Tensor, g: torch.Tensor, seq: torch.Tensor,
-                opened: torch.Tensor) -> torch.Tensor:
+                opened: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """(selection map (B, H, W), selected flat cell (B,)); the map is one-hot in the
+        forward pass, with the softmax's gradient unless ``exact``."""
         b = f.shape[0]
         is_open = opened.detach() > 0.5
         if self.exact:
@@ -192,26 +254,24 @@ class DifferentiableAstar(nn.Module):
             cand = is_open & (fo == fo.flatten(1).amin(1)[:, None, None])
             go = torch.where(cand, g.detach(), -inf)
             cand &= go == go.flatten(1).amax(1)[:, None, None]
-            so = torch.where(cand, seq, inf).flatten(1)
-            one = F.one_hot(so.argmin(1), f[0].numel()).to(f.dtype)
-            return one.reshape_as(f)
+            idx = torch.where(cand, seq, inf).flatten(1).argmin(1)
+            return F.one_hot(idx, f[0].numel()).to(f.dtype).reshape_as(f), idx
         logits = torch.where(is_open, -f / self.tau, torch.full_like(f, -math.inf)).flatten(1)
         # a task with no open cell gets an all -inf row: keep it finite (it is masked out)
         logits = torch.where(is_open.flatten(1).any(1, keepdim=True), logits,
                              torch.zeros_like(logits))
         soft = torch.softmax(logits, dim=1)
-        hard = F.one_hot(soft.argmax(1), soft.shape[1]).to(soft.dtype)
-        return (hard + soft - soft.detach()).reshape(b, *f.shape[1:])
+        idx = soft.detach().argmax(1)
+        hard = F.one_hot(idx, soft.shape[1]).to(soft.dtype)
+        return (hard + soft - soft.detach()).reshape(b, *f.shape[1:]), idx
 
     @staticmethod
     def _trace(parents: torch.Tensor, starts: torch.Tensor, goals: torch.Tensor,
                found: torch.Tensor, h: int, w: int, dt: torch.dtype) -> torch.Tensor:
         b = parents.shape[0]
-        paths = torch.zeros(b, h * w, device=parents.device, dtype=dt)
-        par = parents.cpu()
-        for i in range(b):
-            if not bool(found[i]):
-                continue
+        paths = np.zeros((b, h * w), dtype=np.float32)
+        par = parents.cpu().numpy()
+        for i in np.flatnonzero(found.cpu().numpy()):
             n = int(goals[i, 0]) * w + int(goals[i, 1])
             s = int(starts[i, 0]) * w + int(starts[i, 1])
             for _ in range(h * w):
@@ -219,4 +279,4 @@ class DifferentiableAstar(nn.Module):
                 if n == s:
                     break
                 n = int(par[i, n])
-        return paths.reshape(b, h, w)
+        return torch.from_numpy(paths).to(device=parents.device, dtype=dt).reshape(b, h, w)

@@ -11,6 +11,8 @@ name                   search                                   per-cell map bou
 ``focal-ppm``          Focal Search w = 2, PPM as the secondary PPM          2x
 ``gbfs-ppm``           GBFS: max PPM first, smaller f on ties   PPM          --
 ``astar-hl``           A*+HL, f = g + h (learned h*)            h*           --
+``neural-astar``       Neural A*: A*, g summing move + cost     cost         --
+                       map per cell, f = g + octile
 ``oracle-<learned>``   the same search on the **ground-truth** map (cf, PPM, h*)
 =====================  =======================================  ===========  ========
 
@@ -49,7 +51,7 @@ from transpath.search import SearchResult
 
 #: The planners, in the order of the paper's tables (oracle rows last).
 PLANNER_NAMES: tuple[str, ...] = (
-    "astar", "wastar", "wastar-cf", "focal-ppm", "gbfs-ppm", "astar-hl",
+    "astar", "wastar", "wastar-cf", "focal-ppm", "gbfs-ppm", "astar-hl", "neural-astar",
     "oracle-wastar-cf", "oracle-focal-ppm", "oracle-gbfs-ppm", "oracle-astar-hl",
 )
 #: Learned planners that have official TransPath weights (``weights="official"``).
@@ -57,7 +59,7 @@ OFFICIAL_PLANNERS: tuple[str, ...] = ("wastar-cf", "focal-ppm", "gbfs-ppm")
 #: Shipped weights file name (in ``transpath/pretrained/``) per network mode: ``cf`` and
 #: ``h`` come from one goal-only network with both heads (``--mode field``).
 WEIGHTS_FILES: dict[str, str] = {"ppm": "ppm.safetensors", "cf": "field.safetensors",
-                                 "h": "field.safetensors"}
+                                 "h": "field.safetensors", "cost": "neural_astar.safetensors"}
 #: Relative tolerance of "optimal found" and bound checks.
 REL_TOL = 1e-6
 
@@ -99,7 +101,10 @@ _BASE: dict[str, tuple[str, str | None, float, bool, float | None]] = {
     "focal-ppm": ("focal_search", "ppm", 2.0, True, None),
     "gbfs-ppm": ("gbfs", "ppm", 1.0, False, None),
     "astar-hl": ("astar_heuristic", "h", 1.0, False, None),
+    "neural-astar": ("astar_costmap", "cost", 1.0, False, None),
 }
+#: Modes without a ground truth (no oracle planner).
+_NO_ORACLE = (None, "cost")
 
 
 def _fmt_weight(w: float) -> str:
@@ -121,7 +126,7 @@ def planner_spec(name: str, weight: float | None = None) -> PlannerSpec:
     suffix_w = None
     if m and m.group(1) in _BASE:
         rest, suffix_w = m.group(1), float(m.group(2))
-    if rest not in _BASE or (oracle and _BASE[rest][1] is None):
+    if rest not in _BASE or (oracle and _BASE[rest][1] in _NO_ORACLE):
         choices = ", ".join(PLANNER_NAMES)
         raise TranspathError(f"planner: unknown name {name!r}; choose from {choices} "
                              "(wastar / focal-ppm take a -w<weight> suffix, e.g. focal-ppm-w4)")

@@ -28,9 +28,12 @@ from transpath.grid import octile_map
 #: (a test asserts they agree).
 MODE_HEADS: dict[str, tuple[str, ...]] = {
     "ppm": ("ppm",), "cf": ("cf",), "h": ("h",), "multi": ("ppm", "cf", "h"),
-    "field": ("cf", "h"),
+    "field": ("cf", "h"), "cost": ("cost",),
 }
 MODES = tuple(MODE_HEADS)
+#: What :class:`TorchTaskDataset` returns as ``y``: the heads' targets, or the search
+#: targets of training through differentiable A* (see there).
+TARGETS = ("heads", "path")
 _FILES = ("maps", "tasks", "ppm_index", "ppm_value", "variants", "base_sources")
 
 
@@ -193,10 +196,23 @@ class TorchTaskDataset:
     order of cells (the search sees the same ranking in the ground truth), but a
     sharper ridge to learn (the cells on an optimal path at 1, the band around it
     falling to 0 at its edge).
+
+    ``target='path'`` (training through differentiable A*, :mod:`transpath.neural_astar`)
+    makes ``y`` float32 (3, H, W) for any mode: an optimal 8-connected path's cells (1.0,
+    start and goal included; one optimal path, read off h* from the start), the start
+    (one-hot) and the goal (one-hot). Mode ``cost`` (Neural A*'s cost map, no ground
+    truth) needs it.
     """
 
     def __init__(self, source: Path | str | TaskDataset, split: str = "train", mode: str = "ppm",
-                 *, min_hardness: float | None = None, ppm_floor: float | None = None):
+                 *, min_hardness: float | None = None, ppm_floor: float | None = None,
+                 target: str = "heads"):
+        if target not in TARGETS:
+            raise TranspathError(f"target: expected one of {TARGETS}, got {target!r}")
+        if mode == "cost" and target != "path":
+            raise TranspathError("mode 'cost' has no ground truth: use target='path' "
+                                 "(training through differentiable A*)")
+        self.target = target
         if ppm_floor is not None and not 0.0 <= float(ppm_floor) < 1.0:
             raise TranspathError(f"ppm_floor: expected a value in [0, 1), got {ppm_floor!r}")
         self.ppm_floor = None if ppm_floor is None else float(ppm_floor)
@@ -251,6 +267,8 @@ class TorchTaskDataset:
         gr, gc = int(t["goal"][0]), int(t["goal"][1])
         x[1, gr, gc] = 1.0
         names = MODE_HEADS[self.mode]
+        if self.target == "path":
+            return self._path_arrays(x, grid, t)
         residual = "h" in names and self.mode != "h"  # the h head of a multi-head network
         y = np.zeros((len(names), h, w), dtype=np.float32)
         if "ppm" in names:
@@ -271,6 +289,24 @@ class TorchTaskDataset:
                 v = np.where(np.isfinite(dist), (dist - base) / scale, 1.0)
                 v[flat.astype(bool)] = 0.0
                 y[names.index("h")] = np.clip(v, 0.0, 1.0).reshape(h, w)
+        return x, y
+
+    def _path_arrays(self, x: np.ndarray, grid: np.ndarray, t: Any
+                     ) -> tuple[np.ndarray, np.ndarray]:
+        from transpath.search import path_from_distances
+
+        h, w = grid.shape
+        (sr, sc), (gr, gc) = (int(v) for v in t["start"]), (int(v) for v in t["goal"])
+        if "cost" in MODE_HEADS[self.mode] or "ppm" in MODE_HEADS[self.mode]:
+            x[1, sr, sc] = 1.0
+        flat = np.ascontiguousarray(grid, dtype=np.uint8).reshape(-1)
+        dist = K.dijkstra8(flat, h, w, gr * w + gc, self.corner_cutting).reshape(h, w)
+        cells = path_from_distances(grid.astype(bool), dist, (gr, gc), (sr, sc),
+                                    self.corner_cutting)
+        y = np.zeros((3, h, w), dtype=np.float32)
+        y[0, cells[:, 0], cells[:, 1]] = 1.0
+        y[1, sr, sc] = 1.0
+        y[2, gr, gc] = 1.0
         return x, y
 
     def __getitem__(self, i: int):

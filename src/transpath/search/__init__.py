@@ -69,6 +69,7 @@ __all__ = [
     "SOLVE_ALGORITHMS",
     "SearchResult",
     "astar",
+    "astar_costmap",
     "astar_heuristic",
     "dijkstra",
     "dijkstra_batch",
@@ -113,6 +114,7 @@ _SPECS: dict[str, tuple[int, int, str | None, float, bool]] = {
     "astar": (K.Q_ASTAR, K.H_OCTILE, None, 1.0, True),
     "astar_heuristic": (K.Q_ASTAR, K.H_MAP, "h", 1.0, True),
     "wastar_cf": (K.Q_ASTAR, K.H_CF, "cf", 1.0, True),
+    "astar_costmap": (K.Q_ASTAR, K.H_COST, "cost", 1.0, True),
     "focal_search": (K.Q_FOCAL, K.H_OCTILE, "score", 2.0, True),
     "gbfs": (K.Q_GBFS, K.H_OCTILE, "score", 1.0, False),
     "theta_star": (-1, -1, None, 1.0, False),
@@ -138,7 +140,7 @@ def _check_weight(weight: float, algorithm: str) -> float:
 
 
 def _check_map(arr: np.ndarray | None, shape: tuple[int, int], kind: str | None) -> np.ndarray:
-    """Validate a per-cell map for ``kind`` ('h', 'cf', 'score'); returns flat float64."""
+    """Validate a per-cell map for ``kind`` ('h', 'cf', 'cost', 'score'); returns flat float64."""
     if kind is None:
         return np.zeros(1, np.float64)
     if arr is None:
@@ -155,6 +157,14 @@ def _result(found: bool, cost: float, exps: int, flat_path: np.ndarray, width: i
     return SearchResult(bool(found), path, float(cost) if found else math.inf, int(exps), expanded)
 
 
+def _kernel_args(algorithm: str, weight: float) -> tuple[int, int, str | None, float, float]:
+    """(queue mode, heuristic mode, map kind, heuristic weight, focal weight) of
+    :func:`_kernels.best_first` for ``algorithm``: the one place that maps names to kernels."""
+    qmode, hmode, kind, _, _ = _SPECS[algorithm]
+    return (qmode, hmode, kind, weight if algorithm == "astar" else 1.0,
+            weight if algorithm == "focal_search" else 1.0)
+
+
 def _run_batch(algorithm: str, ugrids: np.ndarray, gidx: np.ndarray, flat_s: np.ndarray,
                flat_t: np.ndarray, maps: np.ndarray, weight: float, cf_floor: float,
                corner_cutting: bool, return_expanded: bool, reopen: bool) -> list[SearchResult]:
@@ -167,12 +177,10 @@ def _run_batch(algorithm: str, ugrids: np.ndarray, gidx: np.ndarray, flat_s: np.
         found, cost, exps, offs, paths, expd = K.theta_star_batch(
             flat, gidx, h, w, flat_s, flat_t, cc, bool(return_expanded))
     else:
-        qmode, hmode, kind, _, _ = _SPECS[algorithm]
+        qmode, hmode, kind, hweight, fw = _kernel_args(algorithm, weight)
         dummy = np.zeros((1, 1), np.float64)
-        hmaps = maps if kind in ("h", "cf") else dummy
+        hmaps = maps if kind in ("h", "cf", "cost") else dummy
         scores = maps if kind == "score" else dummy
-        hweight = weight if algorithm == "astar" else 1.0
-        fw = weight if algorithm == "focal_search" else 1.0
         found, cost, exps, offs, paths, expd = K.best_first_batch(
             flat, gidx, h, w, flat_s, flat_t, qmode, hmode, hweight, fw, hmaps, scores,
             float(cf_floor), cc, bool(reopen), bool(return_expanded))
@@ -241,15 +249,15 @@ def _single(algorithm: str, grid: np.ndarray, start: Cell, goal: Cell, cmap: np.
         found, cost, exps, plen = K.theta_star(flat, h, w, fs, ft, cc, g, seq, parent, state,
                                                touched, expanded, path, ka, na)
     else:
-        qmode, hmode, kind, _, _ = _SPECS[algorithm]
+        qmode, hmode, kind, hweight, fw = _kernel_args(algorithm, weight)
         cell_map = _check_map(cmap, grid.shape, kind)
         dummy = np.zeros(1, np.float64)
         kb, nb, kc, nc = (_WORKSPACE.get_focal(h * w) if qmode == K.Q_FOCAL
                           else _NO_HEAP + _NO_HEAP)
         found, cost, exps, plen = K.best_first(
-            flat, h, w, fs, ft, qmode, hmode, weight if algorithm == "astar" else 1.0,
-            weight if algorithm == "focal_search" else 1.0,
-            cell_map if kind in ("h", "cf") else dummy, cell_map if kind == "score" else dummy,
+            flat, h, w, fs, ft, qmode, hmode, hweight, fw,
+            cell_map if kind in ("h", "cf", "cost") else dummy,
+            cell_map if kind == "score" else dummy,
             float(cf_floor), cc, bool(reopen), g, hval, seq, parent, state, touched, expanded,
             path, ka, na, kb, nb, kc, nc)
     return _result(found, cost, exps, path[:plen], w,
@@ -284,6 +292,19 @@ def wastar_cf(grid: np.ndarray, start: Cell, goal: Cell, cf: np.ndarray, *,
     """WA*+CF: ``f = g + octile / max(cf, cf_floor)`` with ``cf`` (H, W), finite, >= 0."""
     floor = _check_floor(cf_floor)
     return _single("wastar_cf", grid, start, goal, cf, 1.0, floor, corner_cutting,
+                   return_expanded, reopen)
+
+
+def astar_costmap(grid: np.ndarray, start: Cell, goal: Cell, cost: np.ndarray, *,
+                  corner_cutting: bool = True, return_expanded: bool = False,
+                  reopen: bool = True) -> SearchResult:
+    """A* on a guidance cost map (Neural A*'s planner): moving into cell n costs the move
+    (1 or sqrt(2)) plus ``cost[n]`` ((H, W), finite, >= 0) in g; ``f = g + octile``.
+
+    The search orders nodes by those costs; ``SearchResult.cost`` is the found path's
+    cost on the grid (moves only). ``cost = 0`` is plain A*.
+    """
+    return _single("astar_costmap", grid, start, goal, cost, 1.0, CF_FLOOR, corner_cutting,
                    return_expanded, reopen)
 
 
@@ -505,11 +526,12 @@ def search_batch(algorithm: str, grids: np.ndarray | Sequence[np.ndarray], start
 
     ``algorithm``: one of :data:`ALGORITHMS` (or an alias). ``grids``: (N, H, W) bool
     (True = blocked) or a list of 2-D grids (shapes may differ); ``starts``/``goals``:
-    (N, 2) (row, col); ``maps``: per-task ``h`` / ``cf`` / ``score`` maps aligned with
-    the grids (required by astar_heuristic, wastar_cf, focal_search, gbfs; ignored
+    (N, 2) (row, col); ``maps``: per-task ``h`` / ``cf`` / ``cost`` / ``score`` maps aligned
+    with the grids (required by astar_heuristic, wastar_cf, astar_costmap, focal_search,
+    gbfs; ignored
     otherwise). ``weight``/``reopen``: None = the algorithm's default (weight 1 for
     astar, 2 for the alias wastar and for focal_search); a weight given to an algorithm
-    that has none (gbfs, astar_heuristic, wastar_cf, theta_star) is refused. Returns one
+    that has none (gbfs, astar_heuristic, wastar_cf, astar_costmap, theta_star) is refused. Returns one
     :class:`SearchResult` per task, in order.
     """
     name = _ALIASES.get(algorithm, algorithm)

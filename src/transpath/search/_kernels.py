@@ -45,6 +45,8 @@ Q_GBFS = 2  # one heap in score-order
 H_OCTILE = 0  # hweight * octile(n, goal)
 H_MAP = 1  # hmap[n]
 H_CF = 2  # octile(n, goal) / max(hmap[n], cf_floor)
+H_COST = 3  # octile(n, goal); hmap[n] >= 0 is a per-cell cost added to g on entering n
+            # (Neural A*'s guidance cost map); the returned cost is still the path's
 
 #: a closed node is re-opened only when its g improves by more than this
 REOPEN_EPS = 1e-9
@@ -179,7 +181,7 @@ def _heuristic(n, r, c, tr, tc, hmode, hweight, hmap, cf_floor):
     if hmode == H_MAP:
         return hmap[n]
     o = _octile(r, c, tr, tc)
-    if hmode == H_OCTILE:
+    if hmode == H_OCTILE or hmode == H_COST:
         return hweight * o
     cf = hmap[n]
     if cf < cf_floor:
@@ -229,7 +231,8 @@ def best_first(grid, H, W, s, t, qmode, hmode, hweight, fw, hmap, score, cf_floo
     """Generic best-first search from ``s`` to ``t`` (flat indices) on ``grid``.
 
     ``qmode``: Q_ASTAR, Q_FOCAL (bound factor ``fw``) or Q_GBFS. ``hmode``: H_OCTILE
-    (times ``hweight``), H_MAP or H_CF (``hmap``, floor ``cf_floor``). ``score`` is
+    (times ``hweight``), H_MAP or H_CF (``hmap``, floor ``cf_floor``), or H_COST
+    (octile h; ``hmap`` a cell cost added to g). ``score`` is
     the secondary key of Q_FOCAL / Q_GBFS (higher first). ``cc``: corner cutting.
     ``reopen``: re-open closed nodes reached with a smaller g. ``expanded``: bool
     array of size H*W to mark, or of size 0. Heaps ``(ka, na)`` (main / OPEN),
@@ -238,6 +241,7 @@ def best_first(grid, H, W, s, t, qmode, hmode, hweight, fw, hmap, score, cf_floo
     Returns (found, cost, expansions, path_len); the path is in ``path_out``.
     """
     mark = expanded.shape[0] > 0
+    cell_cost = hmode == H_COST
     focal = qmode == Q_FOCAL
     by_score = qmode == Q_GBFS
     tr = t // W
@@ -316,6 +320,8 @@ def best_first(grid, H, W, s, t, qmode, hmode, hweight, fw, hmap, score, cf_floo
                 gm = gn + SQRT2
             else:
                 gm = gn + 1.0
+            if cell_cost:
+                gm += hmap[m]
             st = state[m]
             if st == 0:
                 touched[nt] = m

@@ -15,11 +15,15 @@ TRAIN_CONFIG_NAME = "train_config.json"
 VAL_METRICS_NAME = "val_metrics.json"
 VAL_HISTORY_NAME = "val_history.jsonl"
 PRECISIONS = ("auto", "32-true", "bf16-mixed", "16-mixed")
+#: Training objectives: the heads' ground truth, or through differentiable A* (Neural A*).
+OBJECTIVES = ("direct", "diff-astar")
+#: The modes ``objective='diff-astar'`` trains.
+DIFF_ASTAR_MODES = ("cost", "cf")
 # Fields of TrainConfig that may change when a run is resumed (they do not affect
 # the result, only how fast / how long this session runs).
 RUNTIME_FIELDS = frozenset(
     {"threads", "workers", "checkpoint_minutes", "checkpoint_every_steps", "max_minutes",
-     "progress", "compile"}
+     "progress", "compile", "search_checkpoint"}
 )
 
 
@@ -38,6 +42,14 @@ class TrainConfig:
     ``plan_minutes``: when a new run starts, measure the training speed for a few
     steps and set ``epochs`` (and, if one epoch would not fit, ``samples_per_epoch``)
     so that the whole one-cycle schedule takes about that long (see :func:`plan_epochs`).
+    ``objective``: ``'direct'`` (the heads' ground truth) or ``'diff-astar'`` (Neural A*:
+    the network's map drives :class:`transpath.neural_astar.DifferentiableAstar`, the
+    loss is L1 between its CLOSED map and an optimal path; modes ``cost`` -- Neural
+    A*'s cost map -- and ``cf`` -- f = g + octile / cf). ``search_tmax``: the
+    differentiable search's iterations at most, as a fraction of H * W (Neural A*'s
+    Tmax); ``search_tau``: its softmax temperature (None: sqrt(W), Neural A*'s);
+    ``search_checkpoint``: keep the search's state for backward only every this many
+    iterations and recompute the rest (bounded memory on large maps; None: keep all).
     """
 
     mode: str = "ppm"
@@ -71,6 +83,10 @@ class TrainConfig:
     plan_minutes: float | None = None
     init_weights: str | None = None
     progress: bool | None = None
+    objective: str = "direct"
+    search_tmax: float = 0.25
+    search_tau: float | None = None
+    search_checkpoint: int | None = None
     model_overrides: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -80,6 +96,20 @@ class TrainConfig:
         """Raise :class:`TranspathError` naming the first bad field."""
         if self.mode not in MODES:
             raise TranspathError(f"train config: --mode must be one of {MODES}, got {self.mode!r}")
+        if self.objective not in OBJECTIVES:
+            raise TranspathError(f"train config: --objective must be one of {OBJECTIVES}, "
+                                 f"got {self.objective!r}")
+        if self.objective == "diff-astar" and self.mode not in DIFF_ASTAR_MODES:
+            raise TranspathError(f"train config: --objective diff-astar needs --mode "
+                                 f"{' or '.join(DIFF_ASTAR_MODES)}, got {self.mode!r}")
+        if self.mode == "cost" and self.objective != "diff-astar":
+            raise TranspathError("train config: --mode cost (Neural A*'s cost map) has no "
+                                 "ground truth; use --objective diff-astar")
+        if not 0 < self.search_tmax <= 1:
+            raise TranspathError(f"train config: search_tmax must be in (0, 1], got "
+                                 f"{self.search_tmax}")
+        if self.search_tau is not None and not self.search_tau > 0:
+            raise TranspathError(f"train config: search_tau must be > 0, got {self.search_tau}")
         if self.preset not in PRESETS:
             raise TranspathError(
                 f"train config: --preset must be one of {PRESETS}, got {self.preset!r}"
@@ -88,7 +118,8 @@ class TrainConfig:
         for name, v in positive_ints.items():
             if not isinstance(v, int) or v < 1:
                 raise TranspathError(f"train config: {name} must be an integer >= 1, got {v!r}")
-        for name in ("samples_per_epoch", "val_samples", "checkpoint_every_steps", "threads"):
+        for name in ("samples_per_epoch", "val_samples", "checkpoint_every_steps", "threads",
+                     "search_checkpoint"):
             v = getattr(self, name)
             if v is not None and (not isinstance(v, int) or v < 1):
                 raise TranspathError(f"train config: {name} must be an integer >= 1, got {v!r}")

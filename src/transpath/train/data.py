@@ -146,11 +146,11 @@ def _fixed_subset(ds: Dataset, n: int | None, seed: int) -> Dataset:
 
 
 def _open_split(data_dir: Path, split: str, mode: str, min_hardness: float | None = None,
-                ppm_floor: float | None = None) -> Dataset:
+                ppm_floor: float | None = None, target: str = "heads") -> Dataset:
     """``TorchTaskDataset(data_dir, split, mode)`` with a clear error for a bad folder."""
     from transpath.data import TorchTaskDataset
 
-    kw: dict[str, Any] = {}
+    kw: dict[str, Any] = {"target": target} if target != "heads" else {}
     if min_hardness is not None:
         kw["min_hardness"] = min_hardness
     if ppm_floor is not None:
@@ -186,8 +186,10 @@ class TaskDataModule(pl.LightningDataModule):
         if self.data_dir is not None:
             check_data_dir(self.data_dir)
             pf = config.ppm_floor
+            tg = "path" if config.objective == "diff-astar" else "heads"
             self.train_ds = _open_split(self.data_dir, "train", config.mode,
-                                        min_hardness=config.train_min_hardness, ppm_floor=pf)
+                                        min_hardness=config.train_min_hardness, ppm_floor=pf,
+                                        target=tg)
             if config.extra_train_data:
                 from torch.utils.data import ConcatDataset
 
@@ -196,13 +198,13 @@ class TaskDataModule(pl.LightningDataModule):
                     check_data_dir(Path(extra))
                     parts.append(_open_split(Path(extra), "train", config.mode,
                                              min_hardness=config.train_min_hardness,
-                                             ppm_floor=pf))
+                                             ppm_floor=pf, target=tg))
                 self.train_ds = ConcatDataset(parts)
-            self.val_ds = _open_split(self.data_dir, "val", config.mode, ppm_floor=pf)
+            self.val_ds = _open_split(self.data_dir, "val", config.mode, ppm_floor=pf, target=tg)
             try:
                 self.val_hard_ds = _open_split(
                     self.data_dir, "val", config.mode, min_hardness=config.hard_min_hardness,
-                    ppm_floor=pf)
+                    ppm_floor=pf, target=tg)
             except TypeError:  # a TorchTaskDataset without a min_hardness filter
                 self.val_hard_ds = None
             if self.val_hard_ds is not None and len(self.val_hard_ds) == 0:  # type: ignore[arg-type]
@@ -214,6 +216,19 @@ class TaskDataModule(pl.LightningDataModule):
         if self.n_train == 0:
             raise TranspathError("the training split has no tasks")
         self.sampler: EpochSampler | None = None
+
+    @property
+    def corner_cutting(self) -> bool:
+        """The move rule of the training data (True when the datasets do not say)."""
+        ds = self.train_ds
+        while not hasattr(ds, "corner_cutting"):
+            if hasattr(ds, "datasets"):  # ConcatDataset
+                ds = ds.datasets[0]
+            elif hasattr(ds, "dataset"):  # Subset
+                ds = ds.dataset
+            else:
+                return True
+        return bool(ds.corner_cutting)
 
     @property
     def workers(self) -> int:

@@ -90,7 +90,7 @@ def measure_speed(config: TrainConfig, dataset: Dataset, accelerator: str, preci
             t0 = time.perf_counter()
         x, y = x.to(device, non_blocking=True), y.to(device, non_blocking=True)
         with torch.autocast(device.type, dtype=dtype or torch.float32, enabled=dtype is not None):
-            loss = module.loss(module(x), y, x)
+            loss = module.step_loss(x, y)
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()
@@ -163,7 +163,10 @@ def fit(
             config.samples_per_epoch = saved.get("samples_per_epoch", config.samples_per_epoch)
         elif config.plan_minutes is not None:
             assert dm.train_ds is not None
-            sps = measure_speed(config, dm.train_ds, accelerator, precision, channels_last)
+            # a differentiable-A* step takes seconds: fewer steps measure it well enough
+            n = (8, 2) if config.objective == "diff-astar" else (30, 5)
+            sps = measure_speed(config, dm.train_ds, accelerator, precision, channels_last,
+                                steps=n[0], warmup=n[1])
             world = _device_count(accelerator, config.devices)
             config.epochs, config.samples_per_epoch = plan_epochs(
                 config, dm.n_train, sps * world, world)

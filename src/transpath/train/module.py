@@ -130,13 +130,56 @@ class TransPathModule(pl.LightningModule):
                          dtype=per_head.dtype, device=per_head.device)
         return (per_head * w).sum()
 
+    def search_loss(self, pred: torch.Tensor, x: torch.Tensor, y: torch.Tensor
+                    ) -> tuple[torch.Tensor, Any]:
+        """``objective='diff-astar'`` (Neural A*): run the differentiable search on the
+        network's map and return (L1 between its CLOSED map and the optimal path, the
+        :class:`transpath.neural_astar.DiffAstarResult`).
+
+        ``y`` is the ``target='path'`` triple (path, start, goal maps, see
+        :class:`transpath.data.TorchTaskDataset`). Mode ``cost``: the map is Neural A*'s
+        cost, added to g; mode ``cf``: f = g + octile / max(cf, CF_FLOOR), WA*+CF's key.
+        The search runs in float32 outside autocast.
+        """
+        from transpath.neural_astar import DifferentiableAstar, octile_maps
+        from transpath.search import CF_FLOOR
+
+        cfg = self.config
+        b, _, h, w = pred.shape
+        dm = self.trainer.datamodule if self._trainer is not None else None
+        cc = bool(getattr(dm, "corner_cutting", True))
+        da = DifferentiableAstar(
+            tau=cfg.search_tau if cfg.search_tau is not None else float(w) ** 0.5,
+            corner_cutting=cc, max_iters=max(1, int(cfg.search_tmax * h * w)),
+            checkpoint_every=cfg.search_checkpoint)
+        grids = x[:, 0] > 0.5
+        starts = y[:, 1].flatten(1).argmax(1)
+        goals = y[:, 2].flatten(1).argmax(1)
+        starts = torch.stack([starts // w, starts % w], 1)
+        goals = torch.stack([goals // w, goals % w], 1)
+        with torch.autocast(device_type=pred.device.type, enabled=False):
+            m = pred[:, 0].float()
+            if cfg.mode == "cost":
+                out = da(m, grids, starts, goals)
+            else:
+                hmap = octile_maps(goals, h, w, m.dtype, m.device) / m.clamp_min(CF_FLOOR)
+                out = da(torch.zeros_like(m), grids, starts, goals, heuristic=hmap)
+            loss = (out.histories - y[:, 0]).abs().mean()
+        return loss, out
+
+    def step_loss(self, x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
+        """The training loss of a batch under the configured objective."""
+        if self.config.objective == "diff-astar":
+            return self.search_loss(self(x), x, y)[0]
+        return self.loss(self(x), y, x)
+
     def on_train_batch_start(self, batch: Any, batch_idx: int) -> None:
         # dropout masks depend on (seed, step, rank) only -> exact resume
         torch.manual_seed(_mix_seed(self.config.seed, self.global_step, self.global_rank))
 
     def training_step(self, batch: tuple[torch.Tensor, torch.Tensor], batch_idx: int) -> torch.Tensor:
         x, y = batch
-        loss = self.loss(self(x), y, x)
+        loss = self.step_loss(x, y)
         self.log("train_loss", loss, prog_bar=True, on_step=True, on_epoch=False,
                  batch_size=x.shape[0])
         return loss
@@ -160,6 +203,12 @@ class TransPathModule(pl.LightningModule):
         n = x.shape[0]
         log = dict(on_step=False, on_epoch=True, batch_size=n, add_dataloader_idx=False,
                    sync_dist=True)
+        if self.config.objective == "diff-astar":
+            loss, out = self.search_loss(pred, x, y)
+            self.log(f"{name}_loss", loss, prog_bar=(name == "val"), **log)
+            self.log(f"{name}_expanded", out.expansions.float().mean(), **log)
+            self.log(f"{name}_found", out.found.float().mean(), **log)
+            return
         self.log(f"{name}_loss", self.loss(pred, y, x), prog_bar=(name == "val"), **log)
         self.log(f"{name}_mse", (pred - y).square().mean(), **log)
         self.log(f"{name}_mae", (pred - y).abs().mean(), **log)

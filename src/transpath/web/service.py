@@ -40,12 +40,13 @@ MIN_HARDNESS = 1.05
 #: Display names of the planners.
 LABELS: dict[str, str] = {
     "astar": "A*", "wastar": "WA* (w=2)", "wastar-cf": "WA*+CF", "focal-ppm": "FS+PPM",
-    "gbfs-ppm": "GBFS+PPM", "astar-hl": "A*+HL",
+    "gbfs-ppm": "GBFS+PPM", "astar-hl": "A*+HL", "neural-astar": "Neural A*",
 }
 #: What each learned map is called in the overlay's colour bar.
 OVERLAY_LABELS: dict[str, str] = {"ppm": "path probability (PPM)",
                                   "cf": "correction factor cf = h / h*",
-                                  "h": "cost-to-go h*"}
+                                  "h": "cost-to-go h*",
+                                  "cost": "Neural A* guidance cost"}
 
 
 def planner_label(name: str) -> str:
