@@ -46,7 +46,7 @@ train)
         "${COMMON[@]}"
     ;;
 appendix)
-    "$TP" evaluate --data data/tmp --split test --limit 2000 --threads 2 --examples 3 \
+    "$TP" evaluate --data data/tmp --split test --limit 2000 --threads "${THREADS:-2}" --examples 3 \
         --planners "astar,wastar-cf@$OUT/cf_direct.safetensors,wastar-cf@$OUT/cf_diff.safetensors,oracle-wastar-cf" \
         --out "$OUT/appendix"
     ;;

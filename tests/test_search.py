@@ -547,35 +547,102 @@ def test_focal_bound_holds_with_reopening_and_not_without():
 
 
 def test_heap_compaction_with_a_small_capacity(monkeypatch):
-    """Shrink the heap so that stale entries fill it: the kernels must compact (drop stale
-    rows and re-heapify) and give exactly the result of the full-size heap.
+    """Every kernel on heaps far smaller than :func:`heap_capacity`: stale entries fill
+    them, so the kernels must compact (drop stale rows, re-heapify) and still give
+    exactly the result of the full-size heaps.
 
-    The capacity is chosen from the heapq reference (same pushes): above the largest live
-    open set (so no overflow is possible) and below the largest heap the search builds (so
-    compaction must happen)."""
-    from transpath.search import _WORKSPACE, astar_heuristic
+    The kernels run as Python (``py_func``) so that their calls of the heap functions
+    go through this module's patched names: ``heap_compact`` counts its calls and
+    ``heap_push`` refuses to write past the end (a heap too small even for the live
+    entries is then retried with twice the rows). The full-size runs are compiled."""
     from transpath.search import _kernels as K
 
+    calls = {"compact": 0}
+    compact, push = K.heap_compact, K.heap_push
+
+    def counting_compact(keys, size, state, g):
+        calls["compact"] += 1
+        return compact(keys, size, state, g)
+
+    def checked_push(keys, size, *words):
+        if size >= keys.shape[0]:
+            raise OverflowError
+        # words come back from compiled helpers as Python ints: keep them uint64
+        return push(keys, size, *(np.uint64(x) for x in words))
+
+    monkeypatch.setattr(K, "heap_compact", counting_compact)
+    monkeypatch.setattr(K, "heap_push", checked_push)
+
+    def run(kernel, make, rows):
+        while True:
+            try:
+                return kernel(*make(rows))
+            except OverflowError:
+                rows *= 2
+
     rng = np.random.default_rng(5)
-    checked = 0
-    for _ in range(40):
-        grid = rng.random((20, 20)) < 0.2
-        free = np.argwhere(~grid)
-        s, t = (tuple(int(v) for v in free[i]) for i in rng.choice(len(free), 2, replace=False))
-        noisy = rng.random((20, 20)) * 40.0  # inconsistent: many re-openings, many stale rows
-        stats: dict = {}
-        found, _, _ = ref_search(grid, s, t, cc=True, hfun=lambda n, h=noisy: h[n],
-                                 stats=stats)
-        if not found or stats["heap"] - stats["open"] < 8:
-            continue
-        cap = stats["open"] + 4
-        full = astar_heuristic(grid, s, t, noisy)
-        monkeypatch.setattr(K, "heap_capacity", lambda cells, cap=cap: cap)
-        monkeypatch.setattr(_WORKSPACE, "cells", 0)
-        small = astar_heuristic(grid, s, t, noisy)
-        monkeypatch.undo()
-        _WORKSPACE.cells = 0  # later tests get full-size buffers again
-        assert small.expansions == full.expansions and small.cost == full.cost
-        np.testing.assert_array_equal(small.path, full.path)
-        checked += 1
-    assert checked >= 5
+    h = w = 16
+    hw = h * w
+    grid = rng.random((h, w)) < 0.2
+    free = np.argwhere(~grid)
+    cases = []
+    for _ in range(6):
+        s, t = (int(free[i][0] * w + free[i][1]) for i in rng.choice(len(free), 2, replace=False))
+        noisy = rng.random(hw) * 30.0  # inconsistent: many re-openings, many stale rows
+        score = rng.random(hw)
+        for q, hm, hmap in ((K.Q_ASTAR, K.H_OCTILE, None), (K.Q_ASTAR, K.H_MAP, noisy),
+                            (K.Q_ASTAR, K.H_CF, 0.05 + score), (K.Q_ASTAR, K.H_COST, noisy),
+                            (K.Q_FOCAL, K.H_OCTILE, None), (K.Q_GBFS, K.H_OCTILE, None)):
+            cases.append((s, t, q, hm, np.zeros(1) if hmap is None else hmap, score))
+    compacted = set()
+    for s, t, q, hm, hmap, score in cases:
+        flat = grid.ravel()
+        for cc in (True, False):
+            def make(rows, s=s, t=t, q=q, hm=hm, hmap=hmap, score=score, cc=cc):
+                ka = np.empty((rows, 4 if q == K.Q_GBFS else 3), np.uint64)
+                kb = np.empty((rows, 3), np.uint64)
+                kc = np.empty((rows, 4), np.uint64)
+                moves = np.empty(hw, np.uint8)
+                K.legal_moves(flat, h, w, cc, moves)
+                return (moves, h, w, s, t, q, hm, 1.0, 1.5, hmap, score, 1e-3, True,
+                        np.empty(hw), np.empty(hw),
+                        np.empty(hw, np.int64), np.zeros(hw, np.uint8),
+                        np.empty(hw, np.int64), np.zeros(0, np.bool_),
+                        np.empty(hw, np.int64), ka, kb, kc)
+            before = calls["compact"]
+            small = run(K.best_first.py_func, make, 12)
+            full = K.best_first(*make(K.heap_capacity(hw)))
+            assert small[:3] == full[:3], (q, hm, cc)
+            if calls["compact"] > before:
+                compacted.add((q, hm))
+        # Dijkstra and Theta*
+        mv = np.empty(hw, np.uint8)
+        K.legal_moves(flat, h, w, True, mv)
+
+        def make_d(rows, s=s, mv=mv):
+            return (mv, h, w, s, np.empty(hw), np.zeros(hw, np.uint8),
+                    np.empty((rows, 3), np.uint64))
+        before = calls["compact"]
+        d_small, d_full = np.empty(hw), np.empty(hw)
+        args = run(lambda *a: (K.dijkstra_into.py_func(*a), a)[1], make_d, 12)
+        d_small[:] = args[4]
+        full_args = make_d(K.heap_capacity(hw))
+        K.dijkstra_into(*full_args)
+        np.testing.assert_array_equal(d_small, full_args[4])
+        if calls["compact"] > before:
+            compacted.add("dijkstra")
+
+        def make_t(rows, s=s, t=t, mv=mv):
+            return (flat, mv, h, w, s, t, True, np.empty(hw),
+                    np.empty(hw, np.int64), np.zeros(hw, np.uint8), np.empty(hw, np.int64),
+                    np.zeros(0, np.bool_), np.empty(hw, np.int64),
+                    np.empty((rows, 3), np.uint64))
+        before = calls["compact"]
+        assert run(K.theta_star.py_func, make_t, 12) == K.theta_star(
+            *make_t(K.heap_capacity(hw)))
+        if calls["compact"] > before:
+            compacted.add("theta")
+    # every kernel (and every queue and heuristic mode) compacted at least once
+    assert compacted == {(K.Q_ASTAR, K.H_OCTILE), (K.Q_ASTAR, K.H_MAP), (K.Q_ASTAR, K.H_CF),
+                         (K.Q_ASTAR, K.H_COST), (K.Q_FOCAL, K.H_OCTILE),
+                         (K.Q_GBFS, K.H_OCTILE), "dijkstra", "theta"}

@@ -200,35 +200,50 @@ class _Workspace(threading.local):
     def __init__(self) -> None:
         self.cells = 0
         self.bufs: tuple[np.ndarray, ...] = ()
-        self.focal_cells = 0
-        self.focal_bufs: tuple[np.ndarray, ...] = ()
+        self.heaps: dict[int, tuple[int, np.ndarray]] = {}
+        self.moves_key: tuple[int, int, bool] | None = None
+        self.moves_grid = np.zeros(0, np.bool_)
+        self.moves = np.zeros(0, np.uint8)
+
+    def legal_moves(self, flat: np.ndarray, h: int, w: int, cc: bool) -> np.ndarray:
+        """:func:`_kernels.legal_moves` of a flat grid, reused while the same grid (by
+        content: a byte comparison) is searched again with the same rule."""
+        key = (h, w, cc)
+        if key == self.moves_key and np.array_equal(flat, self.moves_grid):
+            return self.moves
+        moves = np.empty(h * w, np.uint8)
+        K.legal_moves(flat, h, w, cc, moves)
+        if h * w <= self.MAX_CELLS:
+            self.moves_key, self.moves_grid, self.moves = key, flat.copy(), moves
+        return moves
 
     def get(self, cells: int) -> tuple[np.ndarray, ...]:
-        """(g, hval, seq, parent, state, touched, path, keys, nodes) for ``cells``
-        cells, ``state`` all zero (the kernels leave it so)."""
+        """(g, hval, parent, state, touched, path) for ``cells`` cells, ``state`` all
+        zero (the kernels leave it so)."""
         if cells <= self.cells:
             return self.bufs
-        cap = K.heap_capacity(cells)
-        bufs = (np.empty(cells), np.empty(cells), np.empty(cells), np.empty(cells, np.int64),
-                np.zeros(cells, np.uint8), np.empty(cells, np.int64), np.empty(cells, np.int64),
-                np.empty((cap, 4)), np.empty(cap, np.int64))
+        bufs = (np.empty(cells), np.empty(cells), np.empty(cells, np.int64),
+                np.zeros(cells, np.uint8), np.empty(cells, np.int64),
+                np.empty(cells, np.int64))
         if cells <= self.MAX_CELLS:
             self.cells, self.bufs = cells, bufs
         return bufs
 
-    def get_focal(self, cells: int) -> tuple[np.ndarray, ...]:
-        """The two extra heaps of Focal Search: (kb, nb, kc, nc)."""
-        if cells <= self.focal_cells:
-            return self.focal_bufs
-        cap = K.heap_capacity(cells)
-        bufs = (np.empty((cap, 4)), np.empty(cap, np.int64), np.empty((cap, 4)),
-                np.empty(cap, np.int64))
+    def heap(self, cells: int, words: int, slot: int = 0) -> np.ndarray:
+        """A heap of ``words``-word entries (uint64 rows) for ``cells`` cells; ``slot``
+        tells apart the heaps one search uses at once."""
+        key = 8 * slot + words
+        have = self.heaps.get(key)
+        if have is not None and have[0] >= cells:
+            return have[1]
+        arr = np.empty((K.heap_capacity(cells), words), np.uint64)
         if cells <= self.MAX_CELLS:
-            self.focal_cells, self.focal_bufs = cells, bufs
-        return bufs
+            self.heaps[key] = (cells, arr)
+        return arr
 
 
-_NO_HEAP = (np.empty((1, 4)), np.empty(1, np.int64))
+_NO_HEAP = np.empty((1, 3), np.uint64)
+_NO_HEAP4 = np.empty((1, 4), np.uint64)
 _WORKSPACE = _Workspace()
 
 
@@ -240,26 +255,30 @@ def _single(algorithm: str, grid: np.ndarray, start: Cell, goal: Cell, cmap: np.
     t = validate_cell(grid, goal, "goal")
     weight = _check_weight(weight, algorithm)
     h, w = grid.shape
-    g, hval, seq, parent, state, touched, path, ka, na = _WORKSPACE.get(h * w)
+    g, hval, parent, state, touched, path = _WORKSPACE.get(h * w)
     expanded = np.zeros(h * w if return_expanded else 0, np.bool_)
     flat = grid.ravel()
     fs, ft = s[0] * w + s[1], t[0] * w + t[1]
     cc = bool(corner_cutting)
     if algorithm == "theta_star":
-        found, cost, exps, plen = K.theta_star(flat, h, w, fs, ft, cc, g, seq, parent, state,
-                                               touched, expanded, path, ka, na)
+        found, cost, exps, plen = K.theta_star(flat, _WORKSPACE.legal_moves(flat, h, w, cc),
+                                               h, w, fs, ft, cc, g, parent, state,
+                                               touched, expanded, path,
+                                               _WORKSPACE.heap(h * w, 3))
     else:
         qmode, hmode, kind, hweight, fw = _kernel_args(algorithm, weight)
         cell_map = _check_map(cmap, grid.shape, kind)
         dummy = np.zeros(1, np.float64)
-        kb, nb, kc, nc = (_WORKSPACE.get_focal(h * w) if qmode == K.Q_FOCAL
-                          else _NO_HEAP + _NO_HEAP)
+        ka = _WORKSPACE.heap(h * w, 4 if qmode == K.Q_GBFS else 3)
+        focal = qmode == K.Q_FOCAL
+        kb = _WORKSPACE.heap(h * w, 3, 1) if focal else _NO_HEAP
+        kc = _WORKSPACE.heap(h * w, 4, 2) if focal else _NO_HEAP4
         found, cost, exps, plen = K.best_first(
-            flat, h, w, fs, ft, qmode, hmode, hweight, fw,
+            _WORKSPACE.legal_moves(flat, h, w, cc), h, w, fs, ft, qmode, hmode, hweight, fw,
             cell_map if kind in ("h", "cf", "cost") else dummy,
             cell_map if kind == "score" else dummy,
-            float(cf_floor), cc, bool(reopen), g, hval, seq, parent, state, touched, expanded,
-            path, ka, na, kb, nb, kc, nc)
+            float(cf_floor), bool(reopen), g, hval, parent, state, touched, expanded,
+            path, ka, kb, kc)
     return _result(found, cost, exps, path[:plen], w,
                    expanded.reshape(h, w) if return_expanded else None)
 
@@ -355,10 +374,10 @@ def dijkstra(grid: np.ndarray, source: Cell, *, corner_cutting: bool = True) -> 
     s = validate_cell(grid, source, "source")
     h, w = grid.shape
     cells = h * w
-    ws = _WORKSPACE.get(cells)
     out = np.empty(cells, np.float64)
-    K.dijkstra_into(grid.ravel(), h, w, s[0] * w + s[1], bool(corner_cutting), out,
-                    np.zeros(cells, np.uint8), np.empty(cells), ws[7], ws[8])
+    flat = grid.ravel()
+    K.dijkstra_into(_WORKSPACE.legal_moves(flat, h, w, bool(corner_cutting)), h, w,
+                    s[0] * w + s[1], out, np.zeros(cells, np.uint8), _WORKSPACE.heap(cells, 3))
     return out.reshape(h, w)
 
 

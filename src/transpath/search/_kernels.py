@@ -3,25 +3,31 @@
 Cells are flat indices ``n = row * W + col`` into a C-ordered ``(H, W)`` grid given
 as a flat ``bool`` array (True = blocked).
 
-Priority queues are 4-ary heaps whose entries carry their keys inline: a float64
-row ``(k0, k1, k2, seq)`` of ``keys`` plus the node in ``nodes``; entries compare
-lexicographically on that row. ``seq`` is the insertion number, unique, so the
-order is total and deterministic. A node whose ``g`` improves is pushed again
-with a fresh ``seq``; its older entries become stale (their ``seq`` differs from
-the node's current one, or the node is closed) and are dropped when they
-surface: they are never expanded nor counted. A full heap is compacted (stale
-entries removed, heap rebuilt); a capacity of ``2 * H * W + 8`` rows (see
-:func:`heap_capacity`) therefore always suffices.
+Priority queues: one 4-ary heap implementation whose entries are rows of 3 or 4
+uint64 words in a ``keys`` array, compared lexicographically as unsigned integers
+(one compare per word, no float logic). Floats become words that order like them:
+:func:`fbits` (f, g >= +0.0: the IEEE bits themselves), :func:`gbits` (~bits(g):
+larger g first) and :func:`sbits` (any float: the score). The last word is the
+entry's id :func:`entry_id`: the push number ``seq`` (unique, so the order is total
+and deterministic) in the high 32 bits, the node in the low 32. Pops are bottom-up
+(the hole walks to a leaf along the smaller children, the last entry sifts up) with
+a tournament over the four children. A node whose ``g`` improves is pushed again;
+its older entries become stale (their g word differs from the node's current g --
+g only ever drops strictly --, or the node is closed, see :func:`is_live`) and are
+dropped when they surface: they are never expanded nor counted. A full heap is compacted (stale entries removed,
+heap rebuilt); a capacity of ``2 * H * W + 8`` rows (see :func:`heap_capacity`)
+therefore always suffices.
 
-Key rows: f-order ``(f, -g, 0, seq)``: smaller f, then larger g, then FIFO;
-score-order ``(-score, f, -g, seq)``: higher score, then smaller f, larger g, FIFO.
+Key rows: f-order ``(fbits(f), gbits(g), id)`` (3 words): smaller f, then larger g,
+then FIFO (Dijkstra: f = g = the distance); score-order ``(sbits(-score), fbits(f), gbits(g), id)`` (4 words): higher
+score, then smaller f, larger g, FIFO.
 
 The search kernels (:func:`best_first`, :func:`theta_star`, :func:`dijkstra_into`)
 allocate nothing: every buffer is passed in, so batches and repeated calls reuse
 them, and they are compiled without numba's reference counting (``_nrt=False``),
-which would otherwise dominate the run time. Per-node buffers: ``g``, ``hval``,
-``seq`` (float64), ``parent``, ``touched`` (int64), ``state`` (uint8: 0 unseen,
-1 open, 2 closed). ``state`` must be all zero on entry and is left all zero on
+which would otherwise dominate the run time. Per-node buffers: ``g``, ``hval``
+(float64), ``parent``, ``touched`` (int64), ``state`` (uint8: 0 unseen, 1 open,
+2 closed). ``state`` must be all zero on entry and is left all zero on
 exit (only the cells listed in ``touched`` are reset), so a search costs
 O(cells touched), not O(H * W).
 """
@@ -31,7 +37,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.cpython.unsafe.numbers import trailing_zeros
+from numba.extending import intrinsic
 
 SQRT2 = math.sqrt(2.0)
 OCT = SQRT2 - 1.0
@@ -55,115 +63,229 @@ _DR = np.array([-1, 1, 0, 0, -1, -1, 1, 1], dtype=np.int64)
 _DC = np.array([0, 0, -1, 1, -1, 1, -1, 1], dtype=np.int64)
 
 
-def heap_capacity(cells: int) -> int:
+@njit(cache=True)
+def heap_capacity(cells):
     """Rows a heap needs for a grid of ``cells`` cells (compaction keeps it enough)."""
     return 2 * cells + 8
 
 
 # --------------------------------------------------------------------------- heaps
+@intrinsic
+def _as_bits(typingctx, x):
+    """Reinterpret a float64's bits as uint64 (no conversion)."""
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], context.get_value_type(types.uint64))
+    return types.uint64(types.float64), codegen
+
+
+@intrinsic
+def _as_float(typingctx, x):
+    """Reinterpret a uint64's bits as float64 (the inverse of :func:`_as_bits`)."""
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], context.get_value_type(types.float64))
+    return types.float64(types.uint64), codegen
+
+
 @njit(cache=True, inline="always")
-def _lt_vals(a0, a1, a2, a3, b0, b1, b2, b3):
-    if a0 != b0:
-        return a0 < b0
-    if a1 != b1:
-        return a1 < b1
-    if a2 != b2:
-        return a2 < b2
-    return a3 < b3
+def fbits(x):
+    """The IEEE bit pattern of a float64 ``x >= +0.0`` as uint64: orders like ``x``
+    (``x + 0.0`` turns -0.0 into +0.0)."""
+    return _as_bits(x + 0.0)
 
 
-@njit(cache=True, inline="always", _nrt=False)
-def _sift_down(keys, nodes, size, i):
-    """Move the entry at slot ``i`` down to its place."""
-    x0 = keys[i, 0]
-    x1 = keys[i, 1]
-    x2 = keys[i, 2]
-    x3 = keys[i, 3]
-    node = nodes[i]
-    while True:
-        c = 4 * i + 1
-        if c >= size:
-            break
-        best = c
-        end = c + 4
-        if end > size:
-            end = size
-        for j in range(c + 1, end):
-            if _lt_vals(keys[j, 0], keys[j, 1], keys[j, 2], keys[j, 3],
-                        keys[best, 0], keys[best, 1], keys[best, 2], keys[best, 3]):
-                best = j
-        if _lt_vals(keys[best, 0], keys[best, 1], keys[best, 2], keys[best, 3], x0, x1, x2, x3):
-            keys[i, 0] = keys[best, 0]
-            keys[i, 1] = keys[best, 1]
-            keys[i, 2] = keys[best, 2]
-            keys[i, 3] = keys[best, 3]
-            nodes[i] = nodes[best]
-            i = best
-        else:
-            break
+@njit(cache=True, inline="always")
+def bits_value(u):
+    """The float64 whose bits :func:`fbits` gave."""
+    return _as_float(u)
+
+
+@njit(cache=True, inline="always")
+def gbits(g):
+    """A word that orders ``g >= +0.0`` descending (larger g first): ~bits(g)."""
+    return ~fbits(g)
+
+
+@njit(cache=True, inline="always")
+def sbits(x):
+    """Any finite float64 as a uint64 that orders like it (-0.0 taken as +0.0)."""
+    u = _as_bits(x + 0.0)
+    if u >> np.uint64(63):
+        return ~u
+    return u | np.uint64(0x8000000000000000)
+
+
+@njit(cache=True, inline="always")
+def entry_id(seq, node):
+    """The last word of an entry: push number in the high 32 bits, node in the low."""
+    return (np.uint64(seq) << np.uint64(32)) | np.uint64(node)
+
+
+@njit(cache=True, inline="always")
+def _lt_words(a0, a1, a2, a3, b0, b1, b2, b3, four):
+    """Lexicographic (a0, a1, a2[, a3]) < (b0, b1, b2[, b3]) without branches (the
+    comparisons of a heap are coin flips to a branch predictor)."""
+    if four:
+        last = (a2 < b2) | ((a2 == b2) & (a3 < b3))
+    else:
+        last = a2 < b2
+    return (a0 < b0) | ((a0 == b0) & ((a1 < b1) | ((a1 == b1) & last)))
+
+
+@njit(cache=True, inline="always")
+def _lt(keys, i, j):
+    """Whether row ``i`` orders before row ``j`` (3 or 4 words, lexicographic)."""
+    four = keys.shape[1] == 4
+    return _lt_words(keys[i, 0], keys[i, 1], keys[i, 2], keys[i, 3] if four else keys[i, 2],
+                     keys[j, 0], keys[j, 1], keys[j, 2], keys[j, 3] if four else keys[j, 2],
+                     four)
+
+
+@njit(cache=True, inline="always")
+def _lt_row(keys, i, x0, x1, x2, x3):
+    """Whether row ``i`` orders before the entry (x0, x1, x2[, x3])."""
+    four = keys.shape[1] == 4
+    return _lt_words(keys[i, 0], keys[i, 1], keys[i, 2], keys[i, 3] if four else keys[i, 2],
+                     x0, x1, x2, x3, four)
+
+
+@njit(cache=True, inline="always")
+def _row_lt(x0, x1, x2, x3, keys, i):
+    """Whether the entry (x0, x1, x2[, x3]) orders before row ``i``."""
+    four = keys.shape[1] == 4
+    return _lt_words(x0, x1, x2, x3, keys[i, 0], keys[i, 1], keys[i, 2],
+                     keys[i, 3] if four else keys[i, 2], four)
+
+
+@njit(cache=True, inline="always")
+def _copy_row(keys, dst, src):
+    keys[dst, 0] = keys[src, 0]
+    keys[dst, 1] = keys[src, 1]
+    keys[dst, 2] = keys[src, 2]
+    if keys.shape[1] == 4:
+        keys[dst, 3] = keys[src, 3]
+
+
+@njit(cache=True, inline="always")
+def _set_row(keys, i, x0, x1, x2, x3):
     keys[i, 0] = x0
     keys[i, 1] = x1
     keys[i, 2] = x2
-    keys[i, 3] = x3
-    nodes[i] = node
+    if keys.shape[1] == 4:
+        keys[i, 3] = x3
 
 
-@njit(cache=True, _nrt=False)
-def heap_compact(keys, nodes, size, state, seq):
-    """Drop the stale entries (node not open, or ``seq`` not the node's) and rebuild
-    the heap; returns the new size."""
-    j = 0
-    for i in range(size):
-        x = nodes[i]
-        if state[x] == 1 and seq[x] == keys[i, 3]:
-            keys[j, 0] = keys[i, 0]
-            keys[j, 1] = keys[i, 1]
-            keys[j, 2] = keys[i, 2]
-            keys[j, 3] = keys[i, 3]
-            nodes[j] = x
-            j += 1
-    i = (j - 2) // 4
-    while i >= 0:
-        _sift_down(keys, nodes, j, i)
-        i -= 1
-    return j
+@njit(cache=True, inline="always")
+def heap_top(keys):
+    """(node, g word) of the top entry: the node is valid (not stale) iff it is open
+    and the g word equals ``gbits(g[node])`` (see :func:`is_live`)."""
+    w = keys[0, keys.shape[1] - 1]
+    return np.int64(w & np.uint64(0xFFFFFFFF)), keys[0, keys.shape[1] - 2]
+
+
+@njit(cache=True, inline="always")
+def is_live(state, g, x, gword):
+    """Whether an entry of node ``x`` with g word ``gword`` is the node's latest: a
+    node is pushed again only when its g strictly drops, so older entries carry
+    another g; closed nodes' entries are stale too."""
+    return state[x] == 1 and gword == gbits(g[x])
 
 
 @njit(cache=True, inline="always", _nrt=False)
-def heap_push(keys, nodes, size, k0, k1, k2, k3, node):
-    """Insert an entry (a free row must exist); returns the new size."""
+def heap_push(keys, size, x0, x1, x2, x3):
+    """Insert an entry (a free row must exist); returns the new size. A 3-word heap
+    ignores ``x3``; the last word is the entry's id (:func:`entry_id`)."""
     i = size
     while i > 0:
         p = (i - 1) >> 2
-        if _lt_vals(k0, k1, k2, k3, keys[p, 0], keys[p, 1], keys[p, 2], keys[p, 3]):
-            keys[i, 0] = keys[p, 0]
-            keys[i, 1] = keys[p, 1]
-            keys[i, 2] = keys[p, 2]
-            keys[i, 3] = keys[p, 3]
-            nodes[i] = nodes[p]
+        if _row_lt(x0, x1, x2, x3, keys, p):
+            _copy_row(keys, i, p)
             i = p
         else:
             break
-    keys[i, 0] = k0
-    keys[i, 1] = k1
-    keys[i, 2] = k2
-    keys[i, 3] = k3
-    nodes[i] = node
+    _set_row(keys, i, x0, x1, x2, x3)
     return size + 1
 
 
 @njit(cache=True, inline="always", _nrt=False)
-def heap_pop(keys, nodes, size):
-    """Drop the top entry (read it first: ``nodes[0]``, ``keys[0]``); returns new size."""
+def _min_child(keys, c, size):
+    """The smallest of the children ``c .. c + 3`` (those below ``size``)."""
+    if c + 3 < size:  # a full set of four: a branch-free tournament
+        b01 = c + np.int64(_lt(keys, c + 1, c))
+        b23 = c + 2 + np.int64(_lt(keys, c + 3, c + 2))
+        pick = np.int64(_lt(keys, b23, b01))
+        return b01 + pick * (b23 - b01)
+    best = c
+    for j in range(c + 1, size):
+        if _lt(keys, j, best):
+            best = j
+    return best
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def heap_pop(keys, size):
+    """Drop the top entry (read it first: :func:`heap_top`); returns the new size.
+
+    Bottom-up: the hole walks down to a leaf along the smaller children, then the
+    last entry is sifted up from there (fewer comparisons than a sift-down: the last
+    entry usually belongs near the bottom)."""
     size -= 1
-    if size > 0:
-        keys[0, 0] = keys[size, 0]
-        keys[0, 1] = keys[size, 1]
-        keys[0, 2] = keys[size, 2]
-        keys[0, 3] = keys[size, 3]
-        nodes[0] = nodes[size]
-        _sift_down(keys, nodes, size, 0)
+    if size == 0:
+        return 0
+    x0 = keys[size, 0]
+    x1 = keys[size, 1]
+    x2 = keys[size, 2]
+    x3 = keys[size, 3] if keys.shape[1] == 4 else np.uint64(0)
+    i = 0
+    while True:
+        c = 4 * i + 1
+        if c >= size:
+            break
+        best = _min_child(keys, c, size)
+        _copy_row(keys, i, best)
+        i = best
+    while i > 0:
+        p = (i - 1) >> 2
+        if _row_lt(x0, x1, x2, x3, keys, p):
+            _copy_row(keys, i, p)
+            i = p
+        else:
+            break
+    _set_row(keys, i, x0, x1, x2, x3)
     return size
+
+
+@njit(cache=True, _nrt=False)
+def heap_compact(keys, size, state, g):
+    """Drop the stale entries (see :func:`is_live`) and rebuild the heap; returns the
+    new size."""
+    last = keys.shape[1] - 1
+    j = 0
+    for i in range(size):
+        x = np.int64(keys[i, last] & np.uint64(0xFFFFFFFF))
+        if is_live(state, g, x, keys[i, last - 1]):
+            _copy_row(keys, j, i)
+            j += 1
+    # Floyd's heap construction: sift every inner node down
+    i = (j - 2) // 4
+    while i >= 0:
+        k = i
+        x0 = keys[k, 0]
+        x1 = keys[k, 1]
+        x2 = keys[k, 2]
+        x3 = keys[k, 3] if keys.shape[1] == 4 else np.uint64(0)
+        while True:
+            c = 4 * k + 1
+            if c >= j:
+                break
+            best = _min_child(keys, c, j)
+            if _lt_row(keys, best, x0, x1, x2, x3):
+                _copy_row(keys, k, best)
+                k = best
+            else:
+                break
+        _set_row(keys, k, x0, x1, x2, x3)
+        i -= 1
+    return j
 
 
 # --------------------------------------------------------------------------- helpers
@@ -224,24 +346,53 @@ def _trace(parent, t, path_out, W):
 
 
 # --------------------------------------------------------------------------- best-first
+@njit(cache=True, inline="always")
+def _next_move(mask):
+    """The lowest set bit of a move mask: (its index k, the mask without it)."""
+    return trailing_zeros(mask), mask & (mask - np.uint8(1))
+
+
 @njit(cache=True, _nrt=False)
-def best_first(grid, H, W, s, t, qmode, hmode, hweight, fw, hmap, score, cf_floor, cc, reopen,
-               g, hval, seq, parent, state, touched, expanded, path_out,
-               ka, na, kb, nb, kc, nc):
-    """Generic best-first search from ``s`` to ``t`` (flat indices) on ``grid``.
+def legal_moves(grid, H, W, cc, out):
+    """``out[n]`` (uint8, size H*W): bit k set when move k (``_DR[k]``, ``_DC[k]``) from
+    cell n stays on the grid and lands on a free cell and, for a diagonal without
+    corner cutting (``cc`` False), both side cells are free; 0 on blocked cells."""
+    for r in range(H):
+        for c in range(W):
+            n = r * W + c
+            m = 0
+            if not grid[n]:
+                for k in range(8):
+                    rr = r + _DR[k]
+                    cm = c + _DC[k]
+                    if rr < 0 or rr >= H or cm < 0 or cm >= W or grid[rr * W + cm]:
+                        continue
+                    if k >= 4 and not cc and (grid[rr * W + c] or grid[r * W + cm]):
+                        continue
+                    m |= 1 << k
+            out[n] = m
+
+
+@njit(cache=True, _nrt=False)
+def best_first(moves, H, W, s, t, qmode, hmode, hweight, fw, hmap, score, cf_floor, reopen,
+               g, hval, parent, state, touched, expanded, path_out, ka, kb, kc):
+    """Generic best-first search from ``s`` to ``t`` (flat indices) on a grid given by
+    its legal moves (``moves``, :func:`legal_moves`: the move rule is in there).
 
     ``qmode``: Q_ASTAR, Q_FOCAL (bound factor ``fw``) or Q_GBFS. ``hmode``: H_OCTILE
     (times ``hweight``), H_MAP or H_CF (``hmap``, floor ``cf_floor``), or H_COST
     (octile h; ``hmap`` a cell cost added to g). ``score`` is
-    the secondary key of Q_FOCAL / Q_GBFS (higher first). ``cc``: corner cutting.
+    the secondary key of Q_FOCAL / Q_GBFS (higher first).
     ``reopen``: re-open closed nodes reached with a smaller g. ``expanded``: bool
-    array of size H*W to mark, or of size 0. Heaps ``(ka, na)`` (main / OPEN),
-    ``(kb, nb)`` (focal: open, not in FOCAL) and ``(kc, nc)`` (focal: FOCAL) need
-    :func:`heap_capacity` rows (the last two only for Q_FOCAL).
+    array of size H*W to mark, or of size 0. Heaps: ``ka`` (main / OPEN: 3 words,
+    4 for Q_GBFS), ``kb`` (focal: open, not in FOCAL; 3 words) and ``kc`` (focal:
+    FOCAL; 4 words), uint64 arrays of :func:`heap_capacity` rows (the last two only
+    for Q_FOCAL).
     Returns (found, cost, expansions, path_len); the path is in ``path_out``.
     """
     mark = expanded.shape[0] > 0
     cell_cost = hmode == H_COST
+    octile_h = hmode == H_OCTILE or hmode == H_COST
     focal = qmode == Q_FOCAL
     by_score = qmode == Q_GBFS
     tr = t // W
@@ -249,23 +400,23 @@ def best_first(grid, H, W, s, t, qmode, hmode, hweight, fw, hmap, score, cf_floo
     sa = 0
     sb = 0
     sc = 0
-    counter = 0.0
+    counter = 0
 
     state[s] = 1
     touched[0] = s
     nt = 1
     g[s] = 0.0
     hval[s] = _heuristic(s, s // W, s % W, tr, tc, hmode, hweight, hmap, cf_floor)
-    seq[s] = counter
     parent[s] = -1
     fs = hval[s]
+    eid = entry_id(counter, s)
     if by_score:
-        sa = heap_push(ka, na, sa, -score[s], fs, -0.0, counter, s)
+        sa = heap_push(ka, sa, sbits(-score[s]), fbits(fs), gbits(0.0), eid)
     else:
-        sa = heap_push(ka, na, sa, fs, -0.0, 0.0, counter, s)
+        sa = heap_push(ka, sa, fbits(fs), gbits(0.0), eid, eid)
     if focal:
-        sc = heap_push(kc, nc, sc, -score[s], fs, -0.0, counter, s)
-    counter += 1.0
+        sc = heap_push(kc, sc, sbits(-score[s]), fbits(fs), gbits(0.0), eid)
+    counter += 1
 
     found = False
     expansions = 0
@@ -274,18 +425,16 @@ def best_first(grid, H, W, s, t, qmode, hmode, hweight, fw, hmap, score, cf_floo
         n = -1
         if focal:
             while sc > 0:
-                x = nc[0]
-                valid = state[x] == 1 and seq[x] == kc[0, 3]
-                sc = heap_pop(kc, nc, sc)
-                if valid:
+                x, gw = heap_top(kc)
+                sc = heap_pop(kc, sc)
+                if is_live(state, g, x, gw):
                     n = x
                     break
         else:
             while sa > 0:
-                x = na[0]
-                valid = state[x] == 1 and seq[x] == ka[0, 3]
-                sa = heap_pop(ka, na, sa)
-                if valid:
+                x, gw = heap_top(ka)
+                sa = heap_pop(ka, sa)
+                if is_live(state, g, x, gw):
                     n = x
                     break
         if n < 0:
@@ -298,35 +447,30 @@ def best_first(grid, H, W, s, t, qmode, hmode, hweight, fw, hmap, score, cf_floo
             found = True
             break
         if focal:  # make OPEN's top valid: it gives f_min below
-            while sa > 0 and not (state[na[0]] == 1 and seq[na[0]] == ka[0, 3]):
-                sa = heap_pop(ka, na, sa)
+            while sa > 0:
+                x, gw = heap_top(ka)
+                if is_live(state, g, x, gw):
+                    break
+                sa = heap_pop(ka, sa)
         # ---- expand
         r = n // W
         c = n - r * W
         gn = g[n]
-        for k in range(8):
-            dr = _DR[k]
-            dc = _DC[k]
-            rr = r + dr
-            cm = c + dc
-            if rr < 0 or rr >= H or cm < 0 or cm >= W:
-                continue
+        mask = moves[n]
+        while mask:  # the legal moves, in the order of _DR / _DC
+            k, mask = _next_move(mask)
+            rr = r + _DR[k]
+            cm = c + _DC[k]
             m = rr * W + cm
-            if grid[m]:
-                continue
-            if k >= 4:
-                if not cc and (grid[n + dr * W] or grid[n + dc]):
-                    continue
-                gm = gn + SQRT2
-            else:
-                gm = gn + 1.0
+            gm = gn + (SQRT2 if k >= 4 else 1.0)
             if cell_cost:
                 gm += hmap[m]
             st = state[m]
             if st == 0:
                 touched[nt] = m
                 nt += 1
-                hval[m] = _heuristic(m, rr, cm, tr, tc, hmode, hweight, hmap, cf_floor)
+                if not octile_h:
+                    hval[m] = _heuristic(m, rr, cm, tr, tc, hmode, hweight, hmap, cf_floor)
             elif st == 1:
                 if not gm < g[m]:
                     continue
@@ -334,36 +478,38 @@ def best_first(grid, H, W, s, t, qmode, hmode, hweight, fw, hmap, score, cf_floo
                 continue
             state[m] = 1
             g[m] = gm
-            seq[m] = counter
             parent[m] = n
-            fm = gm + hval[m]
-            if sa == ka.shape[0]:
-                sa = heap_compact(ka, na, sa, state, seq)
-            if by_score:
-                sa = heap_push(ka, na, sa, -score[m], fm, -gm, counter, m)
+            if octile_h:  # recomputed: cheaper than a store and a load
+                fm = gm + hweight * _octile(rr, cm, tr, tc)
             else:
-                sa = heap_push(ka, na, sa, fm, -gm, 0.0, counter, m)
+                fm = gm + hval[m]
+            eid = entry_id(counter, m)
+            if sa == ka.shape[0]:
+                sa = heap_compact(ka, sa, state, g)
+            if by_score:
+                sa = heap_push(ka, sa, sbits(-score[m]), fbits(fm), gbits(gm), eid)
+            else:
+                sa = heap_push(ka, sa, fbits(fm), gbits(gm), eid, eid)
             if focal:  # parked outside FOCAL until f_min is known again (below)
                 if sb == kb.shape[0]:
-                    sb = heap_compact(kb, nb, sb, state, seq)
-                sb = heap_push(kb, nb, sb, fm, -gm, 0.0, counter, m)
-            counter += 1.0
+                    sb = heap_compact(kb, sb, state, g)
+                sb = heap_push(kb, sb, fbits(fm), gbits(gm), eid, eid)
+            counter += 1
         if focal and sa > 0:
             # move the open nodes within the bound (new ones, and older ones if f_min rose)
             # into FOCAL. OPEN's top holds f_min: it was made valid above, pushes are
             # valid, and a superseded top has the f of its replacement.
-            bound = fw * ka[0, 0]
-            while sb > 0 and kb[0, 0] <= bound:
-                x = nb[0]
-                valid = state[x] == 1 and seq[x] == kb[0, 3]
+            bound = fw * bits_value(ka[0, 0])
+            while sb > 0 and bits_value(kb[0, 0]) <= bound:
+                x, gw = heap_top(kb)
                 fx = kb[0, 0]
                 ngx = kb[0, 1]
-                sx = kb[0, 3]
-                sb = heap_pop(kb, nb, sb)
-                if valid:
+                eid = kb[0, 2]
+                sb = heap_pop(kb, sb)
+                if is_live(state, g, x, gw):
                     if sc == kc.shape[0]:
-                        sc = heap_compact(kc, nc, sc, state, seq)
-                    sc = heap_push(kc, nc, sc, -score[x], fx, ngx, sx, x)
+                        sc = heap_compact(kc, sc, state, g)
+                    sc = heap_push(kc, sc, sbits(-score[x]), fx, ngx, eid)
 
     plen = 0
     cost = np.inf
@@ -397,19 +543,15 @@ def best_first_batch(grids, gidx, H, W, starts, goals, qmode, hmode, hweight, fw
     HW = H * W
     g = np.empty(HW, np.float64)
     hval = np.empty(HW, np.float64)
-    seq = np.empty(HW, np.float64)
     parent = np.empty(HW, np.int64)
     state = np.zeros(HW, np.uint8)
     touched = np.empty(HW, np.int64)
     path_tmp = np.empty(HW, np.int64)
-    cap = 2 * HW + 8
+    cap = heap_capacity(HW)
     capf = cap if qmode == Q_FOCAL else 1
-    ka = np.empty((cap, 4), np.float64)
-    na = np.empty(cap, np.int64)
-    kb = np.empty((capf, 4), np.float64)
-    nb = np.empty(capf, np.int64)
-    kc = np.empty((capf, 4), np.float64)
-    nc = np.empty(capf, np.int64)
+    ka = np.empty((cap, 4 if qmode == Q_GBFS else 3), np.uint64)
+    kb = np.empty((capf, 3), np.uint64)
+    kc = np.empty((capf, 4), np.uint64)
     found = np.zeros(N, np.bool_)
     cost = np.empty(N, np.float64)
     exps = np.empty(N, np.int64)
@@ -418,14 +560,17 @@ def best_first_batch(grids, gidx, H, W, starts, goals, qmode, hmode, hweight, fw
     expanded = np.zeros((N, HW if want_expanded else 0), np.bool_)
     use_h = hmaps.shape[1] == HW
     use_s = scores.shape[1] == HW
+    moves = np.empty((grids.shape[0], HW), np.uint8)
+    for j in range(grids.shape[0]):
+        legal_moves(grids[j], H, W, cc, moves[j])
     total = 0
     for i in range(N):
         hm = hmaps[i] if use_h else hmaps[0]
         sm = scores[i] if use_s else scores[0]
         fd, cst, ex, plen = best_first(
-            grids[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
-            cf_floor, cc, reopen, g, hval, seq, parent, state, touched, expanded[i], path_tmp,
-            ka, na, kb, nb, kc, nc)
+            moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
+            cf_floor, reopen, g, hval, parent, state, touched, expanded[i], path_tmp,
+            ka, kb, kc)
         found[i] = fd
         cost[i] = cst
         exps[i] = ex
@@ -436,55 +581,45 @@ def best_first_batch(grids, gidx, H, W, starts, goals, qmode, hmode, hweight, fw
 
 # --------------------------------------------------------------------------- dijkstra
 @njit(cache=True, _nrt=False)
-def dijkstra_into(grid, H, W, s, cc, dist, state, seq, keys, nodes):
+def dijkstra_into(moves, H, W, s, dist, state, keys):
     """Fill ``dist`` (size H*W, float64) with the distance from ``s``; inf elsewhere.
 
-    ``state`` (uint8) must be zero on entry and is left 2 on every reached cell;
-    ``seq`` (float64, H*W) is scratch; ``keys``/``nodes``: a heap of
-    :func:`heap_capacity` rows.
+    ``moves``: the grid's :func:`legal_moves` (the move rule is in there). ``state``
+    (uint8) must be zero on entry and is left 2 on every reached cell; ``keys``: a
+    3-word heap of :func:`heap_capacity` rows.
     """
     for i in range(H * W):
         dist[i] = np.inf
     size = 0
-    counter = 0.0
+    counter = 0
     dist[s] = 0.0
     state[s] = 1
-    seq[s] = counter
-    size = heap_push(keys, nodes, size, 0.0, 0.0, 0.0, counter, s)
+    eid = entry_id(counter, s)
+    size = heap_push(keys, size, fbits(0.0), gbits(0.0), eid, eid)
     while size > 0:
-        n = nodes[0]
-        valid = state[n] == 1 and seq[n] == keys[0, 3]
-        size = heap_pop(keys, nodes, size)
-        if not valid:
+        n, gw = heap_top(keys)
+        size = heap_pop(keys, size)
+        if not is_live(state, dist, n, gw):
             continue
         state[n] = 2
         dn = dist[n]
         r = n // W
         c = n - r * W
-        for k in range(8):
-            dr = _DR[k]
-            dc = _DC[k]
-            rr = r + dr
-            cm = c + dc
-            if rr < 0 or rr >= H or cm < 0 or cm >= W:
+        mask = moves[n]
+        while mask:
+            k, mask = _next_move(mask)
+            m = (r + _DR[k]) * W + c + _DC[k]
+            if state[m] == 2:
                 continue
-            m = rr * W + cm
-            if grid[m] or state[m] == 2:
-                continue
-            if k >= 4:
-                if not cc and (grid[n + dr * W] or grid[n + dc]):
-                    continue
-                dm = dn + SQRT2
-            else:
-                dm = dn + 1.0
+            dm = dn + (SQRT2 if k >= 4 else 1.0)
             if dm < dist[m]:
-                counter += 1.0
+                counter += 1
                 dist[m] = dm
                 state[m] = 1
-                seq[m] = counter
                 if size == keys.shape[0]:
-                    size = heap_compact(keys, nodes, size, state, seq)
-                size = heap_push(keys, nodes, size, dm, 0.0, 0.0, counter, m)
+                    size = heap_compact(keys, size, state, dist)
+                eid = entry_id(counter, m)
+                size = heap_push(keys, size, fbits(dm), gbits(dm), eid, eid)
 
 
 @njit(cache=True)
@@ -494,12 +629,13 @@ def dijkstra_batch(grids, gidx, H, W, sources, cc):
     HW = H * W
     out = np.empty((N, HW), np.float64)
     state = np.zeros(HW, np.uint8)
-    seq = np.empty(HW, np.float64)
-    keys = np.empty((2 * HW + 8, 4), np.float64)
-    nodes = np.empty(2 * HW + 8, np.int64)
+    keys = np.empty((heap_capacity(HW), 3), np.uint64)
+    moves = np.empty((grids.shape[0], HW), np.uint8)
+    for j in range(grids.shape[0]):
+        legal_moves(grids[j], H, W, cc, moves[j])
     for i in range(N):
         state[:] = 0
-        dijkstra_into(grids[gidx[i]], H, W, sources[i], cc, out[i], state, seq, keys, nodes)
+        dijkstra_into(moves[gidx[i]], H, W, sources[i], out[i], state, keys)
     return out
 
 
@@ -589,29 +725,28 @@ def _euclid(a, b, W):
 
 
 @njit(cache=True, _nrt=False)
-def theta_star(grid, H, W, s, t, cc, g, seq, parent, state, touched, expanded, path_out,
-               keys, nodes):
+def theta_star(grid, moves, H, W, s, t, cc, g, parent, state, touched, expanded, path_out,
+               keys):
     """Theta* (Nash et al. 2007) between cell centres, Euclidean heuristic, f-order,
-    no re-opening. Returns (found, cost, expansions, n_vertices); the turning points
-    are in ``path_out``."""
+    no re-opening. ``moves``: the grid's :func:`legal_moves` for ``cc``. Returns
+    (found, cost, expansions, n_vertices); the turning points are in ``path_out``."""
     mark = expanded.shape[0] > 0
     size = 0
-    counter = 0.0
+    counter = 0
     state[s] = 1
     touched[0] = s
     nt = 1
     g[s] = 0.0
-    seq[s] = counter
     parent[s] = s
-    size = heap_push(keys, nodes, size, _euclid(s, t, W), -0.0, 0.0, counter, s)
-    counter += 1.0
+    eid = entry_id(counter, s)
+    size = heap_push(keys, size, fbits(_euclid(s, t, W)), gbits(0.0), eid, eid)
+    counter += 1
     found = False
     expansions = 0
     while size > 0:
-        n = nodes[0]
-        valid = state[n] == 1 and seq[n] == keys[0, 3]
-        size = heap_pop(keys, nodes, size)
-        if not valid:
+        n, gw = heap_top(keys)
+        size = heap_pop(keys, size)
+        if not is_live(state, g, n, gw):
             continue
         state[n] = 2
         expansions += 1
@@ -623,22 +758,13 @@ def theta_star(grid, H, W, s, t, cc, g, seq, parent, state, touched, expanded, p
         r = n // W
         c = n - r * W
         p = parent[n]
-        for k in range(8):
-            dr = _DR[k]
-            dc = _DC[k]
-            rr = r + dr
-            cm = c + dc
-            if rr < 0 or rr >= H or cm < 0 or cm >= W:
+        mask = moves[n]
+        while mask:
+            k, mask = _next_move(mask)
+            m = (r + _DR[k]) * W + c + _DC[k]
+            if state[m] == 2:
                 continue
-            m = rr * W + cm
-            if grid[m] or state[m] == 2:
-                continue
-            if k >= 4:
-                if not cc and (grid[n + dr * W] or grid[n + dc]):
-                    continue
-                step = SQRT2
-            else:
-                step = 1.0
+            step = SQRT2 if k >= 4 else 1.0
             if p != n and line_of_sight(grid, W, p, m, cc):
                 gm = g[p] + _euclid(p, m, W)
                 par = p
@@ -652,12 +778,12 @@ def theta_star(grid, H, W, s, t, cc, g, seq, parent, state, touched, expanded, p
                 continue
             state[m] = 1
             g[m] = gm
-            seq[m] = counter
             parent[m] = par
             if size == keys.shape[0]:
-                size = heap_compact(keys, nodes, size, state, seq)
-            size = heap_push(keys, nodes, size, gm + _euclid(m, t, W), -gm, 0.0, counter, m)
-            counter += 1.0
+                size = heap_compact(keys, size, state, g)
+            eid = entry_id(counter, m)
+            size = heap_push(keys, size, fbits(gm + _euclid(m, t, W)), gbits(gm), eid, eid)
+            counter += 1
     k = 0
     cost = np.inf
     if found:
@@ -684,24 +810,25 @@ def theta_star_batch(grids, gidx, H, W, starts, goals, cc, want_expanded):
     N = gidx.shape[0]
     HW = H * W
     g = np.empty(HW, np.float64)
-    seq = np.empty(HW, np.float64)
     parent = np.empty(HW, np.int64)
     state = np.zeros(HW, np.uint8)
     touched = np.empty(HW, np.int64)
     path_tmp = np.empty(HW, np.int64)
-    keys = np.empty((2 * HW + 8, 4), np.float64)
-    nodes = np.empty(2 * HW + 8, np.int64)
+    keys = np.empty((heap_capacity(HW), 3), np.uint64)
     found = np.zeros(N, np.bool_)
     cost = np.empty(N, np.float64)
     exps = np.empty(N, np.int64)
     offsets = np.zeros(N + 1, np.int64)
     paths = np.empty(1024, np.int64)
     expanded = np.zeros((N, HW if want_expanded else 0), np.bool_)
+    moves = np.empty((grids.shape[0], HW), np.uint8)
+    for j in range(grids.shape[0]):
+        legal_moves(grids[j], H, W, cc, moves[j])
     total = 0
     for i in range(N):
-        fd, cst, ex, plen = theta_star(grids[gidx[i]], H, W, starts[i], goals[i], cc, g, seq,
+        fd, cst, ex, plen = theta_star(grids[gidx[i]], moves[gidx[i]], H, W, starts[i], goals[i], cc, g,
                                        parent, state, touched, expanded[i], path_tmp,
-                                       keys, nodes)
+                                       keys)
         found[i] = fd
         cost[i] = cst
         exps[i] = ex
