@@ -560,15 +560,15 @@ def test_heap_compaction_with_a_small_capacity(monkeypatch):
     calls = {"compact": 0}
     compact, push = K.heap_compact, K.heap_push
 
-    def counting_compact(keys, size, state, g):
+    def counting_compact(keys, words, size, state, g):
         calls["compact"] += 1
-        return compact(keys, size, state, g)
+        return compact(keys, words, size, state, g)
 
-    def checked_push(keys, size, *words):
+    def checked_push(keys, words, size, *entry):
         if size >= keys.shape[0]:
             raise OverflowError
         # words come back from compiled helpers as Python ints: keep them uint64
-        return push(keys, size, *(np.uint64(x) for x in words))
+        return push(keys, words, size, *(np.uint64(x) for x in entry))
 
     monkeypatch.setattr(K, "heap_compact", counting_compact)
     monkeypatch.setattr(K, "heap_push", checked_push)

@@ -132,54 +132,54 @@ def _lt_words(a0, a1, a2, a3, b0, b1, b2, b3, four):
 
 
 @njit(cache=True, inline="always")
-def _lt(keys, i, j):
+def _lt(keys, words, i, j):
     """Whether row ``i`` orders before row ``j`` (3 or 4 words, lexicographic)."""
-    four = keys.shape[1] == 4
+    four = words == 4
     return _lt_words(keys[i, 0], keys[i, 1], keys[i, 2], keys[i, 3] if four else keys[i, 2],
                      keys[j, 0], keys[j, 1], keys[j, 2], keys[j, 3] if four else keys[j, 2],
                      four)
 
 
 @njit(cache=True, inline="always")
-def _lt_row(keys, i, x0, x1, x2, x3):
+def _lt_row(keys, words, i, x0, x1, x2, x3):
     """Whether row ``i`` orders before the entry (x0, x1, x2[, x3])."""
-    four = keys.shape[1] == 4
+    four = words == 4
     return _lt_words(keys[i, 0], keys[i, 1], keys[i, 2], keys[i, 3] if four else keys[i, 2],
                      x0, x1, x2, x3, four)
 
 
 @njit(cache=True, inline="always")
-def _row_lt(x0, x1, x2, x3, keys, i):
+def _row_lt(x0, x1, x2, x3, keys, words, i):
     """Whether the entry (x0, x1, x2[, x3]) orders before row ``i``."""
-    four = keys.shape[1] == 4
+    four = words == 4
     return _lt_words(x0, x1, x2, x3, keys[i, 0], keys[i, 1], keys[i, 2],
                      keys[i, 3] if four else keys[i, 2], four)
 
 
 @njit(cache=True, inline="always")
-def _copy_row(keys, dst, src):
+def _copy_row(keys, words, dst, src):
     keys[dst, 0] = keys[src, 0]
     keys[dst, 1] = keys[src, 1]
     keys[dst, 2] = keys[src, 2]
-    if keys.shape[1] == 4:
+    if words == 4:
         keys[dst, 3] = keys[src, 3]
 
 
 @njit(cache=True, inline="always")
-def _set_row(keys, i, x0, x1, x2, x3):
+def _set_row(keys, words, i, x0, x1, x2, x3):
     keys[i, 0] = x0
     keys[i, 1] = x1
     keys[i, 2] = x2
-    if keys.shape[1] == 4:
+    if words == 4:
         keys[i, 3] = x3
 
 
 @njit(cache=True, inline="always")
-def heap_top(keys):
+def heap_top(keys, words):
     """(node, g word) of the top entry: the node is valid (not stale) iff it is open
     and the g word equals ``gbits(g[node])`` (see :func:`is_live`)."""
-    w = keys[0, keys.shape[1] - 1]
-    return np.int64(w & np.uint64(0xFFFFFFFF)), keys[0, keys.shape[1] - 2]
+    w = keys[0, words - 1]
+    return np.int64(w & np.uint64(0xFFFFFFFF)), keys[0, words - 2]
 
 
 @njit(cache=True, inline="always")
@@ -191,38 +191,38 @@ def is_live(state, g, x, gword):
 
 
 @njit(cache=True, inline="always", _nrt=False)
-def heap_push(keys, size, x0, x1, x2, x3):
+def heap_push(keys, words, size, x0, x1, x2, x3):
     """Insert an entry (a free row must exist); returns the new size. A 3-word heap
     ignores ``x3``; the last word is the entry's id (:func:`entry_id`)."""
     i = size
     while i > 0:
         p = (i - 1) >> 2
-        if _row_lt(x0, x1, x2, x3, keys, p):
-            _copy_row(keys, i, p)
+        if _row_lt(x0, x1, x2, x3, keys, words, p):
+            _copy_row(keys, words, i, p)
             i = p
         else:
             break
-    _set_row(keys, i, x0, x1, x2, x3)
+    _set_row(keys, words, i, x0, x1, x2, x3)
     return size + 1
 
 
 @njit(cache=True, inline="always", _nrt=False)
-def _min_child(keys, c, size):
+def _min_child(keys, words, c, size):
     """The smallest of the children ``c .. c + 3`` (those below ``size``)."""
     if c + 3 < size:  # a full set of four: a branch-free tournament
-        b01 = c + np.int64(_lt(keys, c + 1, c))
-        b23 = c + 2 + np.int64(_lt(keys, c + 3, c + 2))
-        pick = np.int64(_lt(keys, b23, b01))
+        b01 = c + np.int64(_lt(keys, words, c + 1, c))
+        b23 = c + 2 + np.int64(_lt(keys, words, c + 3, c + 2))
+        pick = np.int64(_lt(keys, words, b23, b01))
         return b01 + pick * (b23 - b01)
     best = c
     for j in range(c + 1, size):
-        if _lt(keys, j, best):
+        if _lt(keys, words, j, best):
             best = j
     return best
 
 
 @njit(cache=True, inline="always", _nrt=False)
-def heap_pop(keys, size):
+def heap_pop(keys, words, size):
     """Drop the top entry (read it first: :func:`heap_top`); returns the new size.
 
     Bottom-up: the hole walks down to a leaf along the smaller children, then the
@@ -234,36 +234,36 @@ def heap_pop(keys, size):
     x0 = keys[size, 0]
     x1 = keys[size, 1]
     x2 = keys[size, 2]
-    x3 = keys[size, 3] if keys.shape[1] == 4 else np.uint64(0)
+    x3 = keys[size, 3] if words == 4 else np.uint64(0)
     i = 0
     while True:
         c = 4 * i + 1
         if c >= size:
             break
-        best = _min_child(keys, c, size)
-        _copy_row(keys, i, best)
+        best = _min_child(keys, words, c, size)
+        _copy_row(keys, words, i, best)
         i = best
     while i > 0:
         p = (i - 1) >> 2
-        if _row_lt(x0, x1, x2, x3, keys, p):
-            _copy_row(keys, i, p)
+        if _row_lt(x0, x1, x2, x3, keys, words, p):
+            _copy_row(keys, words, i, p)
             i = p
         else:
             break
-    _set_row(keys, i, x0, x1, x2, x3)
+    _set_row(keys, words, i, x0, x1, x2, x3)
     return size
 
 
 @njit(cache=True, _nrt=False)
-def heap_compact(keys, size, state, g):
+def heap_compact(keys, words, size, state, g):
     """Drop the stale entries (see :func:`is_live`) and rebuild the heap; returns the
     new size."""
-    last = keys.shape[1] - 1
+    last = words - 1
     j = 0
     for i in range(size):
         x = np.int64(keys[i, last] & np.uint64(0xFFFFFFFF))
         if is_live(state, g, x, keys[i, last - 1]):
-            _copy_row(keys, j, i)
+            _copy_row(keys, words, j, i)
             j += 1
     # Floyd's heap construction: sift every inner node down
     i = (j - 2) // 4
@@ -272,18 +272,18 @@ def heap_compact(keys, size, state, g):
         x0 = keys[k, 0]
         x1 = keys[k, 1]
         x2 = keys[k, 2]
-        x3 = keys[k, 3] if keys.shape[1] == 4 else np.uint64(0)
+        x3 = keys[k, 3] if words == 4 else np.uint64(0)
         while True:
             c = 4 * k + 1
             if c >= j:
                 break
-            best = _min_child(keys, c, j)
-            if _lt_row(keys, best, x0, x1, x2, x3):
-                _copy_row(keys, k, best)
+            best = _min_child(keys, words, c, j)
+            if _lt_row(keys, words, best, x0, x1, x2, x3):
+                _copy_row(keys, words, k, best)
                 k = best
             else:
                 break
-        _set_row(keys, k, x0, x1, x2, x3)
+        _set_row(keys, words, k, x0, x1, x2, x3)
         i -= 1
     return j
 
@@ -391,6 +391,7 @@ def best_first(moves, H, W, s, t, qmode, hmode, hweight, fw, hmap, score, cf_flo
     Returns (found, cost, expansions, path_len); the path is in ``path_out``.
     """
     mark = expanded.shape[0] > 0
+    wa = 4 if qmode == Q_GBFS else 3  # words of the main heap's entries
     cell_cost = hmode == H_COST
     octile_h = hmode == H_OCTILE or hmode == H_COST
     focal = qmode == Q_FOCAL
@@ -411,11 +412,11 @@ def best_first(moves, H, W, s, t, qmode, hmode, hweight, fw, hmap, score, cf_flo
     fs = hval[s]
     eid = entry_id(counter, s)
     if by_score:
-        sa = heap_push(ka, sa, sbits(-score[s]), fbits(fs), gbits(0.0), eid)
+        sa = heap_push(ka, wa, sa, sbits(-score[s]), fbits(fs), gbits(0.0), eid)
     else:
-        sa = heap_push(ka, sa, fbits(fs), gbits(0.0), eid, eid)
+        sa = heap_push(ka, wa, sa, fbits(fs), gbits(0.0), eid, eid)
     if focal:
-        sc = heap_push(kc, sc, sbits(-score[s]), fbits(fs), gbits(0.0), eid)
+        sc = heap_push(kc, 4, sc, sbits(-score[s]), fbits(fs), gbits(0.0), eid)
     counter += 1
 
     found = False
@@ -425,15 +426,15 @@ def best_first(moves, H, W, s, t, qmode, hmode, hweight, fw, hmap, score, cf_flo
         n = -1
         if focal:
             while sc > 0:
-                x, gw = heap_top(kc)
-                sc = heap_pop(kc, sc)
+                x, gw = heap_top(kc, 4)
+                sc = heap_pop(kc, 4, sc)
                 if is_live(state, g, x, gw):
                     n = x
                     break
         else:
             while sa > 0:
-                x, gw = heap_top(ka)
-                sa = heap_pop(ka, sa)
+                x, gw = heap_top(ka, wa)
+                sa = heap_pop(ka, wa, sa)
                 if is_live(state, g, x, gw):
                     n = x
                     break
@@ -448,10 +449,10 @@ def best_first(moves, H, W, s, t, qmode, hmode, hweight, fw, hmap, score, cf_flo
             break
         if focal:  # make OPEN's top valid: it gives f_min below
             while sa > 0:
-                x, gw = heap_top(ka)
+                x, gw = heap_top(ka, wa)
                 if is_live(state, g, x, gw):
                     break
-                sa = heap_pop(ka, sa)
+                sa = heap_pop(ka, wa, sa)
         # ---- expand
         r = n // W
         c = n - r * W
@@ -485,15 +486,15 @@ def best_first(moves, H, W, s, t, qmode, hmode, hweight, fw, hmap, score, cf_flo
                 fm = gm + hval[m]
             eid = entry_id(counter, m)
             if sa == ka.shape[0]:
-                sa = heap_compact(ka, sa, state, g)
+                sa = heap_compact(ka, wa, sa, state, g)
             if by_score:
-                sa = heap_push(ka, sa, sbits(-score[m]), fbits(fm), gbits(gm), eid)
+                sa = heap_push(ka, wa, sa, sbits(-score[m]), fbits(fm), gbits(gm), eid)
             else:
-                sa = heap_push(ka, sa, fbits(fm), gbits(gm), eid, eid)
+                sa = heap_push(ka, wa, sa, fbits(fm), gbits(gm), eid, eid)
             if focal:  # parked outside FOCAL until f_min is known again (below)
                 if sb == kb.shape[0]:
-                    sb = heap_compact(kb, sb, state, g)
-                sb = heap_push(kb, sb, fbits(fm), gbits(gm), eid, eid)
+                    sb = heap_compact(kb, 3, sb, state, g)
+                sb = heap_push(kb, 3, sb, fbits(fm), gbits(gm), eid, eid)
             counter += 1
         if focal and sa > 0:
             # move the open nodes within the bound (new ones, and older ones if f_min rose)
@@ -501,15 +502,15 @@ def best_first(moves, H, W, s, t, qmode, hmode, hweight, fw, hmap, score, cf_flo
             # valid, and a superseded top has the f of its replacement.
             bound = fw * bits_value(ka[0, 0])
             while sb > 0 and bits_value(kb[0, 0]) <= bound:
-                x, gw = heap_top(kb)
+                x, gw = heap_top(kb, 3)
                 fx = kb[0, 0]
                 ngx = kb[0, 1]
                 eid = kb[0, 2]
-                sb = heap_pop(kb, sb)
+                sb = heap_pop(kb, 3, sb)
                 if is_live(state, g, x, gw):
                     if sc == kc.shape[0]:
-                        sc = heap_compact(kc, sc, state, g)
-                    sc = heap_push(kc, sc, sbits(-score[x]), fx, ngx, eid)
+                        sc = heap_compact(kc, 4, sc, state, g)
+                    sc = heap_push(kc, 4, sc, sbits(-score[x]), fx, ngx, eid)
 
     plen = 0
     cost = np.inf
@@ -595,10 +596,10 @@ def dijkstra_into(moves, H, W, s, dist, state, keys):
     dist[s] = 0.0
     state[s] = 1
     eid = entry_id(counter, s)
-    size = heap_push(keys, size, fbits(0.0), gbits(0.0), eid, eid)
+    size = heap_push(keys, 3, size, fbits(0.0), gbits(0.0), eid, eid)
     while size > 0:
-        n, gw = heap_top(keys)
-        size = heap_pop(keys, size)
+        n, gw = heap_top(keys, 3)
+        size = heap_pop(keys, 3, size)
         if not is_live(state, dist, n, gw):
             continue
         state[n] = 2
@@ -617,9 +618,9 @@ def dijkstra_into(moves, H, W, s, dist, state, keys):
                 dist[m] = dm
                 state[m] = 1
                 if size == keys.shape[0]:
-                    size = heap_compact(keys, size, state, dist)
+                    size = heap_compact(keys, 3, size, state, dist)
                 eid = entry_id(counter, m)
-                size = heap_push(keys, size, fbits(dm), gbits(dm), eid, eid)
+                size = heap_push(keys, 3, size, fbits(dm), gbits(dm), eid, eid)
 
 
 @njit(cache=True)
@@ -739,13 +740,13 @@ def theta_star(grid, moves, H, W, s, t, cc, g, parent, state, touched, expanded,
     g[s] = 0.0
     parent[s] = s
     eid = entry_id(counter, s)
-    size = heap_push(keys, size, fbits(_euclid(s, t, W)), gbits(0.0), eid, eid)
+    size = heap_push(keys, 3, size, fbits(_euclid(s, t, W)), gbits(0.0), eid, eid)
     counter += 1
     found = False
     expansions = 0
     while size > 0:
-        n, gw = heap_top(keys)
-        size = heap_pop(keys, size)
+        n, gw = heap_top(keys, 3)
+        size = heap_pop(keys, 3, size)
         if not is_live(state, g, n, gw):
             continue
         state[n] = 2
@@ -780,9 +781,9 @@ def theta_star(grid, moves, H, W, s, t, cc, g, parent, state, touched, expanded,
             g[m] = gm
             parent[m] = par
             if size == keys.shape[0]:
-                size = heap_compact(keys, size, state, g)
+                size = heap_compact(keys, 3, size, state, g)
             eid = entry_id(counter, m)
-            size = heap_push(keys, size, fbits(gm + _euclid(m, t, W)), gbits(gm), eid, eid)
+            size = heap_push(keys, 3, size, fbits(gm + _euclid(m, t, W)), gbits(gm), eid, eid)
             counter += 1
     k = 0
     cost = np.inf
