@@ -8,7 +8,9 @@ in a fresh subprocess; the number is that process's peak resident memory minus i
 resident memory just before the step (inputs and the cost map built), so it is the
 search's own forward + backward memory. Tasks: ``--batch`` random grids (20% blocked)
 from near the top-left to near the bottom-right corner (long searches), a cost map
-with requires_grad, L1 loss on the CLOSED map, ``Tmax`` = ``--tmax`` * H * W.
+with requires_grad, L1 loss on the CLOSED map, ``Tmax`` = ``--tmax`` * H * W. The searches
+use move costs plus the map (A*-like, so they run the full ``Tmax`` iterations: the worst
+case; the memory per iteration does not depend on the cost model).
 
     python benchmarks/neural_astar_memory.py --sizes 64 128 --threads 2
 """

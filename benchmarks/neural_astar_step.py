@@ -64,7 +64,8 @@ def main() -> None:
         lambda: torch.autocast("cpu", enabled=False))
     x_ppm = make_input(grids, starts, goals, "ppm")
     x_cf = make_input(grids, starts, goals, "cf")
-    da = DifferentiableAstar(corner_cutting=bool(tasks[0].corner_cutting),
+    da = DifferentiableAstar(corner_cutting=bool(tasks[0].corner_cutting), move_costs=False,
+                             tau=grids.shape[2] ** 0.5,
                              max_iters=max(1, int(args.tmax * grids.shape[1] * grids.shape[2])))
 
     enc = net("ppm")

@@ -14,7 +14,7 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 TP=${TP:-.venv/bin/transpath}
 OUT=${OUT:-out/neural_astar}
 COMMON=(--preset compact --data data/tmp --grad-clip 1.0 --train-min-hardness 1.02
-        --threads 1 --workers 0 --no-channels-last --lr 1e-3 --checkpoint-minutes 8)
+        --threads 1 --workers 0 --no-channels-last --lr 1e-3 --checkpoint-minutes 6)
 
 stage() {  # stage RUN_DIR WEIGHTS ARGS...: train (or resume) RUN_DIR, export WEIGHTS
     local run=$1 weights=$2; shift 2
@@ -42,7 +42,7 @@ train)
     wait
     # Neural A*: the cost map through differentiable A* (L1 on the expanded cells)
     stage runs/neural_astar "$OUT/neural_astar.safetensors" --mode cost \
-        --objective diff-astar --batch-size 16 --val-samples 256 --plan-minutes 60 \
+        --objective diff-astar --batch-size 16 --val-samples 256 --plan-minutes 25 \
         "${COMMON[@]}"
     ;;
 appendix)
@@ -51,14 +51,14 @@ appendix)
         --out "$OUT/appendix"
     ;;
 evaluate)
-    "$TP" evaluate --data data/tmp --split test --limit 5000 --threads 2 \
+    "$TP" evaluate --data data/tmp --split test --limit 5000 --threads "${THREADS:-2}" \
         --planners "astar,neural-astar@$OUT/neural_astar.safetensors,focal-ppm,gbfs-ppm,wastar-cf" \
         --out "$OUT/test"
     M=${MOVINGAI:-../shared/data/movingai/maps}
     "$TP" evaluate-ood --maps "$M/Berlin_1_256.map" "$M/maze512-32-0.map" \
         "$M/BigGameHunters.map" src/transpath/assets/example.map \
         docs/results/session4_ood_maps/random25_64.map docs/results/session4_ood_maps/rings_64.map \
-        --sizes 64 128 --tasks 150 --threads 2 \
+        --sizes 64 128 --tasks 150 --threads "${THREADS:-2}" \
         --planners "astar,wastar,neural-astar@$OUT/neural_astar.safetensors,focal-ppm,gbfs-ppm,wastar-cf" \
         --out "$OUT/ood"
     ;;

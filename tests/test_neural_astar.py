@@ -102,7 +102,7 @@ def test_exact_selection_with_a_cost_map_equals_the_compiled_costmap_astar(cc: b
     rng = np.random.default_rng(5 + cc)
     grids, starts, goals = _tasks(rng, 16, 17, 21, 0.25)
     phi = rng.random(grids.shape) * rng.choice([0.0, 0.3, 1.0], size=(len(grids), 1, 1))
-    da = DifferentiableAstar(corner_cutting=cc, exact=True)
+    da = DifferentiableAstar(corner_cutting=cc, exact=True, move_costs=False)
     out = da(torch.from_numpy(phi), torch.from_numpy(grids), torch.from_numpy(starts),
              torch.from_numpy(goals))
     batch = search_batch("astar_costmap", grids, starts, goals, phi, corner_cutting=cc)
@@ -116,22 +116,28 @@ def test_exact_selection_with_a_cost_map_equals_the_compiled_costmap_astar(cc: b
             on = np.zeros(grids[i].shape, bool)
             on[ref.path[:, 0], ref.path[:, 1]] = True
             assert np.array_equal(out.paths[i].numpy() > 0.5, on), i
-            # the reported cost is the path's on the grid; the search's g adds the map
+            # the reported cost is the path's on the grid; the search's g sums the map
             assert ref.cost == pytest.approx(path_cost(grids[i], ref.path, cc), abs=1e-9)
             assert float(out.costs[i]) == pytest.approx(
-                ref.cost + phi[i][ref.path[1:, 0], ref.path[1:, 1]].sum(), abs=1e-9)
+                phi[i][ref.path[1:, 0], ref.path[1:, 1]].sum(), abs=1e-9)
 
 
-def test_costmap_astar_with_zero_cost_is_astar_and_refuses_negative_costs() -> None:
+def test_costmap_astar_trades_expansions_for_cost_and_refuses_negative_costs() -> None:
+    """Small costs make Neural A*'s search greedy (fewer expansions than A*, paths never
+    shorter than A*'s); a cost map far above the octile scale makes it careful."""
     from transpath.search import astar_costmap
 
     rng = np.random.default_rng(8)
-    grids, starts, goals = _tasks(rng, 8, 15, 15, 0.3)
+    grids, starts, goals = _tasks(rng, 12, 24, 24, 0.25)
+    fewer = 0
     for g, s, t in zip(grids, starts, goals, strict=True):
-        a = astar(g, tuple(s), tuple(t), return_expanded=True)
-        b = astar_costmap(g, tuple(s), tuple(t), np.zeros(g.shape), return_expanded=True)
-        assert (a.cost, a.expansions) == (b.cost, b.expansions)
-        assert np.array_equal(a.path, b.path) and np.array_equal(a.expanded, b.expanded)
+        a = astar(g, tuple(s), tuple(t))
+        greedy = astar_costmap(g, tuple(s), tuple(t), np.full(g.shape, 0.01))
+        assert greedy.found == a.found
+        if a.found:
+            assert greedy.cost >= a.cost - 1e-9 and greedy.expansions <= a.expansions
+            fewer += greedy.expansions < a.expansions
+    assert fewer >= 6
     with pytest.raises(ValueError, match="cost: contains values below 0"):
         astar_costmap(grids[0], tuple(starts[0]), tuple(goals[0]), -np.ones(grids[0].shape))
 

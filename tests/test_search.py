@@ -595,8 +595,8 @@ def test_heap_compaction_with_a_small_capacity(monkeypatch):
                             (K.Q_FOCAL, K.H_OCTILE, None), (K.Q_GBFS, K.H_OCTILE, None)):
             cases.append((s, t, q, hm, np.zeros(1) if hmap is None else hmap, score))
     compacted = set()
+    flat = grid.ravel()
     for s, t, q, hm, hmap, score in cases:
-        flat = grid.ravel()
         for cc in (True, False):
             def make(rows, s=s, t=t, q=q, hm=hm, hmap=hmap, score=score, cc=cc):
                 ka = np.empty((rows, 4 if q == K.Q_GBFS else 3), np.uint64)
@@ -623,7 +623,7 @@ def test_heap_compaction_with_a_small_capacity(monkeypatch):
             return (mv, h, w, s, np.empty(hw), np.zeros(hw, np.uint8),
                     np.empty((rows, 3), np.uint64))
         before = calls["compact"]
-        d_small, d_full = np.empty(hw), np.empty(hw)
+        d_small = np.empty(hw)
         args = run(lambda *a: (K.dijkstra_into.py_func(*a), a)[1], make_d, 12)
         d_small[:] = args[4]
         full_args = make_d(K.heap_capacity(hw))

@@ -11,16 +11,22 @@ g, and the parents. Each iteration
    backward pass the softmax's gradient), or, with ``exact=True``, exactly what
    :func:`transpath.search.astar` pops: smallest f, then largest g, then the earliest
    inserted;
-3. closes it and opens or improves its 8 neighbours: ``g(n) = g(v) + c(v, n) + phi(n)``
-   with ``c`` = 1 (cardinal) or sqrt(2) (diagonal), ``phi`` the (learned) per-cell
-   cost map, and the corner-cutting rule of :mod:`transpath.grid`.
+3. closes it and opens or improves its 8 neighbours (the corner-cutting rule of
+   :mod:`transpath.grid`): ``g(n) = g(v) + phi(n)`` with ``phi`` the (learned) per-cell
+   cost map -- Neural A*'s cost model: the learned cost replaces the move's -- or, with
+   ``move_costs=True``, ``g(n) = g(v) + c(v, n) + phi(n)`` with ``c`` = 1 (cardinal) or
+   sqrt(2) (diagonal): the true path cost when ``phi = 0`` (plain A*, or WA*+CF through
+   the ``heuristic`` argument).
 
 A closed cell is never re-opened (Neural A*'s rule; with a consistent h -- octile, with
 or without a cost map -- nothing would re-open it anyway; with ``heuristic``, e.g.
 octile / cf, it equals the compiled search with ``reopen=False``).
 A task stops when its goal is selected (that selection counts as an expansion). With
-``phi = 0`` and ``exact=True`` the expanded cells, the expansion count, the path and
-its cost equal :func:`transpath.search.astar` (``tests/test_neural_astar.py``).
+``exact=True`` the expanded cells, the expansion count and the path equal the compiled
+engine's: :func:`transpath.search.astar` (``move_costs=True``, ``phi = 0``),
+:func:`transpath.search.astar_costmap` (``move_costs=False``) and
+:func:`transpath.search.wastar_cf` without re-opening (``heuristic = octile / cf``)
+(``tests/test_neural_astar.py``).
 Training (Neural A*): ``phi`` from an encoder, loss L1 between the CLOSED map and the
 optimal path's map; gradients flow through the selections into ``g`` and ``phi``.
 
@@ -94,12 +100,13 @@ class DifferentiableAstar(nn.Module):
     keep only every this many iterations' state for backward and recompute the
     iterations in between (``torch.utils.checkpoint``): memory for backward grows with
     ``iterations / checkpoint_every + checkpoint_every`` instead of ``iterations``, for
-    about one more forward pass of time; None: keep the whole graph.
+    about one more forward pass of time; None: keep the whole graph. ``move_costs``:
+    g adds the moves' lengths to the cost map (False: the cost map alone, Neural A*).
     """
 
     def __init__(self, g_ratio: float = 0.5, tau: float = 1.0, corner_cutting: bool = True,
                  max_iters: int | None = None, exact: bool = False,
-                 checkpoint_every: int | None = None):
+                 checkpoint_every: int | None = None, move_costs: bool = True):
         super().__init__()
         if not 0.0 < g_ratio < 1.0:
             raise TranspathError(f"g_ratio: must be in (0, 1), got {g_ratio}")
@@ -110,6 +117,7 @@ class DifferentiableAstar(nn.Module):
         self.corner_cutting = bool(corner_cutting)
         self.max_iters = max_iters
         self.exact = bool(exact)
+        self.move_costs = bool(move_costs)
         if checkpoint_every is not None and int(checkpoint_every) < 1:
             raise TranspathError(f"checkpoint_every: must be >= 1, got {checkpoint_every}")
         self.checkpoint_every = None if checkpoint_every is None else int(checkpoint_every)
@@ -155,7 +163,7 @@ class DifferentiableAstar(nn.Module):
         # cell n, whether the move into n is legal (n free; without corner cutting also
         # the two side cells), (B, 8, H*W)
         mv = torch.as_tensor(MOVES, device=dev, dtype=torch.long)
-        mcost = torch.as_tensor(MOVE_COSTS, device=dev, dtype=dt)
+        mcost = torch.as_tensor(MOVE_COSTS, device=dev, dtype=dt) * float(self.move_costs)
         oks = []
         for dr, dc in MOVES.tolist():
             ok = free

@@ -114,7 +114,7 @@ _SPECS: dict[str, tuple[int, int, str | None, float, bool]] = {
     "astar": (K.Q_ASTAR, K.H_OCTILE, None, 1.0, True),
     "astar_heuristic": (K.Q_ASTAR, K.H_MAP, "h", 1.0, True),
     "wastar_cf": (K.Q_ASTAR, K.H_CF, "cf", 1.0, True),
-    "astar_costmap": (K.Q_ASTAR, K.H_COST, "cost", 1.0, True),
+    "astar_costmap": (K.Q_ASTAR, K.H_COST, "cost", 1.0, False),
     "focal_search": (K.Q_FOCAL, K.H_OCTILE, "score", 2.0, True),
     "gbfs": (K.Q_GBFS, K.H_OCTILE, "score", 1.0, False),
     "theta_star": (-1, -1, None, 1.0, False),
@@ -316,12 +316,15 @@ def wastar_cf(grid: np.ndarray, start: Cell, goal: Cell, cf: np.ndarray, *,
 
 def astar_costmap(grid: np.ndarray, start: Cell, goal: Cell, cost: np.ndarray, *,
                   corner_cutting: bool = True, return_expanded: bool = False,
-                  reopen: bool = True) -> SearchResult:
-    """A* on a guidance cost map (Neural A*'s planner): moving into cell n costs the move
-    (1 or sqrt(2)) plus ``cost[n]`` ((H, W), finite, >= 0) in g; ``f = g + octile``.
+                  reopen: bool = False) -> SearchResult:
+    """Neural A*'s search on a guidance cost map: entering cell n adds ``cost[n]`` ((H, W),
+    finite, >= 0) to g instead of the move's length, and ``f = g + octile`` (Neural A*'s
+    priority-queue planner, with the octile distance for its Chebyshev one). Small costs
+    make it greedy (fewer expansions, longer paths), large ones careful. Octile h is not
+    consistent under such costs; as in Neural A*, closed cells are not re-opened
+    (``reopen=False``; open ones are still improved).
 
-    The search orders nodes by those costs; ``SearchResult.cost`` is the found path's
-    cost on the grid (moves only). ``cost = 0`` is plain A*.
+    ``SearchResult.cost`` is the found path's cost on the grid (1 / sqrt(2) per move).
     """
     return _single("astar_costmap", grid, start, goal, cost, 1.0, CF_FLOOR, corner_cutting,
                    return_expanded, reopen)

@@ -53,8 +53,8 @@ Q_GBFS = 2  # one heap in score-order
 H_OCTILE = 0  # hweight * octile(n, goal)
 H_MAP = 1  # hmap[n]
 H_CF = 2  # octile(n, goal) / max(hmap[n], cf_floor)
-H_COST = 3  # octile(n, goal); hmap[n] >= 0 is a per-cell cost added to g on entering n
-            # (Neural A*'s guidance cost map); the returned cost is still the path's
+H_COST = 3  # octile(n, goal); entering n costs hmap[n] >= 0 in g, no move cost (Neural
+            # A*'s guidance cost map); the returned cost is still the path's on the grid
 
 #: a closed node is re-opened only when its g improves by more than this
 REOPEN_EPS = 1e-9
@@ -381,7 +381,7 @@ def best_first(moves, H, W, s, t, qmode, hmode, hweight, fw, hmap, score, cf_flo
 
     ``qmode``: Q_ASTAR, Q_FOCAL (bound factor ``fw``) or Q_GBFS. ``hmode``: H_OCTILE
     (times ``hweight``), H_MAP or H_CF (``hmap``, floor ``cf_floor``), or H_COST
-    (octile h; ``hmap`` a cell cost added to g). ``score`` is
+    (octile h; g sums ``hmap`` over the entered cells instead of the move costs). ``score`` is
     the secondary key of Q_FOCAL / Q_GBFS (higher first).
     ``reopen``: re-open closed nodes reached with a smaller g. ``expanded``: bool
     array of size H*W to mark, or of size 0. Heaps: ``ka`` (main / OPEN: 3 words,
@@ -463,9 +463,10 @@ def best_first(moves, H, W, s, t, qmode, hmode, hweight, fw, hmap, score, cf_flo
             rr = r + _DR[k]
             cm = c + _DC[k]
             m = rr * W + cm
-            gm = gn + (SQRT2 if k >= 4 else 1.0)
-            if cell_cost:
-                gm += hmap[m]
+            if cell_cost:  # Neural A*: the learned cost replaces the move's
+                gm = gn + hmap[m]
+            else:
+                gm = gn + (SQRT2 if k >= 4 else 1.0)
             st = state[m]
             if st == 0:
                 touched[nt] = m

@@ -138,7 +138,8 @@ class TransPathModule(pl.LightningModule):
 
         ``y`` is the ``target='path'`` triple (path, start, goal maps, see
         :class:`transpath.data.TorchTaskDataset`). Mode ``cost``: the map is Neural A*'s
-        cost, added to g; mode ``cf``: f = g + octile / max(cf, CF_FLOOR), WA*+CF's key.
+        cost, summed in g instead of the move lengths; mode ``cf``: f = g + octile /
+        max(cf, CF_FLOOR), WA*+CF's key, g the path cost.
         The search runs in float32 outside autocast.
         """
         from transpath.neural_astar import DifferentiableAstar, octile_maps
@@ -151,7 +152,7 @@ class TransPathModule(pl.LightningModule):
         da = DifferentiableAstar(
             tau=cfg.search_tau if cfg.search_tau is not None else float(w) ** 0.5,
             corner_cutting=cc, max_iters=max(1, int(cfg.search_tmax * h * w)),
-            checkpoint_every=cfg.search_checkpoint)
+            checkpoint_every=cfg.search_checkpoint, move_costs=cfg.mode != "cost")
         grids = x[:, 0] > 0.5
         starts = y[:, 1].flatten(1).argmax(1)
         goals = y[:, 2].flatten(1).argmax(1)
