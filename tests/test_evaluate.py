@@ -53,7 +53,7 @@ def tiny_data(tmp_path_factory):
 @pytest.fixture(scope="session")
 def tiny_weights(tmp_path_factory):
     d = tmp_path_factory.mktemp("w")
-    for i, mode in enumerate(("ppm", "cf", "h")):
+    for i, mode in enumerate(("ppm", "cf", "h", "cost")):
         torch.manual_seed(i)
         cfg = ModelConfig.preset("compact", mode, widths=(8, 8, 16, 16), n_transformer_blocks=1)
         save_weights(d / f"{mode}.safetensors", TransPathNet(cfg))
@@ -213,7 +213,8 @@ def test_default_run_skips_missing_weights(tiny_data, tmp_path, monkeypatch):
                    progress=False, log=notes.append)
     summary = json.loads((tmp_path / "e" / "summary.json").read_text())
     assert list(summary) == [n for n in PLANNER_NAMES if not planner_spec(n).learned]
-    assert len(notes) == 4 and all("no shipped weights" in n for n in notes)
+    n_learned = sum(planner_spec(n).learned for n in PLANNER_NAMES)
+    assert len(notes) == n_learned == 5 and all("no shipped weights" in n for n in notes)
     with pytest.raises(TranspathError, match="no shipped weights"):  # asked for explicitly
         run_evaluation(tiny_data, tmp_path / "f", planners=["focal-ppm"], limit=4,
                        progress=False)
