@@ -191,10 +191,9 @@ def is_live(state, g, x, gword):
 
 
 @njit(cache=True, inline="always", _nrt=False)
-def heap_push(keys, words, size, x0, x1, x2, x3):
-    """Insert an entry (a free row must exist); returns the new size. A 3-word heap
-    ignores ``x3``; the last word is the entry's id (:func:`entry_id`)."""
-    i = size
+def _sift_up(keys, words, i, x0, x1, x2, x3):
+    """Write the entry (x0, x1, x2[, x3]) into the hole at slot ``i``, moving it up
+    past the parents it orders before."""
     while i > 0:
         p = (i - 1) >> 2
         if _row_lt(x0, x1, x2, x3, keys, words, p):
@@ -203,6 +202,13 @@ def heap_push(keys, words, size, x0, x1, x2, x3):
         else:
             break
     _set_row(keys, words, i, x0, x1, x2, x3)
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def heap_push(keys, words, size, x0, x1, x2, x3):
+    """Insert an entry (a free row must exist); returns the new size. A 3-word heap
+    ignores ``x3``; the last word is the entry's id (:func:`entry_id`)."""
+    _sift_up(keys, words, size, x0, x1, x2, x3)
     return size + 1
 
 
@@ -243,14 +249,7 @@ def heap_pop(keys, words, size):
         best = _min_child(keys, words, c, size)
         _copy_row(keys, words, i, best)
         i = best
-    while i > 0:
-        p = (i - 1) >> 2
-        if _row_lt(x0, x1, x2, x3, keys, words, p):
-            _copy_row(keys, words, i, p)
-            i = p
-        else:
-            break
-    _set_row(keys, words, i, x0, x1, x2, x3)
+    _sift_up(keys, words, i, x0, x1, x2, x3)
     return size
 
 
