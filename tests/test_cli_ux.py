@@ -236,9 +236,14 @@ def test_huge_map_for_the_network_is_refused_before_allocating(tmp_path):
         check_network_memory(cfg, 2048, 2048)
     m = tmp_path / "big.map"
     m.write_text("type octile\nheight 2048\nwidth 2048\nmap\n" + ("." * 2048 + "\n") * 2048)
-    r = _cli("solve", str(m), "--start", "0,0", "--goal", "2047,2047", "--planner", "gbfs-ppm")
+    # a network on the whole grid (cf, h, cost maps) is refused in one line ...
+    r = _cli("solve", str(m), "--start", "0,0", "--goal", "2047,2047", "--planner", "wastar-cf")
     assert r.returncode == 2 and r.stderr.startswith("error: grid 2048x2048")
     assert "Traceback" not in r.stderr
+    # ... while the PPM planners guide it through 64x64 tiles (transpath.pyramid)
+    r = _cli("solve", str(m), "--start", "0,0", "--goal", "2047,2047", "--planner", "gbfs-ppm")
+    assert r.returncode == 0, r.stderr
+    assert "2047,2047" in r.stdout and "yes" in r.stdout
 
 
 def test_ctrl_c_inside_a_compiled_kernel_also_exits_130(monkeypatch, capsys):

@@ -307,11 +307,12 @@ def evaluate_planners(tasks: Sequence[Any], planners: Mapping[str, Planner], *,
                 else:
                     maps = None
                     spent = 0.0
+                    guide = None
                     if p.spec.learned:
                         k = key(p)
                         if k not in preds:
                             preds[k] = p._predict(glist, st, gl)
-                        maps, spent = preds[k]
+                        maps, spent, guide = preds[k]
                     elif p.spec.oracle:
                         mode = p.mode
                         if mode not in gts:
@@ -320,7 +321,7 @@ def evaluate_planners(tasks: Sequence[Any], planners: Mapping[str, Planner], *,
                                 stored = p.ground_truth(glist, st, gl)
                             gts[mode] = stored
                         maps = gts[mode]
-                    res = p.plan_batch(glist, st, gl, maps)
+                    res = p.plan_batch(glist, st, gl, maps, guide_expansions=guide)
                 net_s[label] += spent
                 search_s[label] += sum(r.search_ms for r in res) / 1000.0
                 for j, r in enumerate(res):

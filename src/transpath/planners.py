@@ -60,6 +60,8 @@ OFFICIAL_PLANNERS: tuple[str, ...] = ("wastar-cf", "focal-ppm", "gbfs-ppm")
 #: ``h`` come from one goal-only network with both heads (``--mode field``).
 WEIGHTS_FILES: dict[str, str] = {"ppm": "ppm.safetensors", "cf": "field.safetensors",
                                  "h": "field.safetensors", "cost": "neural_astar.safetensors"}
+#: How PPM planners guide on grids larger than one network tile (see :class:`Planner`).
+LARGE_MAP_METHODS: tuple[str, ...] = ("pyramid", "native")
 #: Relative tolerance of "optimal found" and bound checks.
 REL_TOL = 1e-6
 
@@ -153,13 +155,17 @@ class PlanResult(SearchResult):
 
     ``predicted``: (H, W) float32 map (PPM, cf or h* in cost units; ground truth for
     oracle planners) or None; ``network_ms``: this task's share of the network time
-    of its batch (0 without a network); ``search_ms``: its share of the compiled
-    batch search's CPU time.
+    of its batch (0 without a network; on maps larger than one network tile it is the
+    whole guidance time of :mod:`transpath.pyramid`: network, pooling, stitching and
+    coarse routes); ``search_ms``: its share of the compiled batch search's CPU time.
+    ``guide_expansions``: the expansions of the pyramid's coarse-level route searches
+    (0 otherwise); they are included in ``expansions``.
     """
 
     predicted: np.ndarray | None = None
     network_ms: float = 0.0
     search_ms: float = 0.0
+    guide_expansions: int = 0
 
 
 def weights_in_dir(folder: str | Path, mode: str) -> Path | None:
@@ -378,6 +384,11 @@ class Planner:
     one call never holds more cells than ``batch_size`` 64x64 grids).
     ``channels_last``: run the network in channels-last memory format (None: on the
     CPU only, where it is ~1.4x faster; benchmarks/planner_inference.py).
+    ``large_maps``: how PPM planners (focal-ppm, gbfs-ppm) guide on grids larger than
+    ``pyramid.tile`` (64) on a side: ``'pyramid'`` (default; :mod:`transpath.pyramid`,
+    every network input 64x64, bounded memory) or ``'native'`` (the network on the
+    whole grid, as on 64x64 maps; its attention grows with the square of the cells).
+    ``pyramid``: a :class:`~transpath.pyramid.PyramidConfig` (None: the defaults).
     """
 
     def __init__(self, name: str, model: Any = None, *, weight: float | None = None,
@@ -385,8 +396,16 @@ class Planner:
                  precision: str = "fp32", batch_size: int = 64,
                  channels_last: bool | None = None,
                  weights_source: str | None = None,
-                 weights_metadata: dict[str, Any] | None = None):
+                 weights_metadata: dict[str, Any] | None = None,
+                 large_maps: str = "pyramid", pyramid: Any = None):
         self.spec = planner_spec(name, weight)
+        if large_maps not in LARGE_MAP_METHODS:
+            raise TranspathError(f"large_maps: expected one of {', '.join(LARGE_MAP_METHODS)}, "
+                                 f"got {large_maps!r}")
+        self.large_maps = large_maps
+        from transpath.pyramid import PyramidConfig
+
+        self.pyramid = pyramid if pyramid is not None else PyramidConfig()
         if int(batch_size) < 1:
             raise TranspathError(f"batch_size: must be >= 1, got {batch_size}")
         self.corner_cutting = bool(corner_cutting)
@@ -513,12 +532,27 @@ class Planner:
             out[lo:hi] = y
         return out, seconds
 
+    def uses_pyramid(self, shape: tuple[int, int]) -> bool:
+        """Whether this planner guides a grid of ``shape`` with :mod:`transpath.pyramid`."""
+        from transpath.pyramid import needs_pyramid
+
+        return (self.large_maps == "pyramid" and self.mode == "ppm"
+                and needs_pyramid(shape, self.pyramid.tile))
+
     def _predict(self, glist: list[np.ndarray], starts: np.ndarray, goals: np.ndarray
-                 ) -> tuple[list[np.ndarray], float]:
+                 ) -> tuple[list[np.ndarray], float, np.ndarray]:
+        """(maps, network seconds, guide expansions per task) for N tasks."""
+        from transpath.pyramid import pyramid_ppm
+
         groups: dict[tuple[int, int], list[int]] = {}
+        large: list[int] = []
         for i, g in enumerate(glist):
-            groups.setdefault(g.shape, []).append(i)
+            if self.uses_pyramid(g.shape):
+                large.append(i)
+            else:
+                groups.setdefault(g.shape, []).append(i)
         maps: list[np.ndarray | None] = [None] * len(glist)
+        guide = np.zeros(len(glist), dtype=np.int64)
         seconds = 0.0
         for idx in groups.values():
             sub = np.stack([glist[i] for i in idx])
@@ -526,7 +560,19 @@ class Planner:
             seconds += s
             for j, i in enumerate(idx):
                 maps[i] = m[j]
-        return maps, seconds  # type: ignore[return-value]
+        if large:
+            t0 = time.perf_counter()
+
+            def predict(g: np.ndarray, s: np.ndarray, t: np.ndarray) -> np.ndarray:
+                return self._predict_same_shape(g, s, t)[0]
+
+            m, exps = pyramid_ppm([glist[i] for i in large], starts[large], goals[large],
+                                  predict, self.pyramid)
+            seconds += time.perf_counter() - t0
+            for j, i in enumerate(large):
+                maps[i] = m[j]
+                guide[i] = exps[j]
+        return maps, seconds, guide  # type: ignore[return-value]
 
     def predict(self, grids: np.ndarray | Sequence[np.ndarray], starts: np.ndarray,
                 goals: np.ndarray) -> np.ndarray | list[np.ndarray]:
@@ -544,7 +590,7 @@ class Planner:
         n = len(glist)
         s = _as_cells(starts, n, "starts")
         t = _as_cells(goals, n, "goals")
-        maps, _ = self._predict(glist, s, t)
+        maps, _, _ = self._predict(glist, s, t)
         if isinstance(grids, np.ndarray):
             return np.stack(maps) if maps else np.zeros((0, *grids.shape[1:]), np.float32)
         return maps
@@ -572,14 +618,17 @@ class Planner:
     # ------------------------------------------------------------------ planning
     def plan_batch(self, grids: np.ndarray | Sequence[np.ndarray], starts: np.ndarray,
                    goals: np.ndarray, maps: np.ndarray | Sequence[np.ndarray] | None = None, *,
-                   return_expanded: bool = False) -> list[PlanResult]:
+                   return_expanded: bool = False,
+                   guide_expansions: Sequence[int] | None = None) -> list[PlanResult]:
         """Plan N tasks: the network once per batch, then the compiled search per task.
 
         ``grids``: (N, H, W) bool (True = blocked) or a list of 2-D grids (sizes may
         differ); ``starts``/``goals``: (N, 2) int (row, col). ``maps``: optional
         per-task maps in the planner's domain (PPM, cf, or h* in cost units) used
         instead of the network's prediction (learned planners) or of the computed
-        ground truth (oracle planners). Returns one :class:`PlanResult` per task.
+        ground truth (oracle planners); ``guide_expansions``: the coarse-route expansions
+        that produced those maps (added to each result's expansions). Returns one
+        :class:`PlanResult` per task.
         """
         from transpath.search import search_batch
 
@@ -590,6 +639,12 @@ class Planner:
         s = _as_cells(starts, n, "starts")
         t = _as_cells(goals, n, "goals")
         net_s = 0.0
+        guide = np.zeros(n, dtype=np.int64)
+        if guide_expansions is not None:
+            if len(guide_expansions) != n:
+                raise TranspathError(f"guide_expansions: expected {n} counts, got "
+                                     f"{len(guide_expansions)}")
+            guide = np.asarray(guide_expansions, dtype=np.int64)
         if self.mode is None:
             mlist = None
         elif maps is not None:
@@ -597,7 +652,7 @@ class Planner:
                 raise TranspathError(f"maps: expected {n} maps, got {len(maps)}")
             mlist = [np.asarray(m, dtype=np.float32) for m in maps]
         elif self.spec.learned:
-            mlist, net_s = self._predict(glist, s, t)
+            mlist, net_s, guide = self._predict(glist, s, t)
         else:
             mlist = self.ground_truth(glist, s, t)
         t0 = time.process_time()
@@ -608,8 +663,9 @@ class Planner:
         search_s = time.process_time() - t0
         net_ms = 1000.0 * net_s / n
         search_ms = 1000.0 * search_s / n
-        return [PlanResult(r.found, r.path, r.cost, r.expansions, r.expanded,
-                           None if mlist is None else mlist[i], net_ms, search_ms)
+        return [PlanResult(r.found, r.path, r.cost, r.expansions + int(guide[i]), r.expanded,
+                           None if mlist is None else mlist[i], net_ms, search_ms,
+                           int(guide[i]))
                 for i, r in enumerate(res)]
 
     def plan(self, grid: np.ndarray, start: Sequence[int], goal: Sequence[int],

@@ -1,7 +1,7 @@
-"""``transpath evaluate``, ``transpath evaluate-ood`` and ``transpath demo``.
+"""``transpath evaluate``, ``evaluate-ood``, ``evaluate-movingai`` and ``demo``.
 
 Orchestration only: argument handling here, the work in :mod:`transpath.evaluate`,
-:mod:`transpath.evaluate_ood` and :mod:`transpath.demo`.
+:mod:`transpath.evaluate_ood`, :mod:`transpath.evaluate_movingai` and :mod:`transpath.demo`.
 """
 
 from __future__ import annotations
@@ -180,6 +180,58 @@ def evaluate_ood(
     typer.echo(f"wrote {', '.join(str(f) for f in files.values())}", err=True)
 
 
+def evaluate_movingai(
+    ctx: typer.Context,
+    out: Path = typer.Option(..., "--out", metavar="OUT_DIR", help="Folder for the report."),
+    maps: list[str] | None = typer.Option(
+        None, "--maps", metavar="MAP",
+        help="MovingAI .map files or names (space- or comma-separated, or repeated), looked "
+             "up in $TRANSPATH_MOVINGAI_DIR, $TRANSPATH_SHARED_DATA/movingai/maps or "
+             "../shared/data/movingai/maps. Default: every map of the first of those folders."),
+    scen: list[str] | None = typer.Option(
+        None, "--scen", metavar="SCEN",
+        help="The .scen file of each map, in the same order (default: ../scen/<map>.scen "
+             "or beside the map)."),
+    buckets: int = typer.Option(2, "--buckets", min=0,
+                                help="The longest N scen buckets of each map (0 = all)."),
+    per_bucket: int = typer.Option(10, "--per-bucket", min=1, help="Tasks per bucket."),
+    planners: list[str] | None = typer.Option(
+        None, "--planners", help=_PLANNERS_HELP.replace("Default: all (learned ones without "
+                                                         "weights are skipped with a note).",
+                                                         "Default: astar focal-ppm gbfs-ppm.")),
+    weights_dir: Path | None = typer.Option(None, "--weights-dir", metavar="DIR",
+                                            help="Folder with ppm.safetensors (and cf/h)."),
+    corner_cutting: bool = typer.Option(False, "--corner-cutting/--no-corner-cutting",
+                                        help="Move rule (default: forbidden, as in the .scen "
+                                             "optimal lengths)."),
+    device: str | None = typer.Option(None, "--device", help="torch device."),
+    precision: str = typer.Option("auto", "--precision", help="fp32, bf16 or auto."),
+    batch_size: int = typer.Option(64, "--batch-size", min=1, help="Tasks per network call."),
+    threads: int | None = typer.Option(None, "--threads", help="torch CPU threads."),
+    progress: bool = typer.Option(True, "--progress/--no-progress", help="Progress bars."),
+) -> None:
+    """Learned planners on MovingAI maps at native size, on their own .scen tasks.
+
+    Expansions and cost against A* per map, per map class and per scen bucket,
+    network and search ms per task, end-to-end time against A*; A* is checked against
+    the .scen optimal lengths.
+    """
+    _set_threads(threads)
+    from transpath.evaluate_movingai import default_maps, run_evaluation_movingai
+
+    extra = _extras(ctx)
+    if extra and maps is None:
+        raise TranspathError(f"unexpected argument {extra[0]!r} (use --maps)")
+    map_list = _split_list(maps, extra) or default_maps()
+    _, files = run_evaluation_movingai(
+        out, map_list, scens=_split_list(scen), buckets=buckets, per_bucket=per_bucket,
+        planners=_split_list(planners), weights_dir=weights_dir, corner_cutting=corner_cutting,
+        device=device, precision=precision, batch_size=batch_size, progress=progress,
+        log=lambda s: typer.echo(s, err=True))
+    _print(files["table.md"].read_text().rstrip())
+    typer.echo(f"wrote {', '.join(str(f) for f in files.values())}", err=True)
+
+
 def demo(
     out: Path = typer.Option(Path("out/demo"), "--out", metavar="DIR",
                              help="Folder for the dataset and the report."),
@@ -212,4 +264,5 @@ def register(app: typer.Typer) -> None:
     """Add ``evaluate``, ``evaluate-ood`` and ``demo`` to the ``transpath`` app."""
     app.command("evaluate", context_settings=EXTRA_ARGS)(evaluate)
     app.command("evaluate-ood", context_settings=EXTRA_ARGS)(evaluate_ood)
+    app.command("evaluate-movingai", context_settings=EXTRA_ARGS)(evaluate_movingai)
     app.command("demo")(demo)

@@ -1,0 +1,240 @@
+"""Learned planners on MovingAI maps at native size, on their own ``.scen`` tasks
+(``transpath evaluate-movingai``).
+
+* **Maps**: ``.map`` files or names looked up as in :mod:`transpath.evaluate_ood`; each
+  one's ``.scen`` is ``<maps>/../scen/<name>.map.scen`` or ``<name>.map.scen`` beside
+  the map, unless given.
+* **Tasks**: the ``buckets`` longest buckets of each ``.scen`` (0 = all), at most
+  ``per_bucket`` tasks of each (file order). A* runs on every task as the reference;
+  under the ``.scen`` rule (no corner cutting) its cost must equal the file's optimal
+  length -- a mismatch stops the run, as a wrong map or a broken search would.
+  Hardness = optimal cost / octile(start, goal).
+* **Report** (same files as ``transpath evaluate``): tables overall, per map class
+  (:func:`map_class`), per map and per map x bucket, and an end-to-end table: network
+  (guidance) ms, search ms and their sum per task against A*'s search ms, all measured
+  in this run. Learned PPM planners guide these maps through :mod:`transpath.pyramid`.
+"""
+
+from __future__ import annotations
+
+import re
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from transpath.errors import TranspathError
+from transpath.evaluate import (
+    Evaluation,
+    _md_table,
+    build_planners,
+    check_out_dir,
+    environment_info,
+    evaluate_planners,
+    format_table,
+    write_report,
+)
+from transpath.evaluate_ood import resolve_map
+
+#: The default planners of the command: the reference and the PPM planners.
+DEFAULT_PLANNERS: tuple[str, ...] = ("astar", "focal-ppm", "gbfs-ppm")
+CLASSES: tuple[str, ...] = ("city", "game", "maze", "random", "room")
+
+
+@dataclass(frozen=True)
+class MovingAITask:
+    """One ``.scen`` task on its map (what :func:`evaluate_planners` reads)."""
+
+    grid: np.ndarray
+    start: tuple[int, int]
+    goal: tuple[int, int]
+    hardness: float
+    map: str
+    bucket: int
+    optimal_length: float
+
+
+def map_class(name: str) -> str:
+    """The benchmark family of a MovingAI map name: city (``Berlin_1_256``), maze,
+    random, room (``8room_000``) or game (everything else: Baldur's Gate, Dragon Age,
+    StarCraft, ...)."""
+    stem = Path(name).stem
+    if stem.startswith("maze"):
+        return "maze"
+    if stem.startswith("random"):
+        return "random"
+    if re.fullmatch(r"\d+room_\d+", stem):
+        return "room"
+    if re.fullmatch(r"[A-Za-z]+_\d+_(256|512|1024)", stem):
+        return "city"
+    return "game"
+
+
+def default_maps() -> list[str]:
+    """Every ``.map`` of the first MovingAI maps folder that exists (sorted)."""
+    from transpath.evaluate_ood import movingai_dirs
+
+    for d in movingai_dirs():
+        found = sorted(d.glob("*.map")) if d.is_dir() else []
+        if found:
+            return [str(p) for p in found]
+    raise TranspathError("evaluate-movingai: no maps given and no MovingAI maps folder found "
+                         "(give --maps, or set $TRANSPATH_MOVINGAI_DIR)")
+
+
+def resolve_scen(map_path: Path, scen: str | Path | None = None) -> Path:
+    """The ``.scen`` file of ``map_path`` (``scen`` if given)."""
+    if scen is not None:
+        p = Path(scen)
+        if not p.is_file():
+            raise TranspathError(f"--scen {p}: no such file")
+        return p
+    name = map_path.name + ".scen"
+    for p in (map_path.parent.parent / "scen" / name, map_path.parent / name):
+        if p.is_file():
+            return p
+    raise TranspathError(f"{map_path}: no {name} in {map_path.parent.parent / 'scen'} or beside "
+                         "the map (give it with --scen)")
+
+
+def scen_tasks(map_path: Path, scen_path: Path, *, buckets: int = 2,
+               per_bucket: int | None = 10) -> list[MovingAITask]:
+    """The selected tasks of one map (module docstring); checks that they fit the map."""
+    from transpath.grid import octile
+    from transpath.io import read_map, read_scen
+
+    grid = read_map(map_path)
+    entries = read_scen(scen_path)
+    if not entries:
+        raise TranspathError(f"{scen_path}: no tasks")
+    h, w = grid.shape
+    bad = [e for e in entries if (e.height, e.width) != (h, w)]
+    if bad:
+        raise TranspathError(f"{scen_path}: tasks are for a {bad[0].width}x{bad[0].height} map "
+                             f"(width x height), but {map_path.name} is {w}x{h}")
+    keep = sorted({e.bucket for e in entries})
+    if buckets > 0:
+        keep = keep[-buckets:]
+    tasks = []
+    for b in keep:
+        chosen = [e for e in entries if e.bucket == b][:per_bucket]
+        for e in chosen:
+            for cell, what in ((e.start, "start"), (e.goal, "goal")):
+                if grid[cell]:
+                    raise TranspathError(f"{scen_path}: bucket {b}: {what} (row, col) {cell} "
+                                         f"is blocked on {map_path.name}")
+            h0 = float(octile(e.start, e.goal))
+            hard = e.optimal_length / h0 if h0 > 0 else 1.0
+            tasks.append(MovingAITask(grid, e.start, e.goal, hard, map_path.stem, b,
+                                      e.optimal_length))
+    return tasks
+
+
+def _check_astar(ev: Evaluation, tasks: Sequence[MovingAITask], scen: Path) -> None:
+    for i, t in enumerate(tasks):
+        c = float(ev.astar_cost[i])
+        tol = max(1e-4 * t.optimal_length, 0.5e-2)
+        if not abs(c - t.optimal_length) <= tol:
+            raise TranspathError(f"{scen}: bucket {t.bucket}: A* cost {c:.4f} from {t.start} "
+                                 f"to {t.goal} differs from the file's optimal length "
+                                 f"{t.optimal_length:.4f}")
+
+
+def end_to_end_table(groups: Sequence[tuple[str, Evaluation]]) -> str:
+    """Per group: each planner's network, search and total ms per task and the total
+    against A*'s search time (< 1: faster than A* end to end)."""
+    header = ["Tasks", "n", "A* search ms", "Planner", "Network ms", "Search ms",
+              "Total ms", "Total / A*"]
+    rows = []
+    for name, ev in groups:
+        n = max(1, ev.n)
+        a_ms = 1000.0 * ev.search_s.get("astar", float("nan")) / n
+        for label in ev.labels:
+            if label == "astar":
+                continue
+            net = 1000.0 * ev.network_s[label] / n
+            srch = 1000.0 * ev.search_s[label] / n
+            rows.append([name, str(ev.n), f"{a_ms:.2f}", label, f"{net:.1f}", f"{srch:.2f}",
+                         f"{net + srch:.1f}", f"{(net + srch) / a_ms:.1f}x" if a_ms > 0 else "-"])
+    return _md_table(header, rows) + (
+        "\n\nNetwork ms: wall-clock guidance time per task (network, pooling, stitching, "
+        "coarse routes; batched over the map's tasks); search ms: CPU time of the final "
+        "compiled search; A* search ms: the reference's CPU time on the same tasks.\n")
+
+
+def run_evaluation_movingai(out: str | Path, maps: Sequence[str | Path], *,
+                            scens: Sequence[str | Path] | None = None, buckets: int = 2,
+                            per_bucket: int | None = 10, planners: Sequence[str] | None = None,
+                            weights_dir: str | Path | None = None,
+                            corner_cutting: bool = False, device: str | None = None,
+                            precision: str = "auto", batch_size: int = 64,
+                            progress: bool = True, log: Callable[[str], None] | None = None
+                            ) -> tuple[Evaluation, dict[str, Path]]:
+    """``transpath evaluate-movingai``: planners on MovingAI maps at native size.
+
+    Returns the joined evaluation and the written files (see the module docstring).
+    """
+    log = log or (lambda s: None)
+    started = time.perf_counter()
+    if not maps:
+        raise TranspathError("evaluate-movingai: give at least one map")
+    if buckets < 0:
+        raise TranspathError(f"--buckets: must be >= 0, got {buckets}")
+    if per_bucket is not None and per_bucket < 1:
+        raise TranspathError(f"--per-bucket: must be >= 1, got {per_bucket}")
+    if scens is not None and len(scens) != len(maps):
+        raise TranspathError(f"--scen: give one per map ({len(maps)}), got {len(scens)}")
+    check_out_dir(out)
+    todo = []
+    for i, m in enumerate(maps):
+        path = resolve_map(m)
+        scen = resolve_scen(path, None if scens is None else scens[i])
+        todo.append((path, scen, scen_tasks(path, scen, buckets=buckets, per_bucket=per_bucket)))
+    items = list(planners) if planners else list(DEFAULT_PLANNERS)
+    if "astar" not in items:
+        items = ["astar", *items]
+    plist, notes = build_planners(items, corner_cutting=corner_cutting, weights_dir=weights_dir,
+                                  device=device, precision=precision, batch_size=batch_size,
+                                  skip_missing=False)
+    for note in notes:
+        log(note)
+    per_map: list[tuple[str, Evaluation]] = []
+    per_bucket_ev: list[tuple[str, Evaluation]] = []
+    for path, scen, tasks in todo:
+        ev = evaluate_planners(tasks, plist, batch_size=batch_size, n_examples=1,
+                               progress=progress, desc=path.stem, group=path.stem)
+        if not corner_cutting:
+            _check_astar(ev, tasks, scen)
+        per_map.append((path.stem, ev))
+        b = np.array([t.bucket for t in tasks])
+        for bucket in sorted(set(b.tolist())):
+            per_bucket_ev.append((f"{path.stem} bucket {bucket}", ev.subset(b == bucket)))
+        log(f"{path.stem}: {ev.n} tasks done")
+    total = Evaluation.concat([ev for _, ev in per_map])
+    classes = [(c, Evaluation.concat([ev for name, ev in per_map if map_class(name) == c]))
+               for c in CLASSES if any(map_class(name) == c for name, _ in per_map)]
+    tables = format_table(total, "Overall")
+    for c, ev in classes:
+        tables += "\n" + format_table(ev, f"class {c}", caption=False)
+    for name, ev in per_map:
+        tables += "\n" + format_table(ev, name, caption=False)
+    for name, ev in per_bucket_ev:
+        tables += "\n" + format_table(ev, name, caption=False)
+    tables += "\n## End to end (per map)\n\n" + end_to_end_table(per_map)
+    summary = {"overall": total.summary(), **{f"class:{c}": ev.summary() for c, ev in classes},
+               **{name: ev.summary() for name, ev in per_map},
+               **{name: ev.summary() for name, ev in per_bucket_ev}}
+    meta = {
+        "command": "evaluate-movingai", "maps": [str(p) for p, _, _ in todo],
+        "scens": [str(s) for _, s, _ in todo], "buckets": buckets, "per_bucket": per_bucket,
+        "tasks": {name: ev.n for name, ev in per_map}, "corner_cutting": corner_cutting,
+        "batch_size": batch_size, "precision": precision,
+        "planners": {k: p.name for k, p in plist.items()},
+        "environment": environment_info(), "elapsed_s": time.perf_counter() - started,
+    }
+    title = (f"transpath evaluate-movingai: {', '.join(p.stem for p, _, _ in todo)} at native "
+             f"size ({'longest ' + str(buckets) if buckets else 'all'} buckets)")
+    files = write_report(total, out, title=title, meta=meta, tables=tables, summary=summary)
+    return total, files

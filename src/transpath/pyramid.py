@@ -1,0 +1,312 @@
+"""Path-probability guidance on maps larger than the network's tile: a coarse-to-fine pyramid.
+
+TransPath's networks see 64x64 maps. Run on a 256x256 or 1024x1024 map directly they are
+out of distribution (and their attention grows with the square of the cell count); the
+shipped PPM network then guides worse than plain A*. :func:`pyramid_ppm` keeps every
+network input a ``tile x tile`` (64x64) map instead:
+
+1. **Levels.** ``k = 2**L`` is the smallest power of two with ``ceil(max(H, W) / k) <=
+   tile``; the levels are ``k, k/2, ..., 1``. Level ``k``'s grid pools ``k x k`` blocks:
+   a coarse cell is blocked when more than ``pool_threshold`` (0.25) of its block is
+   blocked -- conservative, so that few passages appear that the map does not have. If
+   that closes every coarse route between start and goal, the threshold is relaxed
+   (0.5, 0.75, then "blocked only if all blocked") until one opens. The start and goal
+   cells are always free.
+2. **Top level.** The network predicts the PPM of the whole pooled map (padded to
+   ``tile x tile``); GBFS on that PPM gives a coarse route.
+3. **Each finer level.** Windows of ``tile x tile`` cells are placed every ``step`` (32)
+   cells along the coarser route, mapped to this level (each coarse cell -> its free
+   cell nearest the block centre). A window's local start and goal are the route points
+   ``reach`` (28) cells behind and ahead of its centre (snapped to the nearest free cell
+   of the window). All windows of all tasks go through the network in one batch; their
+   PPMs are stitched by maximum over ``background`` (0.3) x the coarser level's PPM
+   upsampled. GBFS on the stitched PPM gives this level's route.
+4. **Native level.** The stitched full-resolution PPM is turned into the search's
+   score by :func:`corridor_score`: cells within ``corridor_dilation`` (1) cells of a
+   cell with PPM >= ``corridor_threshold`` (0.5) score 1.0 -- a corridor in which GBFS
+   and Focal Search break the tie by f, i.e. search it like A* -- and every other cell
+   keeps its PPM (< 1): outside the corridor the search follows the PPM greedily back to
+   it.
+
+Every network call is a batch of ``tile x tile`` inputs, so network memory is bounded
+by the batch size whatever the map size, and the number of windows grows with the route
+length (not the area). The coarse-level GBFS runs are the method's own search work:
+their expansions are returned (``guide_expansions``) and :class:`~transpath.planners.Planner`
+adds them to the task's expansions. Coarse routes use the corner-cutting move rule (a
+route there is a guide, not a path); the final search on the real map uses the planner's.
+
+Grids are (H, W) ``bool``, True = blocked, indexed (row, col); starts and goals (row, col).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from transpath.errors import TranspathError
+
+#: ``predict(grids (B, tile, tile) bool, starts (B, 2), goals (B, 2)) -> (B, tile, tile)``
+#: float PPM in [0, 1].
+Predict = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
+
+#: Pool thresholds tried in order when a coarser one disconnects start and goal.
+RELAXED_THRESHOLDS: tuple[float, ...] = (0.5, 0.75, 1.0 - 1e-9)
+
+
+@dataclass(frozen=True)
+class PyramidConfig:
+    """Parameters of :func:`pyramid_ppm` (see the module docstring)."""
+
+    tile: int = 64
+    step: int = 32
+    reach: int = 28
+    background: float = 0.3
+    pool_threshold: float = 0.25
+    corridor_threshold: float = 0.5
+    corridor_dilation: int = 1
+
+    def __post_init__(self) -> None:
+        if self.tile < 8 or self.tile % 8:
+            raise TranspathError(f"pyramid: tile must be a multiple of 8, >= 8, got {self.tile}")
+        if not 1 <= self.step <= self.tile:
+            raise TranspathError(f"pyramid: step must be in [1, tile], got {self.step}")
+        if not 1 <= 2 * self.reach < self.tile:
+            raise TranspathError(f"pyramid: reach must be in [1, tile / 2), got {self.reach}")
+        if not 0.0 <= self.pool_threshold < 1.0:
+            raise TranspathError("pyramid: pool_threshold must be in [0, 1)")
+        if not 0.0 <= self.background < 1.0:
+            raise TranspathError("pyramid: background must be in [0, 1)")
+
+
+@dataclass
+class _Task:
+    grid: np.ndarray
+    start: tuple[int, int]
+    goal: tuple[int, int]
+    levels: list[int]
+    level: int = 0  # index into levels of the next level to compute
+    ppm: np.ndarray | None = None  # the last computed level's stitched PPM
+    route: list[tuple[int, int]] | None = None  # the last computed level's route
+    guide_expansions: int = 0
+    windows: int = 0
+
+
+def needs_pyramid(shape: tuple[int, int], tile: int = 64) -> bool:
+    """Whether a grid of ``shape`` (H, W) is larger than one network tile."""
+    return max(shape) > tile
+
+
+def pyramid_levels(shape: tuple[int, int], tile: int = 64) -> list[int]:
+    """Pool factors from the top level down to 1, e.g. ``[4, 2, 1]`` for 256x256, tile 64."""
+    k = 1
+    while math.ceil(max(shape) / k) > tile:
+        k *= 2
+    out = []
+    while k >= 1:
+        out.append(k)
+        k //= 2
+    return out
+
+
+def pool_fraction(grid: np.ndarray, k: int) -> np.ndarray:
+    """Blocked fraction of each ``k x k`` block: (ceil(H/k), ceil(W/k)) float; the part of a
+    block beyond the map's edge counts as blocked."""
+    h, w = grid.shape
+    ph, pw = -(-h // k) * k, -(-w // k) * k
+    p = np.ones((ph, pw), dtype=np.float32)
+    p[:h, :w] = grid
+    return p.reshape(ph // k, k, pw // k, k).mean(axis=(1, 3))
+
+
+def _connected(grid: np.ndarray, a: tuple[int, int], b: tuple[int, int]) -> bool:
+    from scipy import ndimage
+
+    lab, _ = ndimage.label(~grid, structure=np.ones((3, 3), dtype=bool))
+    return bool(lab[a] > 0 and lab[a] == lab[b])
+
+
+def level_grid(grid: np.ndarray, k: int, start: tuple[int, int], goal: tuple[int, int],
+               threshold: float = 0.25, fraction: np.ndarray | None = None) -> np.ndarray:
+    """The level-``k`` grid of a task: ``k x k`` blocks pooled at ``threshold`` (relaxed
+    until the task's coarse start and goal connect), start and goal free. ``k == 1``: the
+    grid itself."""
+    if k == 1:
+        return grid
+    frac = pool_fraction(grid, k) if fraction is None else fraction
+    cs, cg = (start[0] // k, start[1] // k), (goal[0] // k, goal[1] // k)
+    g = frac > threshold
+    for thr in (threshold, *[t for t in RELAXED_THRESHOLDS if t > threshold]):
+        g = frac > thr
+        g[cs] = False
+        g[cg] = False
+        if _connected(g, cs, cg):
+            break
+    return g
+
+
+def _block_cell(grid: np.ndarray, r: int, c: int, f: int) -> tuple[int, int] | None:
+    """The free cell of ``grid`` in block (r, c) of size ``f`` nearest the block centre."""
+    sub = grid[r * f:(r + 1) * f, c * f:(c + 1) * f]
+    fr, fc = np.nonzero(~sub)
+    if len(fr) == 0:
+        return None
+    i = int(np.argmin((fr - (sub.shape[0] - 1) / 2) ** 2 + (fc - (sub.shape[1] - 1) / 2) ** 2))
+    return r * f + int(fr[i]), c * f + int(fc[i])
+
+
+def _snap(sub: np.ndarray, a: tuple[int, int]) -> tuple[int, int] | None:
+    """``a`` if free in ``sub``, else the nearest free cell (None if all blocked)."""
+    if not sub[a]:
+        return a
+    fr, fc = np.nonzero(~sub)
+    if len(fr) == 0:
+        return None
+    i = int(np.argmin((fr - a[0]) ** 2 + (fc - a[1]) ** 2))
+    return int(fr[i]), int(fc[i])
+
+
+def route_windows(grid: np.ndarray, route: Sequence[tuple[int, int]], cfg: PyramidConfig
+                  ) -> list[tuple[np.ndarray, tuple[int, int], tuple[int, int], int, int]]:
+    """Windows along ``route`` (cells of ``grid``): (tile x tile bool window, local start,
+    local goal, top row, left column); cells beyond the grid's edge are blocked."""
+    h, w = grid.shape
+    t = cfg.tile
+    pts = np.asarray(route, dtype=np.float64).reshape(-1, 2)
+    d = np.r_[0.0, np.cumsum(np.hypot(*np.diff(pts, axis=0).T))] if len(pts) > 1 else np.zeros(1)
+    length = float(d[-1])
+    n = max(1, math.ceil(length / cfg.step))
+    out = []
+    for a in np.linspace(0.0, length, n + 1):
+        i0 = min(int(np.searchsorted(d, max(0.0, a - cfg.reach))), len(pts) - 1)
+        i1 = int(np.searchsorted(d, min(length, a + cfg.reach), side="right")) - 1
+        i1 = min(max(i1, i0), len(pts) - 1)
+        p0, p1 = pts[i0].astype(int), pts[i1].astype(int)
+        r0 = int(np.clip((p0[0] + p1[0]) // 2 - t // 2, 0, max(0, h - t)))
+        c0 = int(np.clip((p0[1] + p1[1]) // 2 - t // 2, 0, max(0, w - t)))
+        sub = np.ones((t, t), dtype=bool)
+        part = grid[r0:r0 + t, c0:c0 + t]
+        sub[:part.shape[0], :part.shape[1]] = part
+        a0 = (int(p0[0]) - r0, int(p0[1]) - c0)
+        a1 = (int(p1[0]) - r0, int(p1[1]) - c0)
+        if min(a0 + a1) < 0 or max(a0 + a1) >= t:
+            continue
+        s0, s1 = _snap(sub, a0), _snap(sub, a1)
+        if s0 is None or s1 is None:
+            continue
+        out.append((sub, s0, s1, r0, c0))
+    return out
+
+
+def corridor_score(ppm: np.ndarray, threshold: float = 0.5, dilation: int = 1) -> np.ndarray:
+    """The search score of a stitched PPM: 1.0 on the corridor (cells within ``dilation``
+    cells of PPM >= ``threshold``), the PPM (capped at 0.99) elsewhere; float32."""
+    from scipy import ndimage
+
+    core = ppm >= threshold
+    if dilation > 0:
+        core = ndimage.binary_dilation(core, structure=np.ones((3, 3), bool),
+                                       iterations=int(dilation))
+    return np.where(core, np.float32(1.0), np.minimum(ppm, 0.99)).astype(np.float32)
+
+
+def _route(grid: np.ndarray, start: tuple[int, int], goal: tuple[int, int],
+           ppm: np.ndarray) -> tuple[list[tuple[int, int]] | None, int]:
+    from transpath.search import gbfs
+
+    r = gbfs(grid, start, goal, ppm, corner_cutting=True)
+    route = [(int(a), int(b)) for a, b in r.path] if r.found else None
+    return route, int(r.expansions)
+
+
+def _refine_route(task: _Task, g: np.ndarray, f: int) -> list[tuple[int, int]]:
+    """The coarser level's route mapped onto this level's grid ``g`` (pool ratio ``f``)."""
+    k = task.levels[task.level]
+    cs, cg = (task.start[0] // k, task.start[1] // k), (task.goal[0] // k, task.goal[1] // k)
+    assert task.route is not None
+    mid = [_block_cell(g, r, c, f) for r, c in task.route[1:-1]]
+    return [cs, *[p for p in mid if p is not None], cg]
+
+
+def pyramid_ppm(grids: Sequence[np.ndarray], starts: np.ndarray, goals: np.ndarray,
+                predict: Predict, config: PyramidConfig | None = None,
+                ) -> tuple[list[np.ndarray], np.ndarray]:
+    """Guidance maps of N tasks on grids of any size (module docstring).
+
+    ``grids``: N (H, W) bool arrays (True = blocked; sizes may differ); ``starts``,
+    ``goals``: (N, 2) int (row, col), free cells. ``predict``: the PPM network on a batch
+    of ``tile x tile`` maps (it should chunk large batches itself). Returns the N score
+    maps (float32, aligned with the grids: :func:`corridor_score` of the stitched PPM)
+    and (N,) int64 expansions of the coarse-level route searches.
+    """
+    cfg = config or PyramidConfig()
+    t = cfg.tile
+    tasks = [_Task(np.asarray(g, dtype=bool), (int(s[0]), int(s[1])), (int(e[0]), int(e[1])),
+                   pyramid_levels(np.shape(g), t))
+             for g, s, e in zip(grids, np.asarray(starts), np.asarray(goals), strict=True)]
+    fractions: dict[tuple[int, int], np.ndarray] = {}  # (id(grid), k) -> blocked fractions
+    while True:
+        todo = [task for task in tasks if task.level < len(task.levels)]
+        if not todo:
+            break
+        inputs: list[tuple[np.ndarray, tuple[int, int], tuple[int, int]]] = []
+        plans = []  # per task: (level grid, [(input index, r0, c0)], upsampled background)
+        for task in todo:
+            k = task.levels[task.level]
+            key = (id(task.grid), k)
+            if k > 1 and key not in fractions:
+                fractions[key] = pool_fraction(task.grid, k)
+            g = level_grid(task.grid, k, task.start, task.goal, cfg.pool_threshold,
+                           fractions.get(key))
+            cs, cg = (task.start[0] // k, task.start[1] // k), (task.goal[0] // k, task.goal[1] // k)
+            h, w = g.shape
+            if task.ppm is None:  # the top level: the whole pooled map in one tile
+                pad = np.ones((t, t), dtype=bool)
+                pad[:h, :w] = g
+                plans.append((g, [(len(inputs), 0, 0)], None))
+                inputs.append((pad, cs, cg))
+                continue
+            f = task.levels[task.level - 1] // k
+            up = np.kron(task.ppm, np.ones((f, f), dtype=np.float32))
+            bg = np.zeros((h, w), dtype=np.float32)
+            hh, ww = min(h, up.shape[0]), min(w, up.shape[1])
+            bg[:hh, :ww] = cfg.background * up[:hh, :ww]
+            placed = []
+            for sub, a0, a1, r0, c0 in route_windows(g, _refine_route(task, g, f), cfg):
+                placed.append((len(inputs), r0, c0))
+                inputs.append((sub, a0, a1))
+            plans.append((g, placed, bg))
+        if inputs:
+            out = np.asarray(predict(np.stack([x[0] for x in inputs]),
+                                     np.array([x[1] for x in inputs], dtype=np.int64),
+                                     np.array([x[2] for x in inputs], dtype=np.int64)),
+                             dtype=np.float32)
+        for task, (g, placed, bg) in zip(todo, plans, strict=True):
+            k = task.levels[task.level]
+            h, w = g.shape
+            if bg is None:
+                ppm = out[placed[0][0]][:h, :w].copy()
+            else:
+                ppm = bg
+                for i, r0, c0 in placed:
+                    hh, ww = min(t, h - r0), min(t, w - c0)
+                    np.maximum(ppm[r0:r0 + hh, c0:c0 + ww], out[i][:hh, :ww],
+                               out=ppm[r0:r0 + hh, c0:c0 + ww])
+            task.windows += len(placed)
+            if k > 1:  # a route for the next level
+                cs = (task.start[0] // k, task.start[1] // k)
+                cg = (task.goal[0] // k, task.goal[1] // k)
+                route, exps = _route(g, cs, cg, ppm)
+                task.guide_expansions += exps
+                if route is None:  # keep the coarser route, or a straight line
+                    f = task.levels[task.level - 1] // k if task.route is not None else 1
+                    route = ([(r * f + f // 2, c * f + f // 2) for r, c in task.route]
+                             if task.route is not None else [cs, cg])
+                task.route = route
+            task.ppm = ppm
+            task.level += 1
+    maps = [corridor_score(task.ppm, cfg.corridor_threshold, cfg.corridor_dilation)  # type: ignore[arg-type]
+            for task in tasks]
+    return maps, np.array([task.guide_expansions for task in tasks], dtype=np.int64)

@@ -1,0 +1,140 @@
+"""The coarse-to-fine guidance for maps larger than one network tile (transpath.pyramid)."""
+
+import numpy as np
+import pytest
+
+from transpath.errors import TranspathError
+from transpath.pyramid import (
+    PyramidConfig,
+    corridor_score,
+    level_grid,
+    needs_pyramid,
+    pool_fraction,
+    pyramid_levels,
+    pyramid_ppm,
+    route_windows,
+)
+from transpath.search import astar
+
+
+def random_grid(h, w, density=0.25, seed=0):
+    rng = np.random.default_rng(seed)
+    g = rng.random((h, w)) < density
+    g[0, 0] = g[-1, -1] = False
+    return g
+
+
+def test_levels_and_pooling():
+    assert pyramid_levels((64, 64)) == [1]
+    assert pyramid_levels((256, 256)) == [4, 2, 1]
+    assert pyramid_levels((65, 10)) == [2, 1]
+    assert pyramid_levels((481, 530)) == [16, 8, 4, 2, 1]
+    assert not needs_pyramid((64, 64)) and needs_pyramid((64, 65))
+    g = np.zeros((3, 5), bool)
+    g[0, 0] = g[0, 1] = g[1, 0] = True
+    frac = pool_fraction(g, 2)
+    # the block beyond the edge counts as blocked: (2 x 3) blocks
+    assert frac.shape == (2, 3)
+    np.testing.assert_allclose(frac, [[0.75, 0.0, 0.5], [0.5, 0.5, 0.75]])
+
+
+def test_level_grid_relaxes_until_start_and_goal_connect():
+    g = np.zeros((8, 8), bool)
+    g[:, 4:6] = True  # a two-cell wall with a door one row high: its 2x2 block is half blocked
+    g[3, 4:6] = False
+    strict = pool_fraction(g, 2) > 0.25
+    assert strict[:, 2].all()  # at 0.25 the wall closes the door...
+    lg = level_grid(g, 2, (0, 0), (0, 7), threshold=0.25)
+    assert not lg[1, 2]  # ...so the pool is relaxed until the door opens
+    assert not lg[0, 0] and not lg[0, 3]
+    assert level_grid(g, 1, (0, 0), (0, 7)) is g
+
+
+def test_route_windows_stay_in_the_tile_on_free_cells():
+    g = random_grid(200, 150, seed=1)
+    r = astar(g, (0, 0), (199, 149), corner_cutting=True)
+    cfg = PyramidConfig()
+    wins = route_windows(g, [tuple(c) for c in r.path], cfg)
+    assert len(wins) >= r.cost / cfg.step - 1
+    for sub, a0, a1, r0, c0 in wins:
+        assert sub.shape == (64, 64) and sub.dtype == bool
+        assert not sub[a0] and not sub[a1]
+        h, w = min(64, 200 - r0), min(64, 150 - c0)
+        np.testing.assert_array_equal(sub[:h, :w], g[r0:r0 + h, c0:c0 + w])
+        assert sub[h:, :].all() and sub[:, w:].all()  # beyond the edge: blocked
+
+
+def test_corridor_score():
+    p = np.zeros((5, 5), np.float32)
+    p[2, 2] = 0.6
+    p[0, 4] = 0.3
+    s = corridor_score(p, 0.5, 1)
+    assert s.dtype == np.float32
+    assert (s[1:4, 1:4] == 1.0).all()  # the dilated corridor
+    assert s[0, 4] == pytest.approx(0.3) and s[4, 4] == 0.0
+    assert corridor_score(np.full((2, 2), 1.0, np.float32), 0.5, 0).max() == 1.0
+    with pytest.raises(TranspathError, match="tile"):
+        PyramidConfig(tile=60)
+    with pytest.raises(TranspathError, match="reach"):
+        PyramidConfig(reach=40)
+
+
+def test_pyramid_ppm_feeds_the_network_tiles_only_and_batches_tasks():
+    grids = [random_grid(300, 200, seed=2), random_grid(130, 90, seed=3)]
+    starts = np.array([[0, 0], [0, 0]])
+    goals = np.array([[299, 199], [129, 89]])
+    calls = []
+
+    def predict(g, s, t):  # a stand-in network: PPM = closeness to the local segment
+        calls.append(g.shape)
+        assert g.dtype == bool and g.shape[1:] == (64, 64)
+        assert not g[np.arange(len(g)), s[:, 0], s[:, 1]].any()
+        assert not g[np.arange(len(g)), t[:, 0], t[:, 1]].any()
+        rr, cc = np.mgrid[:64, :64]
+        out = np.zeros(g.shape, np.float32)
+        for i in range(len(g)):
+            d = np.abs((t[i, 0] - s[i, 0]) * (cc - s[i, 1]) - (t[i, 1] - s[i, 1]) * (rr - s[i, 0]))
+            out[i] = np.exp(-d / (1.0 + np.hypot(*(t[i] - s[i]))))
+        return out
+
+    maps, guide = pyramid_ppm(grids, starts, goals, predict)
+    # levels: 300x200 -> [8, 4, 2, 1], 130x90 -> [4, 2, 1]: one network call per round
+    assert len(calls) == 4
+    assert calls[0][0] == 2  # both tasks' top levels in one batch
+    assert [m.shape for m in maps] == [(300, 200), (130, 90)]
+    assert all(m.dtype == np.float32 and m.min() >= 0 and m.max() <= 1 for m in maps)
+    assert (guide > 0).all()
+    again, guide2 = pyramid_ppm(grids, starts, goals, predict)
+    for a, b in zip(maps, again, strict=True):
+        np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(guide, guide2)
+
+
+@pytest.fixture(scope="module")
+def ppm_planners():
+    from transpath.planners import Planner
+
+    return {n: Planner.from_pretrained(n, corner_cutting=False) for n in ("gbfs-ppm", "focal-ppm")}
+
+
+def test_planners_use_the_pyramid_on_large_grids(ppm_planners):
+    from transpath.grid import path_cost
+    from transpath.planners import Planner
+
+    g = random_grid(160, 130, density=0.2, seed=4)
+    s, t = (0, 0), (159, 129)
+    ref = astar(g, s, t, corner_cutting=False)
+    for name, p in ppm_planners.items():
+        assert p.uses_pyramid(g.shape) and not p.uses_pyramid((64, 64))
+        r = p.plan(g, s, t)
+        assert r.found and tuple(r.path[0]) == s and tuple(r.path[-1]) == t
+        assert r.cost == pytest.approx(path_cost(g, r.path, corner_cutting=False))
+        assert ref.cost - 1e-9 <= r.cost
+        assert 0 < r.guide_expansions < r.expansions
+        assert r.predicted.shape == g.shape and r.predicted.max() == 1.0
+        if name == "focal-ppm":
+            assert r.cost <= 2 * ref.cost + 1e-9
+        native = Planner(name, p.model, corner_cutting=False, large_maps="native").plan(g, s, t)
+        assert native.found and native.guide_expansions == 0
+    with pytest.raises(TranspathError, match="large_maps"):
+        Planner("astar", large_maps="tiles")
