@@ -389,8 +389,8 @@ def default_planner_labels(compare: str | None = None) -> list[str]:
 
 def build_planners(items: Sequence[str], *, corner_cutting: bool = True,
                    weights_dir: str | Path | None = None, device: str | None = None,
-                   precision: str = "fp32", batch_size: int = 64, skip_missing: bool = False
-                   ) -> tuple[dict[str, Planner], list[str]]:
+                   precision: str = "fp32", batch_size: int = 64, skip_missing: bool = False,
+                   engine: str = "torch") -> tuple[dict[str, Planner], list[str]]:
     """Planners for ``items`` (labels as in the module docstring), sharing loaded networks.
 
     Learned planners without explicit weights use ``weights_dir/{ppm,cf,h}.safetensors``
@@ -433,7 +433,7 @@ def build_planners(items: Sequence[str], *, corner_cutting: bool = True,
         model, meta, source = models[mkey]
         planners[label] = Planner(name, model, corner_cutting=corner_cutting, device=device,
                                   precision=precision, batch_size=batch_size,
-                                  weights_source=source, weights_metadata=meta)
+                                  weights_source=source, weights_metadata=meta, engine=engine)
     return planners, notes
 
 

@@ -170,7 +170,7 @@ def run_evaluation_movingai(out: str | Path, maps: Sequence[str | Path], *,
                             weights_dir: str | Path | None = None,
                             corner_cutting: bool = False, device: str | None = None,
                             precision: str = "auto", batch_size: int = 64,
-                            progress: bool = True, log: Callable[[str], None] | None = None
+                            engine: str = "torch", progress: bool = True, log: Callable[[str], None] | None = None
                             ) -> tuple[Evaluation, dict[str, Path]]:
     """``transpath evaluate-movingai``: planners on MovingAI maps at native size.
 
@@ -197,7 +197,7 @@ def run_evaluation_movingai(out: str | Path, maps: Sequence[str | Path], *,
         items = ["astar", *items]
     plist, notes = build_planners(items, corner_cutting=corner_cutting, weights_dir=weights_dir,
                                   device=device, precision=precision, batch_size=batch_size,
-                                  skip_missing=False)
+                                  skip_missing=False, engine=engine)
     for note in notes:
         log(note)
     per_map: list[tuple[str, Evaluation]] = []
@@ -230,7 +230,7 @@ def run_evaluation_movingai(out: str | Path, maps: Sequence[str | Path], *,
         "command": "evaluate-movingai", "maps": [str(p) for p, _, _ in todo],
         "scens": [str(s) for _, s, _ in todo], "buckets": buckets, "per_bucket": per_bucket,
         "tasks": {name: ev.n for name, ev in per_map}, "corner_cutting": corner_cutting,
-        "batch_size": batch_size, "precision": precision,
+        "batch_size": batch_size, "precision": precision, "engine": engine,
         "planners": {k: p.name for k, p in plist.items()},
         "environment": environment_info(), "elapsed_s": time.perf_counter() - started,
     }

@@ -389,6 +389,8 @@ class Planner:
     every network input 64x64, bounded memory) or ``'native'`` (the network on the
     whole grid, as on 64x64 maps; its attention grows with the square of the cells).
     ``pyramid``: a :class:`~transpath.pyramid.PyramidConfig` (None: the defaults).
+    ``engine``: ``'torch'`` (default), ``'openvino'`` or ``'onnxruntime'``
+    (:mod:`transpath.engines`; CPU only, the network exported to ONNX on first use).
     """
 
     def __init__(self, name: str, model: Any = None, *, weight: float | None = None,
@@ -397,8 +399,12 @@ class Planner:
                  channels_last: bool | None = None,
                  weights_source: str | None = None,
                  weights_metadata: dict[str, Any] | None = None,
-                 large_maps: str = "pyramid", pyramid: Any = None):
+                 large_maps: str = "pyramid", pyramid: Any = None, engine: str = "torch"):
+        from transpath.engines import check_engine
+
         self.spec = planner_spec(name, weight)
+        self.engine = check_engine(engine)
+        self._runner: Any = None
         if large_maps not in LARGE_MAP_METHODS:
             raise TranspathError(f"large_maps: expected one of {', '.join(LARGE_MAP_METHODS)}, "
                                  f"got {large_maps!r}")
@@ -430,6 +436,9 @@ class Planner:
                                      f"network, got one for {got!r}")
             self.device = device or _default_device()
             _check_device(self.device)
+            if self.engine != "torch" and str(self.device) != "cpu":
+                raise TranspathError(f"engine {self.engine}: runs on the CPU only "
+                                     f"(device {self.device!r}); use engine='torch'")
             self.precision = resolve_precision(precision, self.device)
             self.channels_last = (not str(self.device).startswith("cuda")
                                   if channels_last is None else bool(channels_last))
@@ -487,6 +496,19 @@ class Planner:
             return torch.autocast(device_type=dev, dtype=torch.bfloat16)
         return contextlib.nullcontext()
 
+    def _engine_runner(self) -> Any:
+        """The non-torch engine's runner, built (ONNX export + compile) on first use."""
+        if self._runner is None:
+            import copy
+
+            import torch
+
+            from transpath.engines import make_runner
+
+            m = copy.deepcopy(self.model).to(memory_format=torch.contiguous_format)
+            self._runner = make_runner(m, self.engine, self.precision)
+        return self._runner
+
     def _predict_same_shape(self, grids: np.ndarray, starts: np.ndarray, goals: np.ndarray
                             ) -> tuple[np.ndarray, float]:
         """Predict for (N, H, W) grids of one shape; returns (maps, seconds)."""
@@ -517,13 +539,16 @@ class Planner:
             x = make_input(padded[lo:hi], starts[lo:hi], goals[lo:hi], net_mode)
             t0 = time.perf_counter()
             x = x.to(self.device)
-            if self.channels_last:
+            if self.channels_last and self.engine == "torch":
                 x = x.contiguous(memory_format=torch.channels_last)
-            # no_grad, not inference_mode: the model caches tensors (coordinate grids) that
-            # must stay usable by later autograd (training) calls
-            with torch.no_grad(), self._autocast():
-                y = self.model(x)  # type: ignore[misc]
-            y = y.float().cpu().numpy()[:, channel, :h, :w]
+            if self.engine != "torch":
+                y = self._engine_runner()(x.numpy())[:, channel, :h, :w]
+            else:
+                # no_grad, not inference_mode: the model caches tensors (coordinate grids)
+                # that must stay usable by later autograd (training) calls
+                with torch.no_grad(), self._autocast():
+                    y = self.model(x)  # type: ignore[misc]
+                y = y.float().cpu().numpy()[:, channel, :h, :w]
             seconds += time.perf_counter() - t0
             if self.mode == "h":
                 y = y * scale

@@ -207,6 +207,8 @@ def evaluate_movingai(
     device: str | None = typer.Option(None, "--device", help="torch device."),
     precision: str = typer.Option("auto", "--precision", help="fp32, bf16 or auto."),
     batch_size: int = typer.Option(64, "--batch-size", min=1, help="Tasks per network call."),
+    engine: str = typer.Option("torch", "--engine",
+                               help="Network engine: torch, openvino or onnxruntime (CPU)."),
     threads: int | None = typer.Option(None, "--threads", help="torch CPU threads."),
     progress: bool = typer.Option(True, "--progress/--no-progress", help="Progress bars."),
 ) -> None:
@@ -226,8 +228,8 @@ def evaluate_movingai(
     _, files = run_evaluation_movingai(
         out, map_list, scens=_split_list(scen), buckets=buckets, per_bucket=per_bucket,
         planners=_split_list(planners), weights_dir=weights_dir, corner_cutting=corner_cutting,
-        device=device, precision=precision, batch_size=batch_size, progress=progress,
-        log=lambda s: typer.echo(s, err=True))
+        device=device, precision=precision, batch_size=batch_size, engine=engine,
+        progress=progress, log=lambda s: typer.echo(s, err=True))
     _print(files["table.md"].read_text().rstrip())
     typer.echo(f"wrote {', '.join(str(f) for f in files.values())}", err=True)
 

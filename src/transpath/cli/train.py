@@ -197,14 +197,42 @@ def _parse_model_set(items: list[str]) -> dict[str, Any]:
 
 
 def export(
-    run_dir: Path = typer.Argument(..., help="A run folder written by `transpath train`."),
-    out: Path = typer.Option(..., "--out", help="Weights file to write (.safetensors)."),
-    dtype: str = typer.Option("fp32", "--dtype", help="fp32 | fp16 (half the size)."),
+    source: Path = typer.Argument(..., metavar="RUN_DIR_OR_WEIGHTS",
+                                  help="A run folder written by `transpath train` (or, for "
+                                       "--format onnx, a .safetensors weights file)."),
+    out: Path = typer.Option(..., "--out", help="File to write (.safetensors or .onnx)."),
+    fmt: str = typer.Option("safetensors", "--format",
+                            help="safetensors (weights + config + metrics) or onnx (the "
+                                 "network graph, dynamic batch/height/width)."),
+    dtype: str = typer.Option("fp32", "--dtype", help="fp32 | fp16 (half the size; "
+                                                      "safetensors only)."),
     checkpoint: Path | None = typer.Option(None, "--checkpoint", help="A checkpoint other "
                                            "than RUN_DIR/checkpoints/last.ckpt."),
 ) -> None:
-    """Export a run's weights + config + metrics to a .safetensors file."""
-    from transpath.train import export_run
+    """Export a run's weights to .safetensors, or a network to ONNX."""
+    if fmt not in ("safetensors", "onnx"):
+        raise TranspathError(f"--format: expected safetensors or onnx, got {fmt!r}")
+    if fmt == "safetensors":
+        from transpath.train import export_run
 
-    path = export_run(run_dir, out, dtype=dtype, checkpoint=checkpoint)
+        path = export_run(source, out, dtype=dtype, checkpoint=checkpoint)
+    else:
+        import tempfile
+
+        from transpath.onnx import export_onnx
+        from transpath.weights import load_weights
+
+        if dtype != "fp32":
+            raise TranspathError("--dtype: ONNX models are exported in fp32")
+        if source.is_dir():
+            from transpath.train import export_run
+
+            with tempfile.TemporaryDirectory() as tmp:
+                weights = export_run(source, Path(tmp) / "w.safetensors", checkpoint=checkpoint)
+                model, _ = load_weights(weights)
+        elif source.is_file():
+            model, _ = load_weights(source)
+        else:
+            raise TranspathError(f"{source}: no such run folder or weights file")
+        path = export_onnx(model, out)
     typer.echo(str(path))
