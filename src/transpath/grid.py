@@ -39,6 +39,9 @@ def validate_grid(grid: np.ndarray, name: str = "grid") -> np.ndarray:
     Accepts any 2-D array whose values are 0/1 (or bool); raises ``ValueError``
     naming ``name`` otherwise.
     """
+    if (type(grid) is np.ndarray and grid.dtype == np.bool_ and grid.ndim == 2
+            and grid.size and grid.flags.c_contiguous):
+        return grid  # the common case, checked without copies (per-call overhead)
     arr = np.asarray(grid)
     if arr.ndim != 2:
         raise ValueError(f"{name}: expected a 2-D array, got shape {arr.shape}")
@@ -83,13 +86,16 @@ def validate_cell(grid: np.ndarray, cell: Sequence[int], name: str) -> Cell:
 
     Returns it as a tuple of Python ints; raises ``ValueError`` naming ``name``.
     """
-    try:
-        vals = list(cell)
-    except TypeError:
-        raise ValueError(f"{name}: expected (row, col), got {cell!r}") from None
-    if len(vals) != 2 or not all(_is_integral(v) for v in vals):
-        raise ValueError(f"{name}: expected (row, col) as two integers, got {cell!r}")
-    r, c = int(vals[0]), int(vals[1])
+    if type(cell) is tuple and len(cell) == 2 and type(cell[0]) is int and type(cell[1]) is int:
+        r, c = cell  # the common case without the generic checks (per-call overhead)
+    else:
+        try:
+            vals = list(cell)
+        except TypeError:
+            raise ValueError(f"{name}: expected (row, col), got {cell!r}") from None
+        if len(vals) != 2 or not all(_is_integral(v) for v in vals):
+            raise ValueError(f"{name}: expected (row, col) as two integers, got {cell!r}")
+        r, c = int(vals[0]), int(vals[1])
     h, w = grid.shape
     if not (0 <= r < h and 0 <= c < w):
         raise ValueError(f"{name} {(r, c)} is out of bounds for a grid of shape {grid.shape}")

@@ -32,8 +32,9 @@ Every network call is a batch of ``tile x tile`` inputs, so network memory is bo
 by the batch size whatever the map size, and the number of windows grows with the route
 length (not the area). The coarse-level GBFS runs are the method's own search work:
 their expansions are returned (``guide_expansions``) and :class:`~transpath.planners.Planner`
-adds them to the task's expansions. Coarse routes use the corner-cutting move rule (a
-route there is a guide, not a path); the final search on the real map uses the planner's.
+adds them to the task's expansions. Coarse routes allow corner cutting by default (a
+diagonal between two pooled blocks says little about the cells inside them; forbidding it
+measured worse); the final search on the real map uses the planner's rule.
 
 Grids are (H, W) ``bool``, True = blocked, indexed (row, col); starts and goals (row, col).
 """
@@ -52,6 +53,9 @@ from transpath.errors import TranspathError
 #: float PPM in [0, 1].
 Predict = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
+#: How the top level's coarse route is found: GBFS on the network's PPM of the pooled map,
+#: or A* on the pooled map (no network).
+TOP_ROUTES: tuple[str, ...] = ("network", "astar")
 #: Pool thresholds tried in order when a coarser one disconnects start and goal.
 RELAXED_THRESHOLDS: tuple[float, ...] = (0.5, 0.75, 1.0 - 1e-9)
 
@@ -67,8 +71,14 @@ class PyramidConfig:
     pool_threshold: float = 0.25
     corridor_threshold: float = 0.5
     corridor_dilation: int = 1
+    top_routes: tuple[str, ...] = ("network",)
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "top_routes", tuple(self.top_routes))
+        bad = [r for r in self.top_routes if r not in TOP_ROUTES]
+        if bad or not self.top_routes:
+            raise TranspathError(f"pyramid: top_routes must be some of {', '.join(TOP_ROUTES)}, "
+                                 f"got {list(self.top_routes)}")
         if self.tile < 8 or self.tile % 8:
             raise TranspathError(f"pyramid: tile must be a multiple of 8, >= 8, got {self.tile}")
         if not 1 <= self.step <= self.tile:
@@ -87,6 +97,8 @@ class _Task:
     start: tuple[int, int]
     goal: tuple[int, int]
     levels: list[int]
+    top: str = "network"  # how the top level's route is found (TOP_ROUTES)
+    owner: int = 0  # the input task this descent guides
     level: int = 0  # index into levels of the next level to compute
     ppm: np.ndarray | None = None  # the last computed level's stitched PPM
     route: list[tuple[int, int]] | None = None  # the last computed level's route
@@ -213,10 +225,13 @@ def corridor_score(ppm: np.ndarray, threshold: float = 0.5, dilation: int = 1) -
 
 
 def _route(grid: np.ndarray, start: tuple[int, int], goal: tuple[int, int],
-           ppm: np.ndarray) -> tuple[list[tuple[int, int]] | None, int]:
-    from transpath.search import gbfs
+           ppm: np.ndarray | None, corner_cutting: bool
+           ) -> tuple[list[tuple[int, int]] | None, int]:
+    """GBFS on ``ppm`` (A* when None): the route and its expansions."""
+    from transpath.search import astar, gbfs
 
-    r = gbfs(grid, start, goal, ppm, corner_cutting=True)
+    r = (astar(grid, start, goal, corner_cutting=corner_cutting) if ppm is None
+         else gbfs(grid, start, goal, ppm, corner_cutting=corner_cutting))
     route = [(int(a), int(b)) for a, b in r.path] if r.found else None
     return route, int(r.expansions)
 
@@ -231,21 +246,24 @@ def _refine_route(task: _Task, g: np.ndarray, f: int) -> list[tuple[int, int]]:
 
 
 def pyramid_ppm(grids: Sequence[np.ndarray], starts: np.ndarray, goals: np.ndarray,
-                predict: Predict, config: PyramidConfig | None = None,
-                ) -> tuple[list[np.ndarray], np.ndarray]:
+                predict: Predict, config: PyramidConfig | None = None, *,
+                corner_cutting: bool = True) -> tuple[list[np.ndarray], np.ndarray]:
     """Guidance maps of N tasks on grids of any size (module docstring).
 
     ``grids``: N (H, W) bool arrays (True = blocked; sizes may differ); ``starts``,
     ``goals``: (N, 2) int (row, col), free cells. ``predict``: the PPM network on a batch
-    of ``tile x tile`` maps (it should chunk large batches itself). Returns the N score
+    of ``tile x tile`` maps (it should chunk large batches itself). ``corner_cutting``: the
+    move rule of the coarse routes (planners leave it True, see above). Returns the N score
     maps (float32, aligned with the grids: :func:`corridor_score` of the stitched PPM)
     and (N,) int64 expansions of the coarse-level route searches.
     """
     cfg = config or PyramidConfig()
     t = cfg.tile
     tasks = [_Task(np.asarray(g, dtype=bool), (int(s[0]), int(s[1])), (int(e[0]), int(e[1])),
-                   pyramid_levels(np.shape(g), t))
-             for g, s, e in zip(grids, np.asarray(starts), np.asarray(goals), strict=True)]
+                   pyramid_levels(np.shape(g), t), top, i)
+             for i, (g, s, e) in enumerate(zip(grids, np.asarray(starts), np.asarray(goals),
+                                               strict=True))
+             for top in cfg.top_routes]
     fractions: dict[tuple[int, int], np.ndarray] = {}  # (id(grid), k) -> blocked fractions
     while True:
         todo = [task for task in tasks if task.level < len(task.levels)]
@@ -262,6 +280,9 @@ def pyramid_ppm(grids: Sequence[np.ndarray], starts: np.ndarray, goals: np.ndarr
                            fractions.get(key))
             cs, cg = (task.start[0] // k, task.start[1] // k), (task.goal[0] // k, task.goal[1] // k)
             h, w = g.shape
+            if task.ppm is None and task.top == "astar":  # top level without the network
+                plans.append((g, [], None))
+                continue
             if task.ppm is None:  # the top level: the whole pooled map in one tile
                 pad = np.ones((t, t), dtype=bool)
                 pad[:h, :w] = g
@@ -286,7 +307,9 @@ def pyramid_ppm(grids: Sequence[np.ndarray], starts: np.ndarray, goals: np.ndarr
         for task, (g, placed, bg) in zip(todo, plans, strict=True):
             k = task.levels[task.level]
             h, w = g.shape
-            if bg is None:
+            if bg is None and not placed:  # an A* top level: its route is the guidance
+                ppm = np.zeros((h, w), dtype=np.float32)
+            elif bg is None:
                 ppm = out[placed[0][0]][:h, :w].copy()
             else:
                 ppm = bg
@@ -298,15 +321,26 @@ def pyramid_ppm(grids: Sequence[np.ndarray], starts: np.ndarray, goals: np.ndarr
             if k > 1:  # a route for the next level
                 cs = (task.start[0] // k, task.start[1] // k)
                 cg = (task.goal[0] // k, task.goal[1] // k)
-                route, exps = _route(g, cs, cg, ppm)
+                route, exps = _route(g, cs, cg, None if task.top == "astar" and task.level == 0
+                                     else ppm, corner_cutting)
                 task.guide_expansions += exps
                 if route is None:  # keep the coarser route, or a straight line
                     f = task.levels[task.level - 1] // k if task.route is not None else 1
                     route = ([(r * f + f // 2, c * f + f // 2) for r, c in task.route]
                              if task.route is not None else [cs, cg])
                 task.route = route
+                if task.top == "astar" and task.level == 0:  # the route is the guidance
+                    rc = np.array(route)
+                    ppm[rc[:, 0], rc[:, 1]] = 1.0
             task.ppm = ppm
             task.level += 1
-    maps = [corridor_score(task.ppm, cfg.corridor_threshold, cfg.corridor_dilation)  # type: ignore[arg-type]
-            for task in tasks]
-    return maps, np.array([task.guide_expansions for task in tasks], dtype=np.int64)
+    n = len(tasks) // len(cfg.top_routes)
+    merged: list[np.ndarray | None] = [None] * n
+    guide = np.zeros(n, dtype=np.int64)
+    for task in tasks:  # one map per input task: the maximum over its descents
+        m = merged[task.owner]
+        merged[task.owner] = task.ppm if m is None else np.maximum(m, task.ppm)  # type: ignore[arg-type]
+        guide[task.owner] += task.guide_expansions
+    maps = [corridor_score(m, cfg.corridor_threshold, cfg.corridor_dilation)  # type: ignore[arg-type]
+            for m in merged]
+    return maps, guide

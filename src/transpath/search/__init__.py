@@ -152,8 +152,7 @@ def _check_map(arr: np.ndarray | None, shape: tuple[int, int], kind: str | None)
 def _result(found: bool, cost: float, exps: int, flat_path: np.ndarray, width: int,
             expanded: np.ndarray | None) -> SearchResult:
     path = np.empty((len(flat_path), 2), np.int64)
-    np.floor_divide(flat_path, width, out=path[:, 0])
-    np.remainder(flat_path, width, out=path[:, 1])
+    np.divmod(flat_path, width, out=(path[:, 0], path[:, 1]))
     return SearchResult(bool(found), path, float(cost) if found else math.inf, int(exps), expanded)
 
 
@@ -202,19 +201,20 @@ class _Workspace(threading.local):
         self.bufs: tuple[np.ndarray, ...] = ()
         self.heaps: dict[int, tuple[int, np.ndarray]] = {}
         self.moves_key: tuple[int, int, bool] | None = None
-        self.moves_grid = np.zeros(0, np.bool_)
+        self.moves_grid = b""
         self.moves = np.zeros(0, np.uint8)
 
     def legal_moves(self, flat: np.ndarray, h: int, w: int, cc: bool) -> np.ndarray:
         """:func:`_kernels.legal_moves` of a flat grid, reused while the same grid (by
         content: a byte comparison) is searched again with the same rule."""
         key = (h, w, cc)
-        if key == self.moves_key and np.array_equal(flat, self.moves_grid):
+        content = flat.tobytes()  # one byte per cell: a copy and a compare beat array_equal
+        if key == self.moves_key and content == self.moves_grid:
             return self.moves
         moves = np.empty(h * w, np.uint8)
         K.legal_moves(flat, h, w, cc, moves)
         if h * w <= self.MAX_CELLS:
-            self.moves_key, self.moves_grid, self.moves = key, flat.copy(), moves
+            self.moves_key, self.moves_grid, self.moves = key, content, moves
         return moves
 
     def get(self, cells: int) -> tuple[np.ndarray, ...]:

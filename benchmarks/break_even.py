@@ -1,0 +1,71 @@
+"""End-to-end time of GBFS+PPM (pyramid guidance + search) against A*'s search time, as
+the map grows: where does the learned planner break even?
+
+A MovingAI map is scaled up by whole factors (every cell becomes an f x f block, the
+scen tasks of its longest bucket scaled with it, so the optimal paths keep their shape
+and grow f times longer). Per factor it prints A*'s expansions and CPU ms per task,
+GBFS+PPM's expansions, guidance ms (network, pooling, stitching, coarse routes) and
+search ms per task, and the end-to-end ratio (guidance + search) / A*. No corner cutting.
+
+    python benchmarks/break_even.py --threads 1 [--map Berlin_1_256] [--factors 1,2,4,8]
+        [--engine torch|openvino]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+import torch
+
+from transpath.evaluate_movingai import resolve_scen, scen_tasks
+from transpath.evaluate_ood import resolve_map
+from transpath.planners import Planner
+from transpath.search import search_batch, warmup
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--map", default="Berlin_1_256")
+    ap.add_argument("--factors", default="1,2,4,8")
+    ap.add_argument("--tasks", type=int, default=10)
+    ap.add_argument("--engine", default="torch")
+    ap.add_argument("--threads", type=int, default=1)
+    args = ap.parse_args()
+    torch.set_num_threads(args.threads)
+    path = resolve_map(args.map)
+    tasks = scen_tasks(path, resolve_scen(path), buckets=1, per_bucket=args.tasks)
+    base = tasks[0].grid
+    planner = Planner.from_pretrained("gbfs-ppm", precision="bf16", corner_cutting=False,
+                                      engine=args.engine)
+    planner.predict(np.zeros((2, 64, 64), bool), np.array([[0, 0]] * 2), np.array([[9, 9]] * 2))
+    warmup()
+    print(f"{path.stem}, longest bucket, {len(tasks)} tasks; engine {args.engine}, "
+          f"{args.threads} thread(s)")
+    print("| scale | map | A* expansions | A* ms | GBFS+PPM expansions | guidance ms | "
+          "search ms | end-to-end / A* |")
+    print("|---|---|---:|---:|---:|---:|---:|---:|")
+    for f in (int(x) for x in args.factors.split(",")):
+        grid = np.kron(base, np.ones((f, f), bool)) if f > 1 else base
+        off = f // 2
+        s = np.array([[t.start[0] * f + off, t.start[1] * f + off] for t in tasks])
+        g = np.array([[t.goal[0] * f + off, t.goal[1] * f + off] for t in tasks])
+        n = len(tasks)
+        t0 = time.process_time()
+        ref = search_batch("astar", [grid] * n, s, g, corner_cutting=False)
+        a_ms = 1000 * (time.process_time() - t0) / n
+        t0 = time.perf_counter()
+        maps, _, guide = planner._predict([grid] * n, s, g)
+        net_ms = 1000 * (time.perf_counter() - t0) / n
+        res = planner.plan_batch([grid] * n, s, g, maps, guide_expansions=guide)
+        srch = float(np.mean([r.search_ms for r in res]))
+        a_exp = np.mean([r.expansions for r in ref])
+        p_exp = np.mean([r.expansions for r in res])
+        print(f"| x{f} | {grid.shape[0]}x{grid.shape[1]} | {a_exp:,.0f} | {a_ms:.1f} | "
+              f"{p_exp:,.0f} ({100 * p_exp / a_exp:.1f}%) | {net_ms:.1f} | {srch:.2f} | "
+              f"{(net_ms + srch) / a_ms:.2f}x |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
