@@ -138,3 +138,15 @@ def test_planners_use_the_pyramid_on_large_grids(ppm_planners):
         assert native.found and native.guide_expansions == 0
     with pytest.raises(TranspathError, match="large_maps"):
         Planner("astar", large_maps="tiles")
+
+
+def test_search_memory_is_checked_before_allocating(monkeypatch):
+    import transpath.search as search
+
+    monkeypatch.setattr(search, "physical_memory", lambda: 200 * 2**20)  # 200 MiB
+    g = np.zeros((1200, 1200), bool)  # 1.44M cells x 96 B = 132 MiB > 100 MiB
+    with pytest.raises(TranspathError, match=r"grid 1200x1200: a search needs about"):
+        search.astar(g, (0, 0), (5, 5))
+    with pytest.raises(TranspathError, match=r"grid 1200x1200"):
+        search.search_batch("astar", g[None], np.array([[0, 0]]), np.array([[5, 5]]))
+    assert search.astar(g[:500], (0, 0), (5, 5)).found  # 0.5M cells fit

@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import contextlib
 import math
-import os
 import re
 import time
 from collections.abc import Sequence
@@ -234,14 +233,6 @@ def load_planner_model(mode: str, weights: str | Path | None = None
     return model, dict(meta), source
 
 
-def _physical_memory() -> int:
-    """Bytes of physical memory (0 if unknown)."""
-    try:
-        return int(os.sysconf("SC_PAGE_SIZE")) * int(os.sysconf("SC_PHYS_PAGES"))
-    except (ValueError, OSError, AttributeError):
-        return 0
-
-
 def check_network_memory(config: Any, height: int, width: int, batch: int = 1) -> None:
     """Refuse, before allocating, a grid whose attention maps would not fit in memory.
 
@@ -253,7 +244,9 @@ def check_network_memory(config: Any, height: int, width: int, batch: int = 1) -
         return
     tokens = (height // config.divisor) * (width // config.divisor)
     need = float(tokens) ** 2 * config.n_heads * 4 * max(1, batch)
-    limit = _physical_memory() / 2 or 8 * 2**30
+    from transpath.search import physical_memory
+
+    limit = physical_memory() / 2 or 8 * 2**30
     if need > limit:
         side = int((limit / (config.n_heads * 4)) ** 0.25) * config.divisor
         raise TranspathError(

@@ -52,6 +52,7 @@ per-cell maps finite with the right shape) and raises ``ValueError``
 from __future__ import annotations
 
 import math
+import os
 import threading
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -255,6 +256,8 @@ def _single(algorithm: str, grid: np.ndarray, start: Cell, goal: Cell, cmap: np.
     t = validate_cell(grid, goal, "goal")
     weight = _check_weight(weight, algorithm)
     h, w = grid.shape
+    if h * w > _WORKSPACE.MAX_CELLS:
+        check_search_memory(h, w)
     g, hval, parent, state, touched, path = _WORKSPACE.get(h * w)
     expanded = np.zeros(h * w if return_expanded else 0, np.bool_)
     flat = grid.ravel()
@@ -361,6 +364,31 @@ def theta_star(grid: np.ndarray, start: Cell, goal: Cell, *, corner_cutting: boo
     ``cost`` = Euclidean length (never above the 8-connected optimum)."""
     return _single("theta_star", grid, start, goal, None, 1.0, CF_FLOOR, corner_cutting,
                    return_expanded, False)
+
+
+#: Bytes of work memory a search needs per grid cell (g, h, parent, state, touched list,
+#: path, legal moves, heap entries: measured ~60; rounded up).
+BYTES_PER_CELL = 96
+
+
+def physical_memory() -> int:
+    """Bytes of physical memory (0 if unknown)."""
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE")) * int(os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):
+        return 0
+
+
+def check_search_memory(height: int, width: int) -> None:
+    """Refuse, in one line, a grid whose search buffers would not fit in half the memory."""
+    need = BYTES_PER_CELL * height * width
+    limit = physical_memory() / 2 or 8 * 2**30
+    if need > limit:
+        side = int((limit / BYTES_PER_CELL) ** 0.5)
+        raise TranspathError(
+            f"grid {height}x{width}: a search needs about {need / 2**30:.1f} GiB of work memory "
+            f"(limit {limit / 2**30:.1f} GiB, half this machine's); maps up to about "
+            f"{side}x{side} cells fit")
 
 
 def _check_floor(cf_floor: float) -> float:
@@ -582,6 +610,7 @@ def search_batch(algorithm: str, grids: np.ndarray | Sequence[np.ndarray], start
         raise TranspathError(f"maps: expected {n} maps (one per task), got {len(maps)}")
     results: list[SearchResult | None] = [None] * n
     for shape, (tasks, ug, gidx) in _group_grids(grids, n).items():
+        check_search_memory(*shape)
         s = _validate_cells(ug, gidx, starts, tasks, "starts")
         t = _validate_cells(ug, gidx, goals, tasks, "goals")
         if kind is None or maps is None:
