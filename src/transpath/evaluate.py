@@ -424,7 +424,8 @@ def build_planners(items: Sequence[str], *, corner_cutting: bool = True,
         mkey = (spec.mode, str(weights))
         if mkey not in models:
             try:
-                models[mkey] = load_planner_model(spec.mode, weights)  # type: ignore[arg-type]
+                models[mkey] = load_planner_model(  # type: ignore[arg-type]
+                    spec.mode, weights, corner_cutting=corner_cutting)
             except TranspathError as e:
                 if skip_missing and not explicit and weights is None:
                     notes.append(f"skipped {label}: {e}")

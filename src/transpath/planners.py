@@ -180,18 +180,29 @@ def weights_in_dir(folder: str | Path, mode: str) -> Path | None:
     return None
 
 
-def shipped_weights_path(mode: str) -> Path:
-    """Where the weights shipped with the package for ``mode`` live (may not exist)."""
+def shipped_weights_path(mode: str, corner_cutting: bool = True) -> Path:
+    """Where the weights shipped with the package for ``mode`` live (may not exist).
+
+    Without corner cutting, a file trained under that rule (``<name>_nocc.safetensors``,
+    e.g. ``ppm_nocc.safetensors``) is preferred when the package has one.
+    """
     if mode not in WEIGHTS_FILES:
         raise TranspathError(f"mode: expected one of {', '.join(WEIGHTS_FILES)}, got {mode!r}")
-    return Path(str(resources.files("transpath"))) / "pretrained" / WEIGHTS_FILES[mode]
+    folder = Path(str(resources.files("transpath"))) / "pretrained"
+    path = folder / WEIGHTS_FILES[mode]
+    if not corner_cutting:
+        nocc = path.with_name(path.stem + "_nocc" + path.suffix)
+        if nocc.is_file():
+            return nocc
+    return path
 
 
-def load_planner_model(mode: str, weights: str | Path | None = None
-                       ) -> tuple[Any, dict[str, Any], str]:
+def load_planner_model(mode: str, weights: str | Path | None = None, *,
+                       corner_cutting: bool = True) -> tuple[Any, dict[str, Any], str]:
     """Load the network for ``mode`` ('ppm', 'cf' or 'h').
 
-    ``weights``: None = the weights shipped with the package, ``"official"`` = the
+    ``weights``: None = the weights shipped with the package for the move rule
+    ``corner_cutting`` (:func:`shipped_weights_path`), ``"official"`` = the
     official TransPath weights (after ``transpath weights fetch-official``; 'ppm' and
     'cf' only), or a path to a transpath ``.safetensors`` file. Returns ``(model,
     metadata, source)`` with ``source`` a short description. Raises
@@ -200,7 +211,7 @@ def load_planner_model(mode: str, weights: str | Path | None = None
     from transpath.weights import load_weights
 
     if weights is None:
-        path = shipped_weights_path(mode)
+        path = shipped_weights_path(mode, corner_cutting)
         if not path.is_file():
             raise TranspathError(
                 f"no shipped weights for mode {mode!r}: {path} is missing. Train and export "
@@ -461,7 +472,8 @@ class Planner:
             if weights is not None:
                 raise TranspathError(f"planner {spec.name!r} uses no network; drop --weights")
             return cls(name, device=device, **kwargs)
-        model, meta, source = load_planner_model(spec.mode, weights)  # type: ignore[arg-type]
+        model, meta, source = load_planner_model(  # type: ignore[arg-type]
+            spec.mode, weights, corner_cutting=bool(kwargs.get("corner_cutting", True)))
         return cls(name, model, device=device, weights_source=source, weights_metadata=meta,
                    **kwargs)
 

@@ -37,6 +37,12 @@ def _print(text: str) -> None:
     typer.echo(text)
 
 
+def _report(files: dict[str, Path]) -> None:
+    """Print a written report's table, then (on stderr) the files written."""
+    _print(files["table.md"].read_text().rstrip())
+    typer.echo(f"wrote {', '.join(str(f) for f in files.values())}", err=True)
+
+
 def _extras(ctx: typer.Context) -> list[str]:
     bad = [a for a in ctx.args if a.startswith("-")]
     if bad:
@@ -111,8 +117,7 @@ def evaluate(
         compare=compare, weights_dir=weights_dir, corner_cutting=corner_cutting, device=device,
         precision=precision, batch_size=batch_size, n_examples=examples, seed=seed,
         progress=progress, log=lambda s: typer.echo(s, err=True))
-    _print(files["table.md"].read_text().rstrip())
-    typer.echo(f"wrote {', '.join(str(f) for f in files.values())}", err=True)
+    _report(files)
 
 
 def evaluate_ood(
@@ -176,8 +181,7 @@ def evaluate_ood(
         corner_cutting=corner_cutting, device=device, precision=precision,
         batch_size=batch_size, seed=seed, progress=progress,
         log=lambda s: typer.echo(s, err=True))
-    _print(files["table.md"].read_text().rstrip())
-    typer.echo(f"wrote {', '.join(str(f) for f in files.values())}", err=True)
+    _report(files)
 
 
 def evaluate_movingai(
@@ -230,8 +234,7 @@ def evaluate_movingai(
         planners=_split_list(planners), weights_dir=weights_dir, corner_cutting=corner_cutting,
         device=device, precision=precision, batch_size=batch_size, engine=engine,
         progress=progress, log=lambda s: typer.echo(s, err=True))
-    _print(files["table.md"].read_text().rstrip())
-    typer.echo(f"wrote {', '.join(str(f) for f in files.values())}", err=True)
+    _report(files)
 
 
 def demo(
