@@ -4,6 +4,8 @@
 #   bash scripts/train_shipped.sh data      # the datasets (TMP from the MP maps, diverse, diverse + lines)
 #   bash scripts/train_shipped.sh ppm       # -> out/shipped/ppm.safetensors    (~90 training minutes)
 #   bash scripts/train_shipped.sh field     # -> out/shipped/field.safetensors  (~82 training minutes)
+#   bash scripts/train_shipped.sh ppm-nocc  # -> out/shipped/ppm_nocc.safetensors (data + ~44 min,
+#                                           #    one thread; needs ppm.safetensors)
 #
 # The exact commands behind src/transpath/pretrained/ (docs/training.md explains each option;
 # docs/results/README.md has what each stage measured). Every stage is resumable: rerun the
@@ -60,8 +62,23 @@ field)
         --extra-data data/diverse --epochs 8 --samples-per-epoch 64000 --lr 1e-3 \
         --checkpoint-minutes 10
     ;;
+ppm-nocc)
+    mkdir -p "$OUT"
+    # the move rule of MovingAI/GPPC (no corner cutting): a TMP dataset built under it
+    # (2000 base maps), then a warm restart of the shipped ppm on it, 1 x 182k samples at
+    # one thread (--plan-minutes 45 chose it)
+    [ -n "${MP_DIR:-}" ] || "$TP" data fetch-mp
+    "$TP" data build --out data/tmp_nocc --base-maps 2000 --workers 1 --no-corner-cutting \
+        "${MP_DIR_ARG[@]}"
+    PPM=src/transpath/pretrained/ppm.safetensors
+    [ ! -f "$OUT/ppm.safetensors" ] || PPM="$OUT/ppm.safetensors"
+    stage runs/ppm_nocc "$OUT/ppm_nocc.safetensors" --mode ppm --preset compact \
+        --data data/tmp_nocc --grad-clip 1.0 --mask-blocked --train-min-hardness 1.02 \
+        --threads 1 --no-channels-last --init "$PPM" --ppm-floor 0.95 --lr 5e-4 \
+        --plan-minutes 45 --checkpoint-minutes 6
+    ;;
 *)
-    echo "usage: bash scripts/train_shipped.sh data|ppm|field" >&2
+    echo "usage: bash scripts/train_shipped.sh data|ppm|field|ppm-nocc" >&2
     exit 2
     ;;
 esac

@@ -123,13 +123,24 @@ def test_model_requirements(weights_dir):
 def test_missing_shipped_weights_clear_error(monkeypatch, tmp_path):
     import transpath.planners as P
 
-    monkeypatch.setattr(P, "shipped_weights_path", lambda mode: tmp_path / f"{mode}.safetensors")
+    monkeypatch.setattr(P, "shipped_weights_path",
+                        lambda mode, cc=True: tmp_path / f"{mode}.safetensors")
     with pytest.raises(TranspathError, match=r"no shipped weights.*transpath train.*--weights"):
         Planner.from_pretrained("focal-ppm")
     assert Planner.from_pretrained("astar").name == "astar"  # no network, no weights needed
     # cf and h ship as one two-head file
     assert shipped_weights_path("cf").name == shipped_weights_path("h").name == "field.safetensors"
     assert shipped_weights_path("ppm").name == "ppm.safetensors"
+
+
+def test_shipped_weights_follow_the_move_rule():
+    # without corner cutting the weights trained under that rule are picked
+    assert shipped_weights_path("ppm", corner_cutting=False).name == "ppm_nocc.safetensors"
+    assert shipped_weights_path("cf", corner_cutting=False).name == "field.safetensors"
+    p = Planner.from_pretrained("gbfs-ppm", corner_cutting=False)
+    assert p.weights_source == "shipped ppm_nocc.safetensors"
+    assert p.weights_metadata["corner_cutting"] == "false"
+    assert Planner.from_pretrained("gbfs-ppm").weights_source == "shipped ppm.safetensors"
 
 
 def test_weights_in_dir_prefers_the_mode_file_then_the_shared_one(tmp_path):

@@ -12,8 +12,13 @@ network input a ``tile x tile`` (64x64) map instead:
    that closes every coarse route between start and goal, the threshold is relaxed
    (0.5, 0.75, then "blocked only if all blocked") until one opens. The start and goal
    cells are always free.
-2. **Top level.** The network predicts the PPM of the whole pooled map (padded to
-   ``tile x tile``); GBFS on that PPM gives a coarse route.
+2. **Top level: two descents.** The network predicts the PPM of the whole pooled map
+   (padded to ``tile x tile``) and GBFS on it gives one coarse route; A* on the pooled map
+   gives a second (``top_routes``). Each route is refined level by level on its own (steps
+   3-4) and the two full-resolution PPMs are merged by maximum, so that the final search
+   can take the better corridor: one route alone chose the wrong side of an obstacle on
+   some tasks (docs/results, session 6: on the 512x512 game maps 13.1% of A*'s expansions
+   at 105.4% cost with the network's route alone, 18.4% at 100.4% with both).
 3. **Each finer level.** Windows of ``tile x tile`` cells are placed every ``step`` (32)
    cells along the coarser route, mapped to this level (each coarse cell -> its free
    cell nearest the block centre). A window's local start and goal are the route points
@@ -71,7 +76,7 @@ class PyramidConfig:
     pool_threshold: float = 0.25
     corridor_threshold: float = 0.5
     corridor_dilation: int = 1
-    top_routes: tuple[str, ...] = ("network",)
+    top_routes: tuple[str, ...] = ("network", "astar")
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "top_routes", tuple(self.top_routes))
@@ -89,6 +94,7 @@ class PyramidConfig:
             raise TranspathError("pyramid: pool_threshold must be in [0, 1)")
         if not 0.0 <= self.background < 1.0:
             raise TranspathError("pyramid: background must be in [0, 1)")
+
 
 
 @dataclass
