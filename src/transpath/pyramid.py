@@ -77,6 +77,7 @@ class PyramidConfig:
     corridor_threshold: float = 0.5
     corridor_dilation: int = 1
     top_routes: tuple[str, ...] = ("network", "astar")
+    share_cells: int = 4  # descents share a window whose box and ends agree to this grid
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "top_routes", tuple(self.top_routes))
@@ -94,6 +95,8 @@ class PyramidConfig:
             raise TranspathError("pyramid: pool_threshold must be in [0, 1)")
         if not 0.0 <= self.background < 1.0:
             raise TranspathError("pyramid: background must be in [0, 1)")
+        if self.share_cells < 1:
+            raise TranspathError("pyramid: share_cells must be >= 1")
 
 
 
@@ -276,6 +279,7 @@ def pyramid_ppm(grids: Sequence[np.ndarray], starts: np.ndarray, goals: np.ndarr
         if not todo:
             break
         inputs: list[tuple[np.ndarray, tuple[int, int], tuple[int, int]]] = []
+        shared: dict[tuple[int, ...], tuple[int, int, int]] = {}
         plans = []  # per task: (level grid, [(input index, r0, c0)], upsampled background)
         for task in todo:
             k = task.levels[task.level]
@@ -302,8 +306,14 @@ def pyramid_ppm(grids: Sequence[np.ndarray], starts: np.ndarray, goals: np.ndarr
             bg[:hh, :ww] = cfg.background * up[:hh, :ww]
             placed = []
             for sub, a0, a1, r0, c0 in route_windows(g, _refine_route(task, g, f), cfg):
-                placed.append((len(inputs), r0, c0))
-                inputs.append((sub, a0, a1))
+                # where a task's two descents run together their windows nearly coincide:
+                # one network input serves both (same box and ends to within a few cells)
+                q = cfg.share_cells
+                key = (task.owner, task.level, r0 // q, c0 // q, *(v // q for v in a0 + a1))
+                if key not in shared:
+                    shared[key] = (len(inputs), r0, c0)
+                    inputs.append((sub, a0, a1))
+                placed.append(shared[key])
             plans.append((g, placed, bg))
         if inputs:
             out = np.asarray(predict(np.stack([x[0] for x in inputs]),
