@@ -76,7 +76,8 @@ def main() -> None:
             continue
         mode = json.loads(md["config"])["mode"]
         labels = ["astar"] + [f"{p}@{path}" for p in PLANNERS[mode]]
-        planners, _ = build_planners(labels)
+        # the dataset's move rule (a set built with --no-corner-cutting is planned without)
+        planners, _ = build_planners(labels, corner_cutting=bool(ds.corner_cutting))
         ev = evaluate_planners(tasks, planners, n_examples=0, progress=False)
         summ = ev.summary()
         row = {"step": int(md["global_step"]), "samples": int(md["samples_seen"]),
