@@ -207,7 +207,7 @@ def test_run_evaluation_compare_official(tiny_data, tmp_path, monkeypatch):
 def test_default_run_skips_missing_weights(tiny_data, tmp_path, monkeypatch):
     import transpath.planners as P
 
-    monkeypatch.setattr(P, "shipped_weights_path", lambda mode: tmp_path / f"{mode}.st")
+    monkeypatch.setattr(P, "shipped_weights_path", lambda mode, cc=True: tmp_path / f"{mode}.st")
     notes = []
     run_evaluation(tiny_data, tmp_path / "e", limit=4, min_hardness=1.0, n_examples=1,
                    progress=False, log=notes.append)
@@ -331,7 +331,7 @@ def test_demo_with_and_without_weights(tmp_path, tiny_weights, monkeypatch):
     import transpath.planners as P
     from transpath.demo import run_demo
 
-    monkeypatch.setattr(P, "shipped_weights_path", lambda mode: tmp_path / f"{mode}.st")
+    monkeypatch.setattr(P, "shipped_weights_path", lambda mode, cc=True: tmp_path / f"{mode}.st")
     logs: list[str] = []
     run_demo(tmp_path / "d1", base_maps=3, limit=6, source="procedural", progress=False,
              log=logs.append, threads=1)
