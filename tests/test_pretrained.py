@@ -113,3 +113,20 @@ def test_shipped_planners_beat_astar_on_builtin_tasks(name):
         cost_a = sum(r.cost for r in ref)
         assert exp < exp_a, (name, exp, exp_a)
         assert cost <= 1.10 * cost_a, (name, cost / cost_a)
+
+
+def test_shipped_no_corner_cutting_ppm():
+    """ppm_nocc: the shipped ppm warm-restarted under the MovingAI rule (no corner cutting);
+    planners without corner cutting load it."""
+    path = shipped_weights_path("ppm", corner_cutting=False)
+    assert path.name == "ppm_nocc.safetensors" and path.stat().st_size < 10 * 2**20
+    model, md = load_weights(path)
+    assert json.loads(md["config"])["mode"] == "ppm"
+    assert md["corner_cutting"] == "false"
+    assert md["init_weights"].endswith("ppm.safetensors")
+    own = float(md["training_hours"]) - float(md["init_training_hours"])
+    assert 0 < own < 1.0  # its own share of the budget (the chain's hours include ppm's)
+    grid = np.zeros((64, 64), dtype=bool)
+    grid[10:54, 31] = True
+    res = Planner.from_pretrained("gbfs-ppm", corner_cutting=False).plan(grid, (32, 5), (32, 60))
+    assert res.found
