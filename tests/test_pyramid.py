@@ -73,6 +73,8 @@ def test_corridor_score():
     assert (s[1:4, 1:4] == 1.0).all()  # the dilated corridor
     assert s[0, 4] == pytest.approx(0.3) and s[4, 4] == 0.0
     assert corridor_score(np.full((2, 2), 1.0, np.float32), 0.5, 0).max() == 1.0
+    banded = corridor_score(p, 0.5, 1, levels=4)  # outside the corridor: 4 bands
+    assert banded[0, 4] == 0.25 and (banded[1:4, 1:4] == 1.0).all()
     with pytest.raises(TranspathError, match="tile"):
         PyramidConfig(tile=60)
     with pytest.raises(TranspathError, match="reach"):

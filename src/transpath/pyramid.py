@@ -14,11 +14,11 @@ network input a ``tile x tile`` (64x64) map instead:
    cells are always free.
 2. **Top level: two descents.** The network predicts the PPM of the whole pooled map
    (padded to ``tile x tile``) and GBFS on it gives one coarse route; A* on the pooled map
-   gives a second (``top_routes``). Each route is refined level by level on its own (steps
-   3-4) and the two full-resolution PPMs are merged by maximum, so that the final search
-   can take the better corridor: one route alone chose the wrong side of an obstacle on
-   some tasks (docs/results, session 6: on the 512x512 game maps 13.1% of A*'s expansions
-   at 105.4% cost with the network's route alone, 18.4% at 100.4% with both).
+   gives a second (``top_routes``). When the network's route is no more than
+   ``astar_margin`` (5%) longer than A*'s, the A* descent stops there; otherwise each route
+   is refined level by level on its own (steps 3-4) and the two full-resolution PPMs are
+   merged by maximum, so that the final search can take the better corridor (the network's
+   route alone took the wrong side of an obstacle on some tasks: docs/results, session 6).
 3. **Each finer level.** Windows of ``tile x tile`` cells are placed every ``step`` (32)
    cells along the coarser route, mapped to this level (each coarse cell -> its free
    cell nearest the block centre). A window's local start and goal are the route points
@@ -30,8 +30,11 @@ network input a ``tile x tile`` (64x64) map instead:
    score by :func:`corridor_score`: cells within ``corridor_dilation`` (1) cells of a
    cell with PPM >= ``corridor_threshold`` (0.5) score 1.0 -- a corridor in which GBFS
    and Focal Search break the tie by f, i.e. search it like A* -- and every other cell
-   keeps its PPM (< 1): outside the corridor the search follows the PPM greedily back to
-   it.
+   keeps its PPM rounded down to ``outside_levels`` (8) bands: where the corridor is
+   wrong, the search leaves it towards higher PPM band by band and in A* order within a
+   band, which finds near-optimal detours (docs/results, session 6: continuous PPM
+   outside, i.e. greedy, 107.2% cost on Paris_1_256; 8 bands 102.7%, 4 bands 101.5%, at
+   51.0 / 62.1 / 65.7% of A*'s expansions).
 
 Every network call is a batch of ``tile x tile`` inputs, so network memory is bounded
 by the batch size whatever the map size, and the number of windows grows with the route
@@ -78,6 +81,8 @@ class PyramidConfig:
     corridor_dilation: int = 1
     top_routes: tuple[str, ...] = ("network", "astar")
     share_cells: int = 4  # descents share a window whose box and ends agree to this grid
+    astar_margin: float = 0.05  # the A* descent goes on only if the network's route is longer
+    outside_levels: int = 8  # outside the corridor the PPM is rounded down to this many levels
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "top_routes", tuple(self.top_routes))
@@ -113,6 +118,8 @@ class _Task:
     route: list[tuple[int, int]] | None = None  # the last computed level's route
     guide_expansions: int = 0
     windows: int = 0
+    route_cost: float = math.inf  # the top level's route cost (on the pooled grid)
+    dropped: bool = False  # an A* descent not needed (its route agreed with the network's)
 
 
 def needs_pyramid(shape: tuple[int, int], tile: int = 64) -> bool:
@@ -221,28 +228,33 @@ def route_windows(grid: np.ndarray, route: Sequence[tuple[int, int]], cfg: Pyram
     return out
 
 
-def corridor_score(ppm: np.ndarray, threshold: float = 0.5, dilation: int = 1) -> np.ndarray:
+def corridor_score(ppm: np.ndarray, threshold: float = 0.5, dilation: int = 1,
+                   levels: int = 0) -> np.ndarray:
     """The search score of a stitched PPM: 1.0 on the corridor (cells within ``dilation``
-    cells of PPM >= ``threshold``), the PPM (capped at 0.99) elsewhere; float32."""
+    cells of PPM >= ``threshold``), the PPM (capped at 0.99; with ``levels`` > 0 rounded
+    down to multiples of 1 / ``levels``) elsewhere; float32."""
     from scipy import ndimage
 
     core = ppm >= threshold
     if dilation > 0:
         core = ndimage.binary_dilation(core, structure=np.ones((3, 3), bool),
                                        iterations=int(dilation))
-    return np.where(core, np.float32(1.0), np.minimum(ppm, 0.99)).astype(np.float32)
+    out = np.minimum(ppm, 0.99)
+    if levels > 0:
+        out = np.floor(out * levels) / levels
+    return np.where(core, np.float32(1.0), out).astype(np.float32)
 
 
 def _route(grid: np.ndarray, start: tuple[int, int], goal: tuple[int, int],
            ppm: np.ndarray | None, corner_cutting: bool
-           ) -> tuple[list[tuple[int, int]] | None, int]:
-    """GBFS on ``ppm`` (A* when None): the route and its expansions."""
+           ) -> tuple[list[tuple[int, int]] | None, int, float]:
+    """GBFS on ``ppm`` (A* when None): the route, its expansions and its cost."""
     from transpath.search import astar, gbfs
 
     r = (astar(grid, start, goal, corner_cutting=corner_cutting) if ppm is None
          else gbfs(grid, start, goal, ppm, corner_cutting=corner_cutting))
     route = [(int(a), int(b)) for a, b in r.path] if r.found else None
-    return route, int(r.expansions)
+    return route, int(r.expansions), float(r.cost)
 
 
 def _refine_route(task: _Task, g: np.ndarray, f: int) -> list[tuple[int, int]]:
@@ -252,6 +264,17 @@ def _refine_route(task: _Task, g: np.ndarray, f: int) -> list[tuple[int, int]]:
     assert task.route is not None
     mid = [_block_cell(g, r, c, f) for r, c in task.route[1:-1]]
     return [cs, *[p for p in mid if p is not None], cg]
+
+
+def _drop_agreeing_descents(done: Sequence[_Task], margin: float) -> None:
+    """After the top level: stop each A* descent whose route the network's already matches
+    (network route cost <= (1 + margin) x A*'s, on the pooled grid)."""
+    net = {t.owner: t for t in done if t.top == "network" and t.level == 1}
+    for t in done:
+        if t.top == "astar" and t.level == 1 and t.owner in net:
+            if net[t.owner].route_cost <= (1.0 + margin) * t.route_cost:
+                t.dropped = True
+                t.level = len(t.levels)
 
 
 def pyramid_ppm(grids: Sequence[np.ndarray], starts: np.ndarray, goals: np.ndarray,
@@ -337,9 +360,11 @@ def pyramid_ppm(grids: Sequence[np.ndarray], starts: np.ndarray, goals: np.ndarr
             if k > 1:  # a route for the next level
                 cs = (task.start[0] // k, task.start[1] // k)
                 cg = (task.goal[0] // k, task.goal[1] // k)
-                route, exps = _route(g, cs, cg, None if task.top == "astar" and task.level == 0
-                                     else ppm, corner_cutting)
+                route, exps, cost = _route(g, cs, cg, None if task.top == "astar" and
+                                           task.level == 0 else ppm, corner_cutting)
                 task.guide_expansions += exps
+                if task.level == 0:
+                    task.route_cost = cost
                 if route is None:  # keep the coarser route, or a straight line
                     f = task.levels[task.level - 1] // k if task.route is not None else 1
                     route = ([(r * f + f // 2, c * f + f // 2) for r, c in task.route]
@@ -350,13 +375,17 @@ def pyramid_ppm(grids: Sequence[np.ndarray], starts: np.ndarray, goals: np.ndarr
                     ppm[rc[:, 0], rc[:, 1]] = 1.0
             task.ppm = ppm
             task.level += 1
+        _drop_agreeing_descents(todo, cfg.astar_margin)
     n = len(tasks) // len(cfg.top_routes)
     merged: list[np.ndarray | None] = [None] * n
     guide = np.zeros(n, dtype=np.int64)
     for task in tasks:  # one map per input task: the maximum over its descents
+        guide[task.owner] += task.guide_expansions
+        if task.dropped:
+            continue
         m = merged[task.owner]
         merged[task.owner] = task.ppm if m is None else np.maximum(m, task.ppm)  # type: ignore[arg-type]
-        guide[task.owner] += task.guide_expansions
-    maps = [corridor_score(m, cfg.corridor_threshold, cfg.corridor_dilation)  # type: ignore[arg-type]
+    maps = [corridor_score(m, cfg.corridor_threshold, cfg.corridor_dilation,  # type: ignore[arg-type]
+                           cfg.outside_levels)
             for m in merged]
     return maps, guide
