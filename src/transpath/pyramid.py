@@ -277,6 +277,98 @@ def _drop_agreeing_descents(done: Sequence[_Task], margin: float) -> None:
                 t.level = len(t.levels)
 
 
+_Input = tuple[np.ndarray, tuple[int, int], tuple[int, int]]  # (window, local start, goal)
+_Placed = list[tuple[int, int, int]]  # (network input index, top row, left column)
+
+
+def _coarse_cells(task: _Task, k: int) -> tuple[tuple[int, int], tuple[int, int]]:
+    return (task.start[0] // k, task.start[1] // k), (task.goal[0] // k, task.goal[1] // k)
+
+
+def _plan_level(task: _Task, g: np.ndarray, cfg: PyramidConfig, inputs: list[_Input],
+                shared: dict[tuple[int, ...], tuple[int, int, int]]
+                ) -> tuple[_Placed, np.ndarray | None]:
+    """Queue the network inputs of a task's next level on its level grid ``g``; returns
+    where their outputs go and the background (None at the top level)."""
+    t = cfg.tile
+    k = task.levels[task.level]
+    h, w = g.shape
+    if task.ppm is None:  # the top level: the whole pooled map in one tile (A*: none)
+        if task.top == "astar":
+            return [], None
+        pad = np.ones((t, t), dtype=bool)
+        pad[:h, :w] = g
+        inputs.append((pad, *_coarse_cells(task, k)))
+        return [(len(inputs) - 1, 0, 0)], None
+    f = task.levels[task.level - 1] // k
+    up = np.kron(task.ppm, np.ones((f, f), dtype=np.float32))
+    bg = np.zeros((h, w), dtype=np.float32)
+    hh, ww = min(h, up.shape[0]), min(w, up.shape[1])
+    bg[:hh, :ww] = cfg.background * up[:hh, :ww]
+    placed: _Placed = []
+    q = cfg.share_cells
+    for sub, a0, a1, r0, c0 in route_windows(g, _refine_route(task, g, f), cfg):
+        # where a task's two descents run together their windows nearly coincide: one
+        # network input serves both (same box and ends to within share_cells cells)
+        key = (task.owner, task.level, r0 // q, c0 // q, *(v // q for v in a0 + a1))
+        if key not in shared:
+            shared[key] = (len(inputs), r0, c0)
+            inputs.append((sub, a0, a1))
+        placed.append(shared[key])
+    return placed, bg
+
+
+def _stitch(g: np.ndarray, placed: _Placed, bg: np.ndarray | None, out: np.ndarray,
+            tile: int) -> np.ndarray:
+    """A level's PPM: the network outputs ``out`` placed on the background by maximum."""
+    h, w = g.shape
+    if bg is None:  # top level: the one tile, or nothing (an A* descent)
+        return out[placed[0][0]][:h, :w].copy() if placed else np.zeros((h, w), np.float32)
+    for i, r0, c0 in placed:
+        hh, ww = min(tile, h - r0), min(tile, w - c0)
+        np.maximum(bg[r0:r0 + hh, c0:c0 + ww], out[i][:hh, :ww], out=bg[r0:r0 + hh, c0:c0 + ww])
+    return bg
+
+
+def _advance(task: _Task, g: np.ndarray, ppm: np.ndarray, corner_cutting: bool) -> None:
+    """Store a level's PPM; above the full resolution, find the route the next level
+    refines (GBFS on the PPM; A* on an A* descent's top level)."""
+    k = task.levels[task.level]
+    if k > 1:
+        cs, cg = _coarse_cells(task, k)
+        top_astar = task.top == "astar" and task.level == 0
+        route, exps, cost = _route(g, cs, cg, None if top_astar else ppm, corner_cutting)
+        task.guide_expansions += exps
+        if task.level == 0:
+            task.route_cost = cost
+        if route is None:  # keep the coarser route, or a straight line
+            f = task.levels[task.level - 1] // k if task.route is not None else 1
+            route = ([(r * f + f // 2, c * f + f // 2) for r, c in task.route]
+                     if task.route is not None else [cs, cg])
+        task.route = route
+        if top_astar:  # the route is the guidance
+            rc = np.array(route)
+            ppm[rc[:, 0], rc[:, 1]] = 1.0
+    task.ppm = ppm
+    task.level += 1
+
+
+def _merge(tasks: Sequence[_Task], cfg: PyramidConfig) -> tuple[list[np.ndarray], np.ndarray]:
+    """One score map per input task (the maximum over its descents) and its expansions."""
+    n = len(tasks) // len(cfg.top_routes)
+    merged: list[np.ndarray | None] = [None] * n
+    guide = np.zeros(n, dtype=np.int64)
+    for task in tasks:
+        guide[task.owner] += task.guide_expansions
+        if task.dropped:
+            continue
+        m = merged[task.owner]
+        merged[task.owner] = task.ppm if m is None else np.maximum(m, task.ppm)  # type: ignore[arg-type]
+    maps = [corridor_score(m, cfg.corridor_threshold, cfg.corridor_dilation,  # type: ignore[arg-type]
+                           cfg.outside_levels) for m in merged]
+    return maps, guide
+
+
 def pyramid_ppm(grids: Sequence[np.ndarray], starts: np.ndarray, goals: np.ndarray,
                 predict: Predict, config: PyramidConfig | None = None, *,
                 corner_cutting: bool = True) -> tuple[list[np.ndarray], np.ndarray]:
@@ -290,20 +382,19 @@ def pyramid_ppm(grids: Sequence[np.ndarray], starts: np.ndarray, goals: np.ndarr
     and (N,) int64 expansions of the coarse-level route searches.
     """
     cfg = config or PyramidConfig()
-    t = cfg.tile
     tasks = [_Task(np.asarray(g, dtype=bool), (int(s[0]), int(s[1])), (int(e[0]), int(e[1])),
-                   pyramid_levels(np.shape(g), t), top, i)
+                   pyramid_levels(np.shape(g), cfg.tile), top, i)
              for i, (g, s, e) in enumerate(zip(grids, np.asarray(starts), np.asarray(goals),
                                                strict=True))
              for top in cfg.top_routes]
     fractions: dict[tuple[int, int], np.ndarray] = {}  # (id(grid), k) -> blocked fractions
-    while True:
+    while True:  # one round = every unfinished descent's next level, one network batch
         todo = [task for task in tasks if task.level < len(task.levels)]
         if not todo:
             break
-        inputs: list[tuple[np.ndarray, tuple[int, int], tuple[int, int]]] = []
+        inputs: list[_Input] = []
         shared: dict[tuple[int, ...], tuple[int, int, int]] = {}
-        plans = []  # per task: (level grid, [(input index, r0, c0)], upsampled background)
+        plans = []
         for task in todo:
             k = task.levels[task.level]
             key = (id(task.grid), k)
@@ -311,81 +402,15 @@ def pyramid_ppm(grids: Sequence[np.ndarray], starts: np.ndarray, goals: np.ndarr
                 fractions[key] = pool_fraction(task.grid, k)
             g = level_grid(task.grid, k, task.start, task.goal, cfg.pool_threshold,
                            fractions.get(key))
-            cs, cg = (task.start[0] // k, task.start[1] // k), (task.goal[0] // k, task.goal[1] // k)
-            h, w = g.shape
-            if task.ppm is None and task.top == "astar":  # top level without the network
-                plans.append((g, [], None))
-                continue
-            if task.ppm is None:  # the top level: the whole pooled map in one tile
-                pad = np.ones((t, t), dtype=bool)
-                pad[:h, :w] = g
-                plans.append((g, [(len(inputs), 0, 0)], None))
-                inputs.append((pad, cs, cg))
-                continue
-            f = task.levels[task.level - 1] // k
-            up = np.kron(task.ppm, np.ones((f, f), dtype=np.float32))
-            bg = np.zeros((h, w), dtype=np.float32)
-            hh, ww = min(h, up.shape[0]), min(w, up.shape[1])
-            bg[:hh, :ww] = cfg.background * up[:hh, :ww]
-            placed = []
-            for sub, a0, a1, r0, c0 in route_windows(g, _refine_route(task, g, f), cfg):
-                # where a task's two descents run together their windows nearly coincide:
-                # one network input serves both (same box and ends to within a few cells)
-                q = cfg.share_cells
-                key = (task.owner, task.level, r0 // q, c0 // q, *(v // q for v in a0 + a1))
-                if key not in shared:
-                    shared[key] = (len(inputs), r0, c0)
-                    inputs.append((sub, a0, a1))
-                placed.append(shared[key])
-            plans.append((g, placed, bg))
+            plans.append((g, *_plan_level(task, g, cfg, inputs, shared)))
+        out = np.zeros((0, cfg.tile, cfg.tile), np.float32)
         if inputs:
             out = np.asarray(predict(np.stack([x[0] for x in inputs]),
                                      np.array([x[1] for x in inputs], dtype=np.int64),
                                      np.array([x[2] for x in inputs], dtype=np.int64)),
                              dtype=np.float32)
         for task, (g, placed, bg) in zip(todo, plans, strict=True):
-            k = task.levels[task.level]
-            h, w = g.shape
-            if bg is None and not placed:  # an A* top level: its route is the guidance
-                ppm = np.zeros((h, w), dtype=np.float32)
-            elif bg is None:
-                ppm = out[placed[0][0]][:h, :w].copy()
-            else:
-                ppm = bg
-                for i, r0, c0 in placed:
-                    hh, ww = min(t, h - r0), min(t, w - c0)
-                    np.maximum(ppm[r0:r0 + hh, c0:c0 + ww], out[i][:hh, :ww],
-                               out=ppm[r0:r0 + hh, c0:c0 + ww])
             task.windows += len(placed)
-            if k > 1:  # a route for the next level
-                cs = (task.start[0] // k, task.start[1] // k)
-                cg = (task.goal[0] // k, task.goal[1] // k)
-                route, exps, cost = _route(g, cs, cg, None if task.top == "astar" and
-                                           task.level == 0 else ppm, corner_cutting)
-                task.guide_expansions += exps
-                if task.level == 0:
-                    task.route_cost = cost
-                if route is None:  # keep the coarser route, or a straight line
-                    f = task.levels[task.level - 1] // k if task.route is not None else 1
-                    route = ([(r * f + f // 2, c * f + f // 2) for r, c in task.route]
-                             if task.route is not None else [cs, cg])
-                task.route = route
-                if task.top == "astar" and task.level == 0:  # the route is the guidance
-                    rc = np.array(route)
-                    ppm[rc[:, 0], rc[:, 1]] = 1.0
-            task.ppm = ppm
-            task.level += 1
+            _advance(task, g, _stitch(g, placed, bg, out, cfg.tile), corner_cutting)
         _drop_agreeing_descents(todo, cfg.astar_margin)
-    n = len(tasks) // len(cfg.top_routes)
-    merged: list[np.ndarray | None] = [None] * n
-    guide = np.zeros(n, dtype=np.int64)
-    for task in tasks:  # one map per input task: the maximum over its descents
-        guide[task.owner] += task.guide_expansions
-        if task.dropped:
-            continue
-        m = merged[task.owner]
-        merged[task.owner] = task.ppm if m is None else np.maximum(m, task.ppm)  # type: ignore[arg-type]
-    maps = [corridor_score(m, cfg.corridor_threshold, cfg.corridor_dilation,  # type: ignore[arg-type]
-                           cfg.outside_levels)
-            for m in merged]
-    return maps, guide
+    return _merge(tasks, cfg)
