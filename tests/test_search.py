@@ -646,3 +646,40 @@ def test_heap_compaction_with_a_small_capacity(monkeypatch):
     assert compacted == {(K.Q_ASTAR, K.H_OCTILE), (K.Q_ASTAR, K.H_MAP), (K.Q_ASTAR, K.H_CF),
                          (K.Q_ASTAR, K.H_COST), (K.Q_FOCAL, K.H_OCTILE),
                          (K.Q_GBFS, K.H_OCTILE), "dijkstra", "theta"}
+
+
+def test_specialised_kernels_match_the_generic_one():
+    """best_first_for's per-mode variants (one source, modes as compile-time constants)
+    return what the generic kernel (modes at run time) returns, path included."""
+    from transpath.search import _kernels as K
+
+    rng = np.random.default_rng(7)
+    h = w = 40
+    grid = rng.random((h, w)) < 0.3
+    flat = grid.ravel()
+    free = np.flatnonzero(~flat)
+    hw = h * w
+    noisy = rng.random(hw) * 20.0
+    score = rng.random(hw)
+    pairs = ((K.Q_ASTAR, K.H_OCTILE, np.zeros(1)), (K.Q_ASTAR, K.H_MAP, noisy),
+             (K.Q_ASTAR, K.H_CF, 0.05 + score), (K.Q_ASTAR, K.H_COST, noisy),
+             (K.Q_FOCAL, K.H_OCTILE, np.zeros(1)), (K.Q_GBFS, K.H_OCTILE, np.zeros(1)))
+    for cc in (True, False):
+        moves = np.empty(hw, np.uint8)
+        K.legal_moves(flat, h, w, cc, moves)
+        for q, hm, hmap in pairs:
+            assert K.best_first_for(q, hm) is not K.best_first
+            for _ in range(5):
+                s, t = (int(x) for x in rng.choice(free, 2, replace=False))
+                outs = []
+                for kern in (K.best_first, K.best_first_for(q, hm)):
+                    path = np.empty(hw, np.int64)
+                    r = kern(moves, h, w, s, t, q, hm, 1.0, 1.5, hmap, score, 1e-3, True,
+                             np.empty(hw), np.empty(hw), np.empty(hw, np.int64),
+                             np.zeros(hw, np.uint8), np.empty(hw, np.int64),
+                             np.zeros(0, np.bool_), path,
+                             np.empty((K.heap_capacity(hw), 4 if q == K.Q_GBFS else 3), np.uint64),
+                             np.empty((K.heap_capacity(hw), 3), np.uint64),
+                             np.empty((K.heap_capacity(hw), 4), np.uint64))
+                    outs.append((r[:3], path[:r[3]].tolist()))
+                assert outs[0] == outs[1], (q, hm, cc)

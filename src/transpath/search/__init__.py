@@ -184,10 +184,14 @@ def _run_batch(algorithm: str, ugrids: np.ndarray, gidx: np.ndarray, flat_s: np.
         found, cost, exps, offs, paths, expd = K.best_first_batch(
             flat, gidx, h, w, flat_s, flat_t, qmode, hmode, hweight, fw, hmaps, scores,
             float(cf_floor), cc, bool(reopen), bool(return_expanded))
+    cells = np.empty((len(paths), 2), np.int64)  # every path's (row, col) in one pass
+    np.divmod(paths, w, out=(cells[:, 0], cells[:, 1]))
     out = []
-    for i in range(len(gidx)):
+    rows = zip(found.tolist(), cost.tolist(), exps.tolist(), offs[:-1].tolist(),
+               offs[1:].tolist(), strict=True)
+    for i, (fd, c, x, lo, hi) in enumerate(rows):
         e = expd[i].reshape(h, w) if return_expanded else None
-        out.append(_result(found[i], cost[i], exps[i], paths[offs[i]:offs[i + 1]], w, e))
+        out.append(SearchResult(fd, cells[lo:hi], c if fd else math.inf, x, e))
     return out
 
 
@@ -276,7 +280,7 @@ def _single(algorithm: str, grid: np.ndarray, start: Cell, goal: Cell, cmap: np.
         focal = qmode == K.Q_FOCAL
         kb = _WORKSPACE.heap(h * w, 3, 1) if focal else _NO_HEAP
         kc = _WORKSPACE.heap(h * w, 4, 2) if focal else _NO_HEAP4
-        found, cost, exps, plen = K.best_first(
+        found, cost, exps, plen = K.best_first_for(qmode, hmode)(
             _WORKSPACE.legal_moves(flat, h, w, cc), h, w, fs, ft, qmode, hmode, hweight, fw,
             cell_map if kind in ("h", "cf", "cost") else dummy,
             cell_map if kind == "score" else dummy,

@@ -372,153 +372,183 @@ def legal_moves(grid, H, W, cc, out):
             out[n] = m
 
 
-@njit(cache=True, _nrt=False)
-def best_first(moves, H, W, s, t, qmode, hmode, hweight, fw, hmap, score, cf_floor, reopen,
-               g, hval, parent, state, touched, expanded, path_out, ka, kb, kc):
-    """Generic best-first search from ``s`` to ``t`` (flat indices) on a grid given by
-    its legal moves (``moves``, :func:`legal_moves`: the move rule is in there).
+def _best_first_kernel(QM: int, HM: int):
+    """The best-first kernel, compiled for queue mode ``QM`` and heuristic mode ``HM``
+    (compile-time constants, so that numba folds the other modes' branches out of the
+    inner loop; -1: the mode is read from the ``qmode`` / ``hmode`` argument at run time).
+    One source for every variant; :func:`best_first_for` picks one."""
 
-    ``qmode``: Q_ASTAR, Q_FOCAL (bound factor ``fw``) or Q_GBFS. ``hmode``: H_OCTILE
-    (times ``hweight``), H_MAP or H_CF (``hmap``, floor ``cf_floor``), or H_COST
-    (octile h; g sums ``hmap`` over the entered cells instead of the move costs). ``score`` is
-    the secondary key of Q_FOCAL / Q_GBFS (higher first).
-    ``reopen``: re-open closed nodes reached with a smaller g. ``expanded``: bool
-    array of size H*W to mark, or of size 0. Heaps: ``ka`` (main / OPEN: 3 words,
-    4 for Q_GBFS), ``kb`` (focal: open, not in FOCAL; 3 words) and ``kc`` (focal:
-    FOCAL; 4 words), uint64 arrays of :func:`heap_capacity` rows (the last two only
-    for Q_FOCAL).
-    Returns (found, cost, expansions, path_len); the path is in ``path_out``.
-    """
-    mark = expanded.shape[0] > 0
-    wa = 4 if qmode == Q_GBFS else 3  # words of the main heap's entries
-    cell_cost = hmode == H_COST
-    octile_h = hmode == H_OCTILE or hmode == H_COST
-    focal = qmode == Q_FOCAL
-    by_score = qmode == Q_GBFS
-    tr = t // W
-    tc = t - tr * W
-    sa = 0
-    sb = 0
-    sc = 0
-    counter = 0
+    @njit(cache=True, _nrt=False)
+    def best_first(moves, H, W, s, t, qmode_arg, hmode_arg, hweight, fw, hmap, score, cf_floor, reopen,
+                   g, hval, parent, state, touched, expanded, path_out, ka, kb, kc):
+        """Generic best-first search from ``s`` to ``t`` (flat indices) on a grid given by
+        its legal moves (``moves``, :func:`legal_moves`: the move rule is in there).
 
-    state[s] = 1
-    touched[0] = s
-    nt = 1
-    g[s] = 0.0
-    hval[s] = _heuristic(s, s // W, s % W, tr, tc, hmode, hweight, hmap, cf_floor)
-    parent[s] = -1
-    fs = hval[s]
-    eid = entry_id(counter, s)
-    if by_score:
-        sa = heap_push(ka, wa, sa, sbits(-score[s]), fbits(fs), gbits(0.0), eid)
-    else:
-        sa = heap_push(ka, wa, sa, fbits(fs), gbits(0.0), eid, eid)
-    if focal:
-        sc = heap_push(kc, 4, sc, sbits(-score[s]), fbits(fs), gbits(0.0), eid)
-    counter += 1
+        ``qmode``: Q_ASTAR, Q_FOCAL (bound factor ``fw``) or Q_GBFS. ``hmode``: H_OCTILE
+        (times ``hweight``), H_MAP or H_CF (``hmap``, floor ``cf_floor``), or H_COST
+        (octile h; g sums ``hmap`` over the entered cells instead of the move costs). ``score`` is
+        the secondary key of Q_FOCAL / Q_GBFS (higher first).
+        ``reopen``: re-open closed nodes reached with a smaller g. ``expanded``: bool
+        array of size H*W to mark, or of size 0. Heaps: ``ka`` (main / OPEN: 3 words,
+        4 for Q_GBFS), ``kb`` (focal: open, not in FOCAL; 3 words) and ``kc`` (focal:
+        FOCAL; 4 words), uint64 arrays of :func:`heap_capacity` rows (the last two only
+        for Q_FOCAL).
+        Returns (found, cost, expansions, path_len); the path is in ``path_out``.
+        """
+        qmode = QM if QM >= 0 else qmode_arg
+        hmode = HM if HM >= 0 else hmode_arg
+        mark = expanded.shape[0] > 0
+        wa = 4 if qmode == Q_GBFS else 3  # words of the main heap's entries
+        cell_cost = hmode == H_COST
+        octile_h = hmode == H_OCTILE or hmode == H_COST
+        focal = qmode == Q_FOCAL
+        by_score = qmode == Q_GBFS
+        tr = t // W
+        tc = t - tr * W
+        sa = 0
+        sb = 0
+        sc = 0
+        counter = 0
 
-    found = False
-    expansions = 0
-    while True:
-        # ---- select the next node, dropping stale entries
-        n = -1
-        if focal:
-            while sc > 0:
-                x, gw = heap_top(kc, 4)
-                sc = heap_pop(kc, 4, sc)
-                if is_live(state, g, x, gw):
-                    n = x
-                    break
+        state[s] = 1
+        touched[0] = s
+        nt = 1
+        g[s] = 0.0
+        hval[s] = _heuristic(s, s // W, s % W, tr, tc, hmode, hweight, hmap, cf_floor)
+        parent[s] = -1
+        fs = hval[s]
+        eid = entry_id(counter, s)
+        if by_score:
+            sa = heap_push(ka, wa, sa, sbits(-score[s]), fbits(fs), gbits(0.0), eid)
         else:
-            while sa > 0:
-                x, gw = heap_top(ka, wa)
-                sa = heap_pop(ka, wa, sa)
-                if is_live(state, g, x, gw):
-                    n = x
-                    break
-        if n < 0:
-            break
-        state[n] = 2
-        expansions += 1
-        if mark:
-            expanded[n] = True
-        if n == t:
-            found = True
-            break
-        if focal:  # make OPEN's top valid: it gives f_min below
-            while sa > 0:
-                x, gw = heap_top(ka, wa)
-                if is_live(state, g, x, gw):
-                    break
-                sa = heap_pop(ka, wa, sa)
-        # ---- expand
-        r = n // W
-        c = n - r * W
-        gn = g[n]
-        mask = moves[n]
-        while mask:  # the legal moves, in the order of _DR / _DC
-            k, mask = _next_move(mask)
-            rr = r + _DR[k]
-            cm = c + _DC[k]
-            m = rr * W + cm
-            if cell_cost:  # Neural A*: the learned cost replaces the move's
-                gm = gn + hmap[m]
-            else:
-                gm = gn + (SQRT2 if k >= 4 else 1.0)
-            st = state[m]
-            if st == 0:
-                touched[nt] = m
-                nt += 1
-                if not octile_h:
-                    hval[m] = _heuristic(m, rr, cm, tr, tc, hmode, hweight, hmap, cf_floor)
-            elif st == 1:
-                if not gm < g[m]:
-                    continue
-            elif not (reopen and gm + REOPEN_EPS < g[m]):
-                continue
-            state[m] = 1
-            g[m] = gm
-            parent[m] = n
-            if octile_h:  # recomputed: cheaper than a store and a load
-                fm = gm + hweight * _octile(rr, cm, tr, tc)
-            else:
-                fm = gm + hval[m]
-            eid = entry_id(counter, m)
-            if sa == ka.shape[0]:
-                sa = heap_compact(ka, wa, sa, state, g)
-            if by_score:
-                sa = heap_push(ka, wa, sa, sbits(-score[m]), fbits(fm), gbits(gm), eid)
-            else:
-                sa = heap_push(ka, wa, sa, fbits(fm), gbits(gm), eid, eid)
-            if focal:  # parked outside FOCAL until f_min is known again (below)
-                if sb == kb.shape[0]:
-                    sb = heap_compact(kb, 3, sb, state, g)
-                sb = heap_push(kb, 3, sb, fbits(fm), gbits(gm), eid, eid)
-            counter += 1
-        if focal and sa > 0:
-            # move the open nodes within the bound (new ones, and older ones if f_min rose)
-            # into FOCAL. OPEN's top holds f_min: it was made valid above, pushes are
-            # valid, and a superseded top has the f of its replacement.
-            bound = fw * bits_value(ka[0, 0])
-            while sb > 0 and bits_value(kb[0, 0]) <= bound:
-                x, gw = heap_top(kb, 3)
-                fx = kb[0, 0]
-                ngx = kb[0, 1]
-                eid = kb[0, 2]
-                sb = heap_pop(kb, 3, sb)
-                if is_live(state, g, x, gw):
-                    if sc == kc.shape[0]:
-                        sc = heap_compact(kc, 4, sc, state, g)
-                    sc = heap_push(kc, 4, sc, sbits(-score[x]), fx, ngx, eid)
+            sa = heap_push(ka, wa, sa, fbits(fs), gbits(0.0), eid, eid)
+        if focal:
+            sc = heap_push(kc, 4, sc, sbits(-score[s]), fbits(fs), gbits(0.0), eid)
+        counter += 1
 
-    plen = 0
-    cost = np.inf
-    if found:
-        plen, cost = _trace(parent, t, path_out, W)
-    for i in range(nt):
-        state[touched[i]] = 0
-    return found, cost, expansions, plen
+        found = False
+        expansions = 0
+        while True:
+            # ---- select the next node, dropping stale entries
+            n = -1
+            if focal:
+                while sc > 0:
+                    x, gw = heap_top(kc, 4)
+                    sc = heap_pop(kc, 4, sc)
+                    if is_live(state, g, x, gw):
+                        n = x
+                        break
+            else:
+                while sa > 0:
+                    x, gw = heap_top(ka, wa)
+                    sa = heap_pop(ka, wa, sa)
+                    if is_live(state, g, x, gw):
+                        n = x
+                        break
+            if n < 0:
+                break
+            state[n] = 2
+            expansions += 1
+            if mark:
+                expanded[n] = True
+            if n == t:
+                found = True
+                break
+            if focal:  # make OPEN's top valid: it gives f_min below
+                while sa > 0:
+                    x, gw = heap_top(ka, wa)
+                    if is_live(state, g, x, gw):
+                        break
+                    sa = heap_pop(ka, wa, sa)
+            # ---- expand
+            r = n // W
+            c = n - r * W
+            gn = g[n]
+            mask = moves[n]
+            while mask:  # the legal moves, in the order of _DR / _DC
+                k, mask = _next_move(mask)
+                rr = r + _DR[k]
+                cm = c + _DC[k]
+                m = rr * W + cm
+                if cell_cost:  # Neural A*: the learned cost replaces the move's
+                    gm = gn + hmap[m]
+                else:
+                    gm = gn + (SQRT2 if k >= 4 else 1.0)
+                st = state[m]
+                if st == 0:
+                    touched[nt] = m
+                    nt += 1
+                    if not octile_h:
+                        hval[m] = _heuristic(m, rr, cm, tr, tc, hmode, hweight, hmap, cf_floor)
+                elif st == 1:
+                    if not gm < g[m]:
+                        continue
+                elif not (reopen and gm + REOPEN_EPS < g[m]):
+                    continue
+                state[m] = 1
+                g[m] = gm
+                parent[m] = n
+                if octile_h:  # recomputed: cheaper than a store and a load
+                    fm = gm + hweight * _octile(rr, cm, tr, tc)
+                else:
+                    fm = gm + hval[m]
+                eid = entry_id(counter, m)
+                if sa == ka.shape[0]:
+                    sa = heap_compact(ka, wa, sa, state, g)
+                if by_score:
+                    sa = heap_push(ka, wa, sa, sbits(-score[m]), fbits(fm), gbits(gm), eid)
+                else:
+                    sa = heap_push(ka, wa, sa, fbits(fm), gbits(gm), eid, eid)
+                if focal:  # parked outside FOCAL until f_min is known again (below)
+                    if sb == kb.shape[0]:
+                        sb = heap_compact(kb, 3, sb, state, g)
+                    sb = heap_push(kb, 3, sb, fbits(fm), gbits(gm), eid, eid)
+                counter += 1
+            if focal and sa > 0:
+                # move the open nodes within the bound (new ones, and older ones if f_min rose)
+                # into FOCAL. OPEN's top holds f_min: it was made valid above, pushes are
+                # valid, and a superseded top has the f of its replacement.
+                bound = fw * bits_value(ka[0, 0])
+                while sb > 0 and bits_value(kb[0, 0]) <= bound:
+                    x, gw = heap_top(kb, 3)
+                    fx = kb[0, 0]
+                    ngx = kb[0, 1]
+                    eid = kb[0, 2]
+                    sb = heap_pop(kb, 3, sb)
+                    if is_live(state, g, x, gw):
+                        if sc == kc.shape[0]:
+                            sc = heap_compact(kc, 4, sc, state, g)
+                        sc = heap_push(kc, 4, sc, sbits(-score[x]), fx, ngx, eid)
+
+        plen = 0
+        cost = np.inf
+        if found:
+            plen, cost = _trace(parent, t, path_out, W)
+        for i in range(nt):
+            state[touched[i]] = 0
+        return found, cost, expansions, plen
+
+    return best_first
+
+
+#: The generic kernel (modes at run time), e.g. for ``py_func`` tests.
+best_first = _best_first_kernel(-1, -1)
+# one compiled variant per (queue, heuristic) mode pair the search API uses
+_bf_astar = _best_first_kernel(Q_ASTAR, H_OCTILE)
+_bf_map = _best_first_kernel(Q_ASTAR, H_MAP)
+_bf_cf = _best_first_kernel(Q_ASTAR, H_CF)
+_bf_cost = _best_first_kernel(Q_ASTAR, H_COST)
+_bf_focal = _best_first_kernel(Q_FOCAL, H_OCTILE)
+_bf_gbfs = _best_first_kernel(Q_GBFS, H_OCTILE)
+_SPECIALIZED = {(Q_ASTAR, H_OCTILE): _bf_astar, (Q_ASTAR, H_MAP): _bf_map,
+                (Q_ASTAR, H_CF): _bf_cf, (Q_ASTAR, H_COST): _bf_cost,
+                (Q_FOCAL, H_OCTILE): _bf_focal, (Q_GBFS, H_OCTILE): _bf_gbfs}
+
+
+def best_first_for(qmode: int, hmode: int):
+    """The compiled variant of :func:`best_first` for these modes (the generic one if
+    the pair has none); same arguments and results."""
+    return _SPECIALIZED.get((qmode, hmode), best_first)
 
 
 @njit(cache=True)
@@ -568,10 +598,42 @@ def best_first_batch(grids, gidx, H, W, starts, goals, qmode, hmode, hweight, fw
     for i in range(N):
         hm = hmaps[i] if use_h else hmaps[0]
         sm = scores[i] if use_s else scores[0]
-        fd, cst, ex, plen = best_first(
-            moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
-            cf_floor, reopen, g, hval, parent, state, touched, expanded[i], path_tmp,
-            ka, kb, kc)
+        # the variant compiled for these modes (module globals: cached with this kernel)
+        if qmode == Q_ASTAR and hmode == H_OCTILE:
+            fd, cst, ex, plen = _bf_astar(
+                moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
+                cf_floor, reopen, g, hval, parent, state, touched, expanded[i], path_tmp,
+                ka, kb, kc)
+        elif qmode == Q_ASTAR and hmode == H_MAP:
+            fd, cst, ex, plen = _bf_map(
+                moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
+                cf_floor, reopen, g, hval, parent, state, touched, expanded[i], path_tmp,
+                ka, kb, kc)
+        elif qmode == Q_ASTAR and hmode == H_CF:
+            fd, cst, ex, plen = _bf_cf(
+                moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
+                cf_floor, reopen, g, hval, parent, state, touched, expanded[i], path_tmp,
+                ka, kb, kc)
+        elif qmode == Q_ASTAR and hmode == H_COST:
+            fd, cst, ex, plen = _bf_cost(
+                moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
+                cf_floor, reopen, g, hval, parent, state, touched, expanded[i], path_tmp,
+                ka, kb, kc)
+        elif qmode == Q_FOCAL and hmode == H_OCTILE:
+            fd, cst, ex, plen = _bf_focal(
+                moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
+                cf_floor, reopen, g, hval, parent, state, touched, expanded[i], path_tmp,
+                ka, kb, kc)
+        elif qmode == Q_GBFS and hmode == H_OCTILE:
+            fd, cst, ex, plen = _bf_gbfs(
+                moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
+                cf_floor, reopen, g, hval, parent, state, touched, expanded[i], path_tmp,
+                ka, kb, kc)
+        else:
+            fd, cst, ex, plen = best_first(
+                moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
+                cf_floor, reopen, g, hval, parent, state, touched, expanded[i], path_tmp,
+                ka, kb, kc)
         found[i] = fd
         cost[i] = cst
         exps[i] = ex
