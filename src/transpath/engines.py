@@ -37,11 +37,12 @@ def check_engine(engine: str) -> str:
     return engine
 
 
-def _onnx_file(model: Any) -> Path:
+def _onnx_bytes(model: Any) -> bytes:
+    """The model as an ONNX file's bytes (exported through a temporary folder)."""
     from transpath.onnx import export_onnx
 
-    folder = Path(tempfile.mkdtemp(prefix="transpath-onnx-"))
-    return export_onnx(model, folder / "model.onnx")
+    with tempfile.TemporaryDirectory(prefix="transpath-onnx-") as folder:
+        return export_onnx(model, Path(folder) / "model.onnx").read_bytes()
 
 
 def make_runner(model: Any, engine: str, precision: str = "fp32", threads: int | None = None
@@ -58,9 +59,8 @@ def make_runner(model: Any, engine: str, precision: str = "fp32", threads: int |
             import openvino as ov
         except ImportError:
             raise TranspathError("engine openvino: pip install openvino onnx") from None
-        path = _onnx_file(model)
         core = ov.Core()
-        compiled = core.compile_model(core.read_model(str(path)), "CPU", {
+        compiled = core.compile_model(core.read_model(_onnx_bytes(model)), "CPU", {
             "INFERENCE_NUM_THREADS": n, "PERFORMANCE_HINT": "LATENCY",
             "INFERENCE_PRECISION_HINT": "bf16" if precision == "bf16" else "f32"})
         return lambda x: np.asarray(compiled([np.ascontiguousarray(x, np.float32)])[0])
@@ -68,9 +68,8 @@ def make_runner(model: Any, engine: str, precision: str = "fp32", threads: int |
         import onnxruntime as ort
     except ImportError:
         raise TranspathError("engine onnxruntime: pip install onnxruntime onnx") from None
-    path = _onnx_file(model)
     opts = ort.SessionOptions()
     opts.intra_op_num_threads = n
     opts.inter_op_num_threads = 1
-    sess = ort.InferenceSession(str(path), opts, providers=["CPUExecutionProvider"])
+    sess = ort.InferenceSession(_onnx_bytes(model), opts, providers=["CPUExecutionProvider"])
     return lambda x: sess.run(None, {"x": np.ascontiguousarray(x, np.float32)})[0]

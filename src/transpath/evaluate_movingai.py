@@ -37,6 +37,7 @@ from transpath.evaluate import (
     write_report,
 )
 from transpath.evaluate_ood import resolve_map
+from transpath.io.movingai import ScenEntry
 
 #: The default planners of the command: the reference and the PPM planners.
 DEFAULT_PLANNERS: tuple[str, ...] = ("astar", "focal-ppm", "gbfs-ppm")
@@ -53,7 +54,7 @@ class MovingAITask:
     hardness: float
     map: str
     bucket: int
-    optimal_length: float
+    entry: ScenEntry  # the .scen line (optimal length and its printed precision)
 
 
 def map_class(name: str) -> str:
@@ -127,19 +128,17 @@ def scen_tasks(map_path: Path, scen_path: Path, *, buckets: int = 2,
                                          f"is blocked on {map_path.name}")
             h0 = float(octile(e.start, e.goal))
             hard = e.optimal_length / h0 if h0 > 0 else 1.0
-            tasks.append(MovingAITask(grid, e.start, e.goal, hard, map_path.stem, b,
-                                      e.optimal_length))
+            tasks.append(MovingAITask(grid, e.start, e.goal, hard, map_path.stem, b, e))
     return tasks
 
 
 def _check_astar(ev: Evaluation, tasks: Sequence[MovingAITask], scen: Path) -> None:
     for i, t in enumerate(tasks):
         c = float(ev.astar_cost[i])
-        tol = max(1e-4 * t.optimal_length, 0.5e-2)
-        if not abs(c - t.optimal_length) <= tol:
+        if not t.entry.matches(c):
             raise TranspathError(f"{scen}: bucket {t.bucket}: A* cost {c:.4f} from {t.start} "
                                  f"to {t.goal} differs from the file's optimal length "
-                                 f"{t.optimal_length:.4f}")
+                                 f"{t.entry.optimal_length:.4f}")
 
 
 def end_to_end_table(groups: Sequence[tuple[str, Evaluation]]) -> str:
