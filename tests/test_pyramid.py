@@ -99,10 +99,16 @@ def test_pyramid_ppm_feeds_the_network_tiles_only_and_batches_tasks():
             out[i] = np.exp(-d / (1.0 + np.hypot(*(t[i] - s[i]))))
         return out
 
-    maps, guide = pyramid_ppm(grids, starts, goals, predict)
-    # levels: 300x200 -> [8, 4, 2, 1], 130x90 -> [4, 2, 1]: one network call per round
+    # levels: 300x200 -> [8, 4, 2, 1], 130x90 -> [4, 2, 1]: one network call per round;
+    # with the network's own top-level route as well, the top level is a round of its own
+    maps, guide = pyramid_ppm(grids, starts, goals, predict,
+                              PyramidConfig(top_routes=("network", "astar")))
     assert len(calls) == 4
     assert calls[0][0] == 2  # both tasks' top levels in one batch
+    calls.clear()
+    maps, guide = pyramid_ppm(grids, starts, goals, predict)  # default: A* on the block graph
+    assert len(calls) == 3  # no network at the top level
+    assert calls[0][0] > 2  # both tasks' windows of the first level below the top, one batch
     assert [m.shape for m in maps] == [(300, 200), (130, 90)]
     assert all(m.dtype == np.float32 and m.min() >= 0 and m.max() <= 1 for m in maps)
     assert (guide > 0).all()
@@ -152,3 +158,52 @@ def test_search_memory_is_checked_before_allocating(monkeypatch):
     with pytest.raises(TranspathError, match=r"grid 1200x1200"):
         search.search_batch("astar", g[None], np.array([[0, 0]]), np.array([[5, 5]]))
     assert search.astar(g[:500], (0, 0), (5, 5)).found  # 0.5M cells fit
+
+
+@pytest.mark.parametrize("cc", [True, False])
+def test_block_graph_connects_exactly_what_the_map_connects(cc):
+    from scipy import ndimage
+    from scipy.sparse import csgraph
+
+    from transpath.pyramid import block_graph
+
+    for seed in range(4):
+        g = random_grid(37, 50, density=0.35, seed=seed)
+        bg = block_graph(g, 4, corner_cutting=cc)
+        # cells' components in the map (diagonal moves need free sides without cc)
+        st = np.ones((3, 3), bool) if cc else ndimage.generate_binary_structure(2, 1)
+        lab, _ = ndimage.label(~g, structure=st)
+        _, comp = csgraph.connected_components(bg.edges, directed=False)
+        free = ~g
+        # two free cells are connected in the map iff their block components are in the graph
+        rr, cc_ = np.nonzero(free)
+        ids = bg.labels[rr, cc_]
+        assert (ids > 0).all()
+        pairs = {}
+        for a, b in zip(lab[rr, cc_], comp[ids], strict=True):
+            pairs.setdefault(a, set()).add(b)
+        assert all(len(v) == 1 for v in pairs.values())  # one map component -> one graph one
+        assert len({next(iter(v)) for v in pairs.values()}) == len(pairs)  # and back
+        # a component's cell lies in its block and is free
+        cells = bg.cells[1:]
+        assert free[cells[:, 0], cells[:, 1]].all()
+        assert (bg.labels[cells[:, 0], cells[:, 1]] == np.arange(1, len(cells) + 1)).all()
+
+
+def test_block_route_takes_the_door_a_pooled_grid_misses():
+    from transpath.pyramid import block_graph
+
+    g = np.zeros((64, 64), bool)
+    g[:, 33] = True  # a one-cell wall: its 4x4 blocks are only 25% blocked...
+    g[60, 33] = False  # ...with the one door at the bottom
+    assert not (pool_fraction(g, 4) > 0.25).any()  # the pooled grid has no wall at all
+    route, exps, cost = block_graph(g, 4, corner_cutting=False).route((2, 2), (2, 62))
+    assert route[0] == (2, 2) and route[-1] == (2, 62)
+    assert max(r for r, _ in route) >= 56  # through the door
+    assert cost >= astar(g, (2, 2), (2, 62), corner_cutting=False).cost - 8  # no shortcut
+    assert exps > 0
+    steps = np.abs(np.diff(np.array(route) // 4, axis=0)).max(axis=1)
+    assert (steps <= 1).all()  # consecutive route cells lie in neighbouring blocks
+    closed = g.copy()
+    closed[60, 33] = True
+    assert block_graph(closed, 4, False).route((2, 2), (2, 62))[0] is None

@@ -597,7 +597,7 @@ class Planner:
                 return self._predict_same_shape(g, s, t)[0]
 
             m, exps = pyramid_ppm([glist[i] for i in large], starts[large], goals[large],
-                                  predict, self.pyramid)
+                                  predict, self.pyramid, map_corner_cutting=self.corner_cutting)
             seconds += time.perf_counter() - t0
             for j, i in enumerate(large):
                 maps[i] = m[j]

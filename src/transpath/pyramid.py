@@ -12,13 +12,19 @@ network input a ``tile x tile`` (64x64) map instead:
    that closes every coarse route between start and goal, the threshold is relaxed
    (0.5, 0.75, then "blocked only if all blocked") until one opens. The start and goal
    cells are always free.
-2. **Top level: two descents.** The network predicts the PPM of the whole pooled map
-   (padded to ``tile x tile``) and GBFS on it gives one coarse route; A* on the pooled map
-   gives a second (``top_routes``). When the network's route is no more than
-   ``astar_margin`` (5%) longer than A*'s, the A* descent stops there; otherwise each route
-   is refined level by level on its own (steps 3-4) and the two full-resolution PPMs are
-   merged by maximum, so that the final search can take the better corridor (the network's
-   route alone took the wrong side of an obstacle on some tasks: docs/results, session 6).
+2. **Top level: a route with the map's real passages.** A pooled grid has passages the map
+   lacks (a one-cell wall is 25% of its 4x4 blocks) and loses some it has. The top-level
+   route is therefore A* on the map's :class:`BlockGraph` (HPA*-style): one node per
+   connected component of each ``k x k`` block, an edge where a legal move joins two
+   components, so a route through it exists in the map. Its expansions count as the
+   method's. ``top_routes`` may add the network's own route (GBFS on its PPM of the
+   pooled map, padded to ``tile x tile``), checked on the graph (the best route through
+   the blocks within one block of it; a route that does not exist drops that descent);
+   when it is within ``astar_margin`` (5%) of A*'s, the A* descent stops there, otherwise
+   each route is refined level by level on its own (steps 3-4) and the full-resolution
+   PPMs are merged by maximum. Measured (docs/results, session 7): the A* route alone
+   expands fewer nodes at a lower cost than both, and both descents on the pooled grid
+   (``top_graph="pooled"``, session 6) did worst on city maps (Paris 62% of A*).
 3. **Each finer level.** Windows of ``tile x tile`` cells are placed every ``step`` (32)
    cells along the coarser route, mapped to this level (each coarse cell -> its free
    cell nearest the block centre). A window's local start and goal are the route points
@@ -64,6 +70,10 @@ Predict = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 #: How the top level's coarse route is found: GBFS on the network's PPM of the pooled map,
 #: or A* on the pooled map (no network).
 TOP_ROUTES: tuple[str, ...] = ("network", "astar")
+#: The graph of the top level's A* route and of the check of the network's route: the
+#: components of the map's ``k x k`` blocks (:class:`BlockGraph`, exact connectivity), or
+#: the pooled grid itself.
+TOP_GRAPHS: tuple[str, ...] = ("blocks", "pooled")
 #: Pool thresholds tried in order when a coarser one disconnects start and goal.
 RELAXED_THRESHOLDS: tuple[float, ...] = (0.5, 0.75, 1.0 - 1e-9)
 
@@ -79,10 +89,11 @@ class PyramidConfig:
     pool_threshold: float = 0.25
     corridor_threshold: float = 0.5
     corridor_dilation: int = 1
-    top_routes: tuple[str, ...] = ("network", "astar")
+    top_routes: tuple[str, ...] = ("astar",)
     share_cells: int = 4  # descents share a window whose box and ends agree to this grid
     astar_margin: float = 0.05  # the A* descent goes on only if the network's route is longer
     outside_levels: int = 8  # outside the corridor the PPM is rounded down to this many levels
+    top_graph: str = "blocks"  # top-level A* route / route check: "blocks" or "pooled" (TOP_GRAPHS)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "top_routes", tuple(self.top_routes))
@@ -100,6 +111,9 @@ class PyramidConfig:
             raise TranspathError("pyramid: pool_threshold must be in [0, 1)")
         if not 0.0 <= self.background < 1.0:
             raise TranspathError("pyramid: background must be in [0, 1)")
+        if self.top_graph not in TOP_GRAPHS:
+            raise TranspathError(f"pyramid: top_graph must be one of {', '.join(TOP_GRAPHS)}, "
+                                 f"got {self.top_graph!r}")
         if self.share_cells < 1:
             raise TranspathError("pyramid: share_cells must be >= 1")
 
@@ -116,6 +130,7 @@ class _Task:
     level: int = 0  # index into levels of the next level to compute
     ppm: np.ndarray | None = None  # the last computed level's stitched PPM
     route: list[tuple[int, int]] | None = None  # the last computed level's route
+    next_route: list[tuple[int, int]] | None = None  # the route already on the next level
     guide_expansions: int = 0
     windows: int = 0
     route_cost: float = math.inf  # the top level's route cost (on the pooled grid)
@@ -245,6 +260,124 @@ def corridor_score(ppm: np.ndarray, threshold: float = 0.5, dilation: int = 1,
     return np.where(core, np.float32(1.0), out).astype(np.float32)
 
 
+@dataclass(frozen=True)
+class BlockGraph:
+    """The connected components of a grid's ``k x k`` blocks as a graph (HPA*-style).
+
+    ``labels``: (ceil(H/k) * k, ceil(W/k) * k) int32, each free cell's component (1..n; 0 =
+    blocked or beyond the edge); ``cells``: (n + 1, 2) int, each component's free cell
+    nearest its centroid (row, col); ``edges``: (n + 1, n + 1) sparse symmetric matrix,
+    the octile distance between two components' cells where some move of the map's rule
+    joins them. Two components joined by a chain of edges are connected in the map, and
+    vice versa: unlike a pooled grid, the graph has exactly the map's passages.
+    """
+
+    k: int
+    labels: np.ndarray
+    cells: np.ndarray
+    edges: object  # scipy.sparse.csr_matrix
+
+    def route(self, start: tuple[int, int], goal: tuple[int, int],
+              blocks: np.ndarray | None = None
+              ) -> tuple[list[tuple[int, int]] | None, int, float]:
+        """A* from ``start``'s component to ``goal``'s (cells of the map), through
+        components whose block is True in ``blocks`` ((ceil(H/k), ceil(W/k)) bool; None:
+        all). Returns (the components' cells from start to goal, or None when they do
+        not connect; the components expanded; the route's cost)."""
+        import heapq
+
+        s, g = int(self.labels[start]), int(self.labels[goal])
+        keep = None
+        if blocks is not None:
+            b = self.cells // self.k
+            keep = blocks[b[:, 0], b[:, 1]]
+            keep[[s, g]] = True
+        indptr, indices, weights = self.edges.indptr, self.edges.indices, self.edges.data
+        cells = self.cells
+
+        def h(v: int) -> float:
+            dr, dc = abs(int(cells[v, 0] - cells[g, 0])), abs(int(cells[v, 1] - cells[g, 1]))
+            return max(dr, dc) + (math.sqrt(2.0) - 1.0) * min(dr, dc)
+
+        # A* with the octile distance between component cells: consistent, as every edge
+        # costs the octile distance between its ends
+        best = {s: 0.0}
+        parent = {s: s}
+        closed: set[int] = set()
+        heap = [(h(s), 0.0, s)]
+        while heap:
+            _, d, v = heapq.heappop(heap)
+            if v in closed:
+                continue
+            closed.add(v)
+            if v == g:
+                break
+            for e in range(indptr[v], indptr[v + 1]):
+                u = int(indices[e])
+                if keep is not None and not keep[u]:
+                    continue
+                du = d + float(weights[e])
+                if du < best.get(u, math.inf):
+                    best[u] = du
+                    parent[u] = v
+                    heapq.heappush(heap, (du + h(u), du, u))
+        if g not in closed:
+            return None, len(closed), math.inf
+        chain = [g]
+        while chain[-1] != s:
+            chain.append(parent[chain[-1]])
+        out = [(int(cells[c, 0]), int(cells[c, 1])) for c in reversed(chain)]
+        out[0], out[-1] = start, goal
+        return out, len(closed), best[g]
+
+
+def block_graph(grid: np.ndarray, k: int, corner_cutting: bool = True) -> BlockGraph:
+    """The :class:`BlockGraph` of ``grid`` ((H, W) bool, True = blocked) at block size
+    ``k`` under the move rule ``corner_cutting``."""
+    from scipy import ndimage, sparse
+
+    h, w = grid.shape
+    bh, bw = -(-h // k), -(-w // k)
+    free = np.zeros((bh * k, bw * k), dtype=bool)
+    free[:h, :w] = ~np.asarray(grid, dtype=bool)
+    # label all blocks at once: a stack of k x k blocks, connected within a block only
+    st = np.zeros((3, 3, 3), dtype=bool)
+    st[1] = True if corner_cutting else ndimage.generate_binary_structure(2, 1)
+    stack = free.reshape(bh, k, bw, k).transpose(0, 2, 1, 3).reshape(-1, k, k)
+    lab, n = ndimage.label(stack, structure=st)
+    labels = lab.reshape(bh, bw, k, k).transpose(0, 2, 1, 3).reshape(bh * k, bw * k)
+    labels = labels.astype(np.int32)
+    rr, cc = np.nonzero(labels)
+    ids = labels[rr, cc]
+    size = np.maximum(np.bincount(ids, minlength=n + 1), 1)
+    mr = np.bincount(ids, rr, minlength=n + 1) / size
+    mc = np.bincount(ids, cc, minlength=n + 1) / size
+    order = np.lexsort(((rr - mr[ids]) ** 2 + (cc - mc[ids]) ** 2, ids))
+    first = order[np.r_[True, ids[order][1:] != ids[order][:-1]]] if len(ids) else order
+    cells = np.zeros((n + 1, 2), dtype=np.int64)
+    cells[ids[first]] = np.stack([rr[first], cc[first]], axis=1)
+    a_parts, b_parts = [], []
+    hh, ww = labels.shape
+    for dr, dc in ((0, 1), (1, 0), (1, 1), (1, -1)):  # every move once, across blocks only
+        c0, c1 = max(0, -dc), ww - max(0, dc)
+        a = labels[:hh - dr, c0:c1]
+        b = labels[dr:, c0 + dc:c1 + dc]
+        ok = (a > 0) & (b > 0) & (a != b)
+        if dr and dc and not corner_cutting:
+            ok &= free[:hh - dr, c0 + dc:c1 + dc] & free[dr:, c0:c1]
+        a_parts.append(a[ok])
+        b_parts.append(b[ok])
+    a = np.concatenate(a_parts).astype(np.int64)
+    b = np.concatenate(b_parts).astype(np.int64)
+    pair = np.unique(np.minimum(a, b) * (n + 1) + np.maximum(a, b))
+    a, b = pair // (n + 1), pair % (n + 1)
+    d = np.abs(cells[a] - cells[b])
+    cost = d.max(axis=1) + (math.sqrt(2.0) - 1.0) * d.min(axis=1) + 1e-6
+    edges = sparse.coo_matrix((np.r_[cost, cost], (np.r_[a, b], np.r_[b, a])),
+                              shape=(n + 1, n + 1)).tocsr()
+    return BlockGraph(k, labels, cells, edges)
+
+
 def _route(grid: np.ndarray, start: tuple[int, int], goal: tuple[int, int],
            ppm: np.ndarray | None, corner_cutting: bool
            ) -> tuple[list[tuple[int, int]] | None, int, float]:
@@ -261,6 +394,9 @@ def _refine_route(task: _Task, g: np.ndarray, f: int) -> list[tuple[int, int]]:
     """The coarser level's route mapped onto this level's grid ``g`` (pool ratio ``f``)."""
     k = task.levels[task.level]
     cs, cg = (task.start[0] // k, task.start[1] // k), (task.goal[0] // k, task.goal[1] // k)
+    if task.next_route is not None:
+        route, task.next_route = task.next_route, None
+        return route
     assert task.route is not None
     mid = [_block_cell(g, r, c, f) for r, c in task.route[1:-1]]
     return [cs, *[p for p in mid if p is not None], cg]
@@ -268,13 +404,18 @@ def _refine_route(task: _Task, g: np.ndarray, f: int) -> list[tuple[int, int]]:
 
 def _drop_agreeing_descents(done: Sequence[_Task], margin: float) -> None:
     """After the top level: stop each A* descent whose route the network's already matches
-    (network route cost <= (1 + margin) x A*'s, on the pooled grid)."""
+    (network route cost <= (1 + margin) x A*'s), and each network descent whose route
+    does not exist in the map (cost inf: only a block graph's check says so)."""
     net = {t.owner: t for t in done if t.top == "network" and t.level == 1}
     for t in done:
         if t.top == "astar" and t.level == 1 and t.owner in net:
-            if net[t.owner].route_cost <= (1.0 + margin) * t.route_cost:
+            n = net[t.owner]
+            if n.route_cost <= (1.0 + margin) * t.route_cost:
                 t.dropped = True
                 t.level = len(t.levels)
+            elif math.isinf(n.route_cost) and math.isfinite(t.route_cost):
+                n.dropped = True
+                n.level = len(n.levels)
 
 
 _Input = tuple[np.ndarray, tuple[int, int], tuple[int, int]]  # (window, local start, goal)
@@ -330,17 +471,54 @@ def _stitch(g: np.ndarray, placed: _Placed, bg: np.ndarray | None, out: np.ndarr
     return bg
 
 
-def _advance(task: _Task, g: np.ndarray, ppm: np.ndarray, corner_cutting: bool) -> None:
+def _on_level(cells: Sequence[tuple[int, int]], k: int) -> list[tuple[int, int]]:
+    """Map cells to level ``k`` (cell // k), dropping consecutive repeats."""
+    out: list[tuple[int, int]] = []
+    for r, c in cells:
+        p = (r // k, c // k)
+        if not out or out[-1] != p:
+            out.append(p)
+    return out
+
+
+def _top_route_on_blocks(task: _Task, g: np.ndarray, graph: BlockGraph,
+                         route: list[tuple[int, int]] | None) -> list[tuple[int, int]] | None:
+    """The top level's route through the block graph: A*'s (``route`` None; the best
+    through all blocks) or the network's made exact (the best through the blocks within
+    one block of its pooled ``route``; route_cost = inf when they do not connect)."""
+    from scipy import ndimage
+
+    mask = None
+    if route is not None:
+        mask = np.zeros(g.shape, dtype=bool)
+        rc = np.asarray(route)
+        mask[rc[:, 0], rc[:, 1]] = True
+        mask = ndimage.binary_dilation(mask, structure=np.ones((3, 3), bool))
+    cells, exps, cost = graph.route(task.start, task.goal, mask)
+    task.guide_expansions += exps
+    task.route_cost = cost
+    if cells is None:
+        return route
+    task.next_route = _on_level(cells, task.levels[1])
+    return _on_level(cells, graph.k)
+
+
+def _advance(task: _Task, g: np.ndarray, ppm: np.ndarray, corner_cutting: bool,
+             graph: BlockGraph | None = None) -> None:
     """Store a level's PPM; above the full resolution, find the route the next level
-    refines (GBFS on the PPM; A* on an A* descent's top level)."""
+    refines (GBFS on the PPM; A* on an A* descent's top level; at the top level through
+    ``graph`` when given)."""
     k = task.levels[task.level]
     if k > 1:
         cs, cg = _coarse_cells(task, k)
         top_astar = task.top == "astar" and task.level == 0
-        route, exps, cost = _route(g, cs, cg, None if top_astar else ppm, corner_cutting)
+        route, exps, cost = (None, 0, math.inf) if top_astar and graph is not None else \
+            _route(g, cs, cg, None if top_astar else ppm, corner_cutting)
         task.guide_expansions += exps
         if task.level == 0:
             task.route_cost = cost
+            if graph is not None:
+                route = _top_route_on_blocks(task, g, graph, route)
         if route is None:  # keep the coarser route, or a straight line
             f = task.levels[task.level - 1] // k if task.route is not None else 1
             route = ([(r * f + f // 2, c * f + f // 2) for r, c in task.route]
@@ -371,13 +549,16 @@ def _merge(tasks: Sequence[_Task], cfg: PyramidConfig) -> tuple[list[np.ndarray]
 
 def pyramid_ppm(grids: Sequence[np.ndarray], starts: np.ndarray, goals: np.ndarray,
                 predict: Predict, config: PyramidConfig | None = None, *,
-                corner_cutting: bool = True) -> tuple[list[np.ndarray], np.ndarray]:
+                corner_cutting: bool = True, map_corner_cutting: bool | None = None
+                ) -> tuple[list[np.ndarray], np.ndarray]:
     """Guidance maps of N tasks on grids of any size (module docstring).
 
     ``grids``: N (H, W) bool arrays (True = blocked; sizes may differ); ``starts``,
     ``goals``: (N, 2) int (row, col), free cells. ``predict``: the PPM network on a batch
     of ``tile x tile`` maps (it should chunk large batches itself). ``corner_cutting``: the
-    move rule of the coarse routes (planners leave it True, see above). Returns the N score
+    move rule of the coarse routes (planners leave it True, see above);
+    ``map_corner_cutting``: the map's own rule, that of the block graph (None: the same).
+    Returns the N score
     maps (float32, aligned with the grids: :func:`corridor_score` of the stitched PPM)
     and (N,) int64 expansions of the coarse-level route searches.
     """
@@ -388,6 +569,8 @@ def pyramid_ppm(grids: Sequence[np.ndarray], starts: np.ndarray, goals: np.ndarr
                                                strict=True))
              for top in cfg.top_routes]
     fractions: dict[tuple[int, int], np.ndarray] = {}  # (id(grid), k) -> blocked fractions
+    graphs: dict[tuple[int, int], BlockGraph] = {}  # (id(grid), k) -> top-level block graph
+    rule = corner_cutting if map_corner_cutting is None else bool(map_corner_cutting)
     while True:  # one round = every unfinished descent's next level, one network batch
         todo = [task for task in tasks if task.level < len(task.levels)]
         if not todo:
@@ -411,6 +594,13 @@ def pyramid_ppm(grids: Sequence[np.ndarray], starts: np.ndarray, goals: np.ndarr
                              dtype=np.float32)
         for task, (g, placed, bg) in zip(todo, plans, strict=True):
             task.windows += len(placed)
-            _advance(task, g, _stitch(g, placed, bg, out, cfg.tile), corner_cutting)
+            graph = None
+            k = task.levels[task.level]
+            if task.level == 0 and k > 1 and cfg.top_graph == "blocks":
+                key = (id(task.grid), k)
+                if key not in graphs:
+                    graphs[key] = block_graph(task.grid, k, rule)
+                graph = graphs[key]
+            _advance(task, g, _stitch(g, placed, bg, out, cfg.tile), corner_cutting, graph)
         _drop_agreeing_descents(todo, cfg.astar_margin)
     return _merge(tasks, cfg)
