@@ -255,7 +255,7 @@ def test_ctrl_c_inside_a_compiled_kernel_also_exits_130(monkeypatch, capsys):
         try:
             raise KeyboardInterrupt
         except KeyboardInterrupt as e:
-            raise SystemError("CPUDispatcher(<function anyangle_field>) returned a result "
+            raise SystemError("CPUDispatcher(<function theta_field>) returned a result "
                               "with an exception set") from e
 
     monkeypatch.setattr(build, "build_dataset", interrupted_kernel)

@@ -10,10 +10,11 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra as sp_dijkstra
 
 from conftest import require_shared
-from transpath.data import _gt_kernels as K
 from transpath.data import groundtruth as G
 from transpath.errors import TranspathError
 from transpath.grid import SQRT2, can_move, octile, octile_map
+from transpath.search import _kernels as K
+from transpath.search import line_of_sight
 
 
 def random_grid(rng: np.random.Generator, h: int = 14, w: int = 17, p: float = 0.3) -> np.ndarray:
@@ -90,7 +91,7 @@ def test_anyangle_field_bounds_and_truncation(cc: bool) -> None:
         # truncation at a limit is exact below it
         limit = float(np.median(aa[fin]))
         h, w = grid.shape
-        tr, _ = K.anyangle_field(G._flat(grid), h, w, src[0] * w + src[1], cc, limit)
+        tr = K.theta_field(G._flat(grid), h, w, src[0] * w + src[1], cc, limit)
         tr = tr.reshape(h, w)
         below = aa <= limit
         np.testing.assert_array_equal(tr[below], aa[below])
@@ -100,28 +101,17 @@ def test_anyangle_field_bounds_and_truncation(cc: bool) -> None:
 def test_line_of_sight_rules() -> None:
     g = np.zeros((3, 3), dtype=bool)
     g[0, 1] = g[1, 0] = True  # a diagonal squeeze at the corner between (0,0) and (1,1)
-    flat = G._flat(g)
-    assert K.line_of_sight(flat, 3, 3, 0, 0, 1, 1, True)
-    assert not K.line_of_sight(flat, 3, 3, 0, 0, 1, 1, False)
+    assert line_of_sight(g, (0, 0), (1, 1), corner_cutting=True)
+    assert not line_of_sight(g, (0, 0), (1, 1), corner_cutting=False)
     rng = np.random.default_rng(4)
     for _ in range(200):  # symmetric, and a single step agrees with the move rule
         grid = random_grid(rng, 12, 12, 0.3)
         a, b = free_cell(grid, rng), free_cell(grid, rng)
-        f = G._flat(grid)
         for cc in (True, False):
-            ab = K.line_of_sight(f, 12, 12, a[0], a[1], b[0], b[1], cc)
-            assert ab == K.line_of_sight(f, 12, 12, b[0], b[1], a[0], a[1], cc)
+            ab = line_of_sight(grid, a, b, corner_cutting=cc)
+            assert ab == line_of_sight(grid, b, a, corner_cutting=cc)
             if max(abs(a[0] - b[0]), abs(a[1] - b[1])) == 1:
                 assert ab == can_move(grid, a, b, cc)
-
-
-def _vertices(parent: np.ndarray, w: int, target: int) -> list[tuple[int, int]]:
-    out, v = [], target
-    while True:
-        out.append(divmod(v, w))
-        if parent[v] == v:
-            return out[::-1]
-        v = int(parent[v])
 
 
 @pytest.mark.parametrize("cc", [True, False])
@@ -131,14 +121,13 @@ def test_ppm_is_one_on_theta_path_and_valid(cc: bool) -> None:
         grid = random_grid(rng, 24, 24, 0.25)
         (s, t, _), = G.sample_tasks(grid, 1, rng, corner_cutting=cc, min_component=8)
         h, w = grid.shape
-        cost, par = K.theta_star(G._flat(grid), h, w, s[0] * w + s[1], t[0] * w + t[1], cc)
-        verts = _vertices(par, w, t[0] * w + t[1])
+        cost, flat_verts = K.theta_route(G._flat(grid), h, w, s[0] * w + s[1], t[0] * w + t[1], cc)
+        verts = [divmod(int(v), w) for v in flat_verts]
         assert verts[0] == s and verts[-1] == t
         length = sum(math.dist(a, b) for a, b in zip(verts, verts[1:], strict=False))
         assert abs(length - cost) < 1e-9
-        f = G._flat(grid)
         for a, b in zip(verts, verts[1:], strict=False):
-            assert K.line_of_sight(f, h, w, a[0], a[1], b[0], b[1], cc)
+            assert line_of_sight(grid, a, b, corner_cutting=cc)
         mask = G.theta_path_mask(grid, s, t, corner_cutting=cc)
         assert mask[s] and mask[t] and not np.any(mask & grid)
         for costs in G.PPM_COSTS:
@@ -180,7 +169,7 @@ def test_sample_tasks_rule(cc: bool) -> None:
     rng = np.random.default_rng(7)
     for _ in range(10):
         grid = random_grid(rng, 20, 20, 0.35)
-        labels, sizes = K.components(G._flat(grid), 20, 20, cc)
+        labels, sizes = G.components(G._flat(grid), 20, 20, cc)
         for s, t, dist in G.sample_tasks(grid, 5, rng, corner_cutting=cc, min_component=10):
             assert not grid[s] and not grid[t] and s != t
             comp = sizes[labels[t[0] * 20 + t[1]]]

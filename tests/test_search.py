@@ -560,9 +560,9 @@ def test_heap_compaction_with_a_small_capacity(monkeypatch):
     calls = {"compact": 0}
     compact, push = K.heap_compact, K.heap_push
 
-    def counting_compact(keys, words, size, state, g):
+    def counting_compact(keys, words, size, state, g, small_g=False):
         calls["compact"] += 1
-        return compact(keys, words, size, state, g)
+        return compact(keys, words, size, state, g, small_g)
 
     def checked_push(keys, words, size, *entry):
         if size >= keys.shape[0]:
@@ -615,37 +615,30 @@ def test_heap_compaction_with_a_small_capacity(monkeypatch):
             assert small[:3] == full[:3], (q, hm, cc)
             if calls["compact"] > before:
                 compacted.add((q, hm))
-        # Dijkstra and Theta*
+        # Theta* (Dijkstra has no heap: two FIFO queues)
         mv = np.empty(hw, np.uint8)
         K.legal_moves(flat, h, w, True, mv)
 
-        def make_d(rows, s=s, mv=mv):
-            return (mv, h, w, s, np.empty(hw), np.zeros(hw, np.uint8),
-                    np.empty((rows, 3), np.uint64))
-        before = calls["compact"]
-        d_small = np.empty(hw)
-        args = run(lambda *a: (K.dijkstra_into.py_func(*a), a)[1], make_d, 12)
-        d_small[:] = args[4]
-        full_args = make_d(K.heap_capacity(hw))
-        K.dijkstra_into(*full_args)
-        np.testing.assert_array_equal(d_small, full_args[4])
-        if calls["compact"] > before:
-            compacted.add("dijkstra")
-
-        def make_t(rows, s=s, t=t, mv=mv):
-            return (flat, mv, h, w, s, t, True, np.empty(hw),
+        def make_t(rows, s=s, t=t, mv=mv, dist=0):
+            return (flat, mv, h, w, s, t, True, np.inf, np.empty(hw),
                     np.empty(hw, np.int64), np.zeros(hw, np.uint8), np.empty(hw, np.int64),
                     np.zeros(0, np.bool_), np.empty(hw, np.int64),
-                    np.empty((rows, 3), np.uint64))
+                    np.empty((rows, 3), np.uint64), np.empty(dist))
         before = calls["compact"]
         assert run(K.theta_star.py_func, make_t, 12) == K.theta_star(
             *make_t(K.heap_capacity(hw)))
+        # the field mode (no goal) too: the same distances with a small heap
+        small_args = run(lambda *a: (K.theta_star.py_func(*a), a)[1],
+                         lambda rows: make_t(rows, t=-1, dist=hw), 12)
+        full_args = make_t(K.heap_capacity(hw), t=-1, dist=hw)
+        K.theta_star(*full_args)
+        np.testing.assert_array_equal(small_args[-1], full_args[-1])
         if calls["compact"] > before:
             compacted.add("theta")
     # every kernel (and every queue and heuristic mode) compacted at least once
     assert compacted == {(K.Q_ASTAR, K.H_OCTILE), (K.Q_ASTAR, K.H_MAP), (K.Q_ASTAR, K.H_CF),
                          (K.Q_ASTAR, K.H_COST), (K.Q_FOCAL, K.H_OCTILE),
-                         (K.Q_GBFS, K.H_OCTILE), "dijkstra", "theta"}
+                         (K.Q_GBFS, K.H_OCTILE), "theta"}
 
 
 def test_specialised_kernels_match_the_generic_one():
@@ -683,3 +676,28 @@ def test_specialised_kernels_match_the_generic_one():
                              np.empty((K.heap_capacity(hw), 4), np.uint64))
                     outs.append((r[:3], path[:r[3]].tolist()))
                 assert outs[0] == outs[1], (q, hm, cc)
+
+
+def test_theta_star_tie_break_smallest_g_first():
+    # Two orders of equal-f nodes give two Theta* paths here: sqrt(10) = the straight line
+    # (smallest g first, the documented rule) and 1 + sqrt(5) (largest g first)
+    grid = np.array([[0, 0, 1], [0, 0, 0], [1, 1, 0], [1, 0, 0]], dtype=bool)
+    res = theta_star(grid, (3, 2), (0, 1))
+    assert res.cost == pytest.approx(math.sqrt(10.0))
+    np.testing.assert_array_equal(res.path, [[3, 2], [0, 1]])
+
+
+def test_ground_truth_uses_the_search_theta_star():
+    from transpath.data import groundtruth as G
+
+    rng = np.random.default_rng(11)
+    for i in range(20):
+        grid = rng.random((24, 24)) < 0.3
+        cc = bool(i % 2)
+        (s, t, _), = G.sample_tasks(grid, 1, rng, corner_cutting=cc, min_component=8)
+        gt = G.task_ground_truth(grid, s, t, corner_cutting=cc)
+        res = theta_star(grid, s, t, corner_cutting=cc)
+        assert gt.theta_cost == res.cost
+        np.testing.assert_array_equal(np.argwhere(gt.theta_cells),
+                                      np.unique(theta_path_cells(grid, res.path), axis=0))
+        np.testing.assert_array_equal(gt.hstar, dijkstra(grid, t, corner_cutting=cc))

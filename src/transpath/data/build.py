@@ -35,12 +35,12 @@ from pathlib import Path
 
 import numpy as np
 
-from transpath.data import _gt_kernels as K
 from transpath.data import groundtruth as G
 from transpath.data.tmp import N_VARIANTS, make_variant, tile, variant_transforms
 from transpath.errors import TranspathError
 from transpath.io.atomic import atomic_path, atomic_write_bytes
 from transpath.io.download import sha256_file
+from transpath.search import _kernels as K
 
 FORMAT_VERSION = 2  # 2: PPM normalised by min(Theta*, best field route)
 SPLITS = ("train", "val", "test")
@@ -444,4 +444,4 @@ def _check_disk(out: Path, config: BuildConfig) -> None:
 def _worker_init() -> None:
     """Keep worker processes single-threaded (the pool provides the parallelism)."""
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-    K.dijkstra8  # noqa: B018 - import the kernels (numba cache) up front
+    K.distance_field  # noqa: B018 - import the kernels (numba cache) up front

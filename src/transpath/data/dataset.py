@@ -17,12 +17,12 @@ from typing import Any, overload
 
 import numpy as np
 
-from transpath.data import _gt_kernels as K
 from transpath.data import groundtruth as G
 from transpath.data.build import FORMAT_VERSION, MANIFEST, SPLITS, TASK_DTYPE
 from transpath.data.tmp import N_VARIANTS
 from transpath.errors import TranspathError
 from transpath.grid import octile_map
+from transpath.search import _kernels as K
 
 #: The heads (target channels) of each mode; the same table as transpath.model.MODE_HEADS
 #: (a test asserts they agree).
@@ -97,7 +97,7 @@ class Task:
     def hstar(self) -> np.ndarray:
         h, w = self.grid.shape
         g = self.goal[0] * w + self.goal[1]
-        return K.dijkstra8(G._flat(self.grid), h, w, g, self.corner_cutting).reshape(h, w)
+        return K.distance_field(G._flat(self.grid), h, w, g, self.corner_cutting).reshape(h, w)
 
     @cached_property
     def cf(self) -> np.ndarray:
@@ -279,8 +279,8 @@ class TorchTaskDataset:
                 v = np.clip((v - self.ppm_floor) / (1.0 - self.ppm_floor), 0.0, 1.0)
             y[names.index("ppm")].reshape(-1)[ds.ppm_index[off:off + cnt].astype(np.int64)] = v
         if "cf" in names or "h" in names:
-            flat = np.ascontiguousarray(grid, dtype=np.uint8).reshape(-1)
-            dist = K.dijkstra8(flat, h, w, gr * w + gc, self.corner_cutting)
+            flat = np.ascontiguousarray(grid, dtype=bool).reshape(-1)
+            dist = K.distance_field(flat, h, w, gr * w + gc, self.corner_cutting)
             if "cf" in names:
                 y[names.index("cf")] = G._cf_flat(dist, h, w, gr * w + gc).reshape(h, w)
             if "h" in names:
@@ -299,8 +299,8 @@ class TorchTaskDataset:
         (sr, sc), (gr, gc) = (int(v) for v in t["start"]), (int(v) for v in t["goal"])
         if "cost" in MODE_HEADS[self.mode] or "ppm" in MODE_HEADS[self.mode]:
             x[1, sr, sc] = 1.0
-        flat = np.ascontiguousarray(grid, dtype=np.uint8).reshape(-1)
-        dist = K.dijkstra8(flat, h, w, gr * w + gc, self.corner_cutting).reshape(h, w)
+        flat = np.ascontiguousarray(grid, dtype=bool).reshape(-1)
+        dist = K.distance_field(flat, h, w, gr * w + gc, self.corner_cutting).reshape(h, w)
         cells = path_from_distances(grid.astype(bool), dist, (gr, gc), (sr, sc),
                                     self.corner_cutting)
         y = np.zeros((3, h, w), dtype=np.float32)

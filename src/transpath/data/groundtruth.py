@@ -34,9 +34,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from transpath.data import _gt_kernels as K
 from transpath.errors import TranspathError
 from transpath.grid import octile, octile_map, validate_cell, validate_grid
+from transpath.search import _kernels as K
 
 #: Selectable PPM cost definitions (see the module docstring).
 PPM_COSTS: tuple[str, ...] = ("soft-8conn", "soft-theta", "theta", "theta-over-8conn", "8conn")
@@ -77,7 +77,7 @@ class TaskGroundTruth:
 
 
 def _flat(grid: np.ndarray) -> np.ndarray:
-    return np.ascontiguousarray(grid, dtype=np.uint8).reshape(-1)
+    return np.ascontiguousarray(grid, dtype=bool).reshape(-1)
 
 
 def _cf_flat(dist_g: np.ndarray, h: int, w: int, goal: int) -> np.ndarray:
@@ -105,20 +105,19 @@ def _ppm_flat(blocked: np.ndarray, h: int, w: int, s: int, g: int, costs: str, c
               ) -> tuple[np.ndarray, float, np.ndarray]:
     """Flat float32 PPM, the Theta* cost c(s, g) (inf if unreachable), theta-cell mask."""
     num_kind, field_kind, power = _PPM_SPEC[costs]
-    theta_cost, par_s = K.theta_star(blocked, h, w, s, g, cc)
-    out = np.zeros(h * w, dtype=np.float64)
-    mask = np.zeros(h * w, dtype=np.uint8)
+    theta_cost, verts = K.theta_route(blocked, h, w, s, g, cc)
+    mask = np.zeros(h * w, dtype=np.bool_)
     if not math.isfinite(theta_cost):
-        return out.astype(np.float32), theta_cost, mask.astype(bool)
+        return np.zeros(h * w, dtype=np.float32), theta_cost, mask
     if field_kind == "anyangle":
         # Cells with c(s,n) or c(n,g) above `limit` fall below the threshold anyway;
         # the truncated fields are exact up to it (cells are settled in cost order).
         limit = theta_cost / threshold ** (1.0 / power) * (1 + 1e-6) if threshold > 0 else np.inf
-        d_s, _ = K.anyangle_field(blocked, h, w, s, cc, limit)
-        d_g, _ = K.anyangle_field(blocked, h, w, g, cc, limit)
+        d_s = K.theta_field(blocked, h, w, s, cc, limit)
+        d_g = K.theta_field(blocked, h, w, g, cc, limit)
     else:
-        d_g = dist_g8 if dist_g8 is not None else K.dijkstra8(blocked, h, w, g, cc)
-        d_s = K.dijkstra8(blocked, h, w, s, cc)
+        d_g = dist_g8 if dist_g8 is not None else K.distance_field(blocked, h, w, g, cc)
+        d_s = K.distance_field(blocked, h, w, s, cc)
     num = theta_cost if num_kind == "theta" else float(d_g[s])
     if num_kind == "theta":
         # Theta* is not optimal: some cell may have c(s,n) + c(n,g) below the Theta*
@@ -129,15 +128,15 @@ def _ppm_flat(blocked: np.ndarray, h: int, w: int, s: int, g: int, costs: str, c
         finite = den[np.isfinite(den)]
         if finite.size:
             num = min(num, float(finite.min()))
+    out = np.empty(h * w, dtype=np.float64)
     K.ppm_ratio(num, d_s, d_g, out)
     if power != 1.0:
         out **= power
     if threshold > 0:
         out[out < threshold] = 0.0
-    K.mark_path_cells(par_s, w, g, mask)
-    m = mask.astype(bool)
-    out[m] = 1.0
-    return out.astype(np.float32), theta_cost, m
+    K.mark_segments(verts, w, mask)
+    out[mask] = 1.0
+    return out.astype(np.float32), theta_cost, mask
 
 
 # --------------------------------------------------------------------------- public API
@@ -148,7 +147,7 @@ def hstar_map(grid: np.ndarray, goal: Sequence[int], *, corner_cutting: bool = T
     g = validate_grid(grid)
     gr, gc = validate_cell(g, goal, "goal")
     h, w = g.shape
-    return K.dijkstra8(_flat(g), h, w, gr * w + gc, corner_cutting).reshape(h, w)
+    return K.distance_field(_flat(g), h, w, gr * w + gc, corner_cutting).reshape(h, w)
 
 
 def anyangle_distance(grid: np.ndarray, source: Sequence[int], *,
@@ -160,8 +159,7 @@ def anyangle_distance(grid: np.ndarray, source: Sequence[int], *,
     g = validate_grid(grid)
     sr, sc = validate_cell(g, source, "source")
     h, w = g.shape
-    dist, _ = K.anyangle_field(_flat(g), h, w, sr * w + sc, corner_cutting)
-    return dist.reshape(h, w)
+    return K.theta_field(_flat(g), h, w, sr * w + sc, corner_cutting, np.inf).reshape(h, w)
 
 
 def theta_path_mask(grid: np.ndarray, start: Sequence[int], goal: Sequence[int], *,
@@ -171,10 +169,10 @@ def theta_path_mask(grid: np.ndarray, start: Sequence[int], goal: Sequence[int],
     s = validate_cell(g, start, "start")
     t = validate_cell(g, goal, "goal")
     h, w = g.shape
-    _, par = K.theta_star(_flat(g), h, w, s[0] * w + s[1], t[0] * w + t[1], corner_cutting)
-    mask = np.zeros(h * w, dtype=np.uint8)
-    K.mark_path_cells(par, w, t[0] * w + t[1], mask)
-    return mask.reshape(h, w).astype(bool)
+    _, verts = K.theta_route(_flat(g), h, w, s[0] * w + s[1], t[0] * w + t[1], corner_cutting)
+    mask = np.zeros(h * w, dtype=np.bool_)
+    K.mark_segments(verts, w, mask)
+    return mask.reshape(h, w)
 
 
 def cf_map(grid: np.ndarray, goal: Sequence[int], *, corner_cutting: bool = True) -> np.ndarray:
@@ -185,7 +183,7 @@ def cf_map(grid: np.ndarray, goal: Sequence[int], *, corner_cutting: bool = True
     g = validate_grid(grid)
     gr, gc = validate_cell(g, goal, "goal")
     h, w = g.shape
-    dist = K.dijkstra8(_flat(g), h, w, gr * w + gc, corner_cutting)
+    dist = K.distance_field(_flat(g), h, w, gr * w + gc, corner_cutting)
     return _cf_flat(dist, h, w, gr * w + gc).reshape(h, w)
 
 
@@ -222,7 +220,7 @@ def task_ground_truth(grid: np.ndarray, start: Sequence[int], goal: Sequence[int
     h, w = g.shape
     b = _flat(g)
     si, gi = s[0] * w + s[1], t[0] * w + t[1]
-    dist = K.dijkstra8(b, h, w, gi, corner_cutting)
+    dist = K.distance_field(b, h, w, gi, corner_cutting)
     cost = float(dist[si])
     if not math.isfinite(cost):
         raise TranspathError(f"goal {t} is not reachable from start {s}")
@@ -257,6 +255,23 @@ def start_candidates(dist_to_goal: np.ndarray, goal: int) -> np.ndarray:
     return reach[d >= cut - 1e-9]
 
 
+def components(blocked: np.ndarray, h: int, w: int, corner_cutting: bool
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Connected free cells of a flat grid under the move rule: (labels, sizes).
+
+    ``labels`` flat int64 (-1 on blocked cells; components numbered in raster order of
+    their first cell), ``sizes[k]`` the size of component ``k``. Without corner cutting
+    a diagonal move needs both orthogonal cells free, so components are 4-connected.
+    """
+    from scipy import ndimage
+
+    st = np.ones((3, 3), bool) if corner_cutting else ndimage.generate_binary_structure(2, 1)
+    lab, n = ndimage.label(~np.asarray(blocked, dtype=bool).reshape(h, w), structure=st)
+    labels = lab.reshape(-1).astype(np.int64) - 1
+    sizes = np.bincount(labels[labels >= 0], minlength=n).astype(np.int64)
+    return labels, sizes
+
+
 def goal_candidates(blocked: np.ndarray, h: int, w: int, corner_cutting: bool,
                     min_component: int = MIN_COMPONENT) -> np.ndarray:
     """Flat indices of free cells in connected areas of >= ``min_component`` cells.
@@ -265,7 +280,7 @@ def goal_candidates(blocked: np.ndarray, h: int, w: int, corner_cutting: bool,
     two cells. (Equivalent to drawing the goal uniformly among free cells and
     redrawing while its area is too small.)
     """
-    labels, sizes = K.components(blocked, h, w, corner_cutting)
+    labels, sizes = components(blocked, h, w, corner_cutting)
     if sizes.size == 0:
         return np.zeros(0, dtype=np.int64)
     ok = sizes >= min_component
@@ -298,7 +313,7 @@ def sample_tasks(grid: np.ndarray, n: int, rng: np.random.Generator, *,
     out = []
     for _ in range(n):
         gi = int(goals[rng.integers(goals.size)])
-        dist = K.dijkstra8(b, h, w, gi, corner_cutting)
+        dist = K.distance_field(b, h, w, gi, corner_cutting)
         cand = start_candidates(dist, gi)
         si = int(cand[rng.integers(cand.size)])
         out.append((divmod(si, w), divmod(gi, w), dist))

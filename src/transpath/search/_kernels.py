@@ -19,8 +19,13 @@ heap rebuilt); a capacity of ``2 * H * W + 8`` rows (see :func:`heap_capacity`)
 therefore always suffices.
 
 Key rows: f-order ``(fbits(f), gbits(g), id)`` (3 words): smaller f, then larger g,
-then FIFO (Dijkstra: f = g = the distance); score-order ``(sbits(-score), fbits(f), gbits(g), id)`` (4 words): higher
-score, then smaller f, larger g, FIFO.
+then FIFO; score-order ``(sbits(-score), fbits(f), gbits(g), id)`` (4 words): higher
+score, then smaller f, larger g, FIFO; Theta*'s ``(fbits(f), fbits(g), id)``: smaller f,
+then *smaller* g, FIFO (:func:`theta_star`; its liveness check compares ``fbits``).
+
+Dijkstra (:func:`dijkstra_into`) needs no heap: with two move costs, two FIFO queues
+(one per cost) each receive keys in nondecreasing order, so the smaller head is the
+minimum -- exact, and 2.8x faster than the heap on 64x64 fields (docs/results, session 7).
 
 The search kernels (:func:`best_first`, :func:`theta_star`, :func:`dijkstra_into`)
 allocate nothing: every buffer is passed in, so batches and repeated calls reuse
@@ -254,14 +259,15 @@ def heap_pop(keys, words, size):
 
 
 @njit(cache=True, _nrt=False)
-def heap_compact(keys, words, size, state, g):
-    """Drop the stale entries (see :func:`is_live`) and rebuild the heap; returns the
-    new size."""
+def heap_compact(keys, words, size, state, g, small_g=False):
+    """Drop the stale entries (see :func:`is_live`; ``small_g``: entries whose g word is
+    ``fbits(g)``, Theta*'s) and rebuild the heap; returns the new size."""
     last = words - 1
     j = 0
     for i in range(size):
         x = np.int64(keys[i, last] & np.uint64(0xFFFFFFFF))
-        if is_live(state, g, x, keys[i, last - 1]):
+        gw = keys[i, last - 1]
+        if (state[x] == 1 and gw == fbits(g[x])) if small_g else is_live(state, g, x, gw):
             _copy_row(keys, words, j, i)
             j += 1
     # Floyd's heap construction: sift every inner node down
@@ -643,46 +649,68 @@ def best_first_batch(grids, gidx, H, W, starts, goals, qmode, hmode, hweight, fw
 
 
 # --------------------------------------------------------------------------- dijkstra
+@njit(cache=True)
+def fifo_capacity(cells):
+    """Entries each of :func:`dijkstra_into`'s two queues needs for ``cells`` cells (a
+    node enters the unit-cost queue at most 4 times, the diagonal one at most 4)."""
+    return 4 * cells + 4
+
+
 @njit(cache=True, _nrt=False)
-def dijkstra_into(moves, H, W, s, dist, state, keys):
+def dijkstra_into(moves, H, W, s, dist, done, qk, qv):
     """Fill ``dist`` (size H*W, float64) with the distance from ``s``; inf elsewhere.
 
-    ``moves``: the grid's :func:`legal_moves` (the move rule is in there). ``state``
-    (uint8) must be zero on entry and is left 2 on every reached cell; ``keys``: a
-    3-word heap of :func:`heap_capacity` rows.
+    Exact Dijkstra with two FIFO queues, one per move cost (row 0: cost 1, row 1:
+    sqrt(2)): nodes are settled in nondecreasing distance d and each queue receives
+    d + its cost, so each queue's keys are nondecreasing and the smaller head is the
+    minimum (the unit queue first on a tie). ``moves``: the grid's :func:`legal_moves`
+    (the move rule is in there). ``done`` (uint8) must be zero on entry and is left 1
+    on every reached cell; ``qk`` (2, C) float64 and ``qv`` (2, C) int32 scratch, C >=
+    :func:`fifo_capacity`.
     """
     for i in range(H * W):
         dist[i] = np.inf
-    size = 0
-    counter = 0
+    h0 = 0
+    t0 = 1
+    h1 = 0
+    t1 = 0
     dist[s] = 0.0
-    state[s] = 1
-    eid = entry_id(counter, s)
-    size = heap_push(keys, 3, size, fbits(0.0), gbits(0.0), eid, eid)
-    while size > 0:
-        n, gw = heap_top(keys, 3)
-        size = heap_pop(keys, 3, size)
-        if not is_live(state, dist, n, gw):
+    qk[0, 0] = 0.0
+    qv[0, 0] = s
+    while h0 < t0 or h1 < t1:
+        if h1 >= t1 or (h0 < t0 and qk[0, h0] <= qk[1, h1]):
+            d = qk[0, h0]
+            n = np.int64(qv[0, h0])
+            h0 += 1
+        else:
+            d = qk[1, h1]
+            n = np.int64(qv[1, h1])
+            h1 += 1
+        if done[n]:
             continue
-        state[n] = 2
-        dn = dist[n]
+        done[n] = 1
         r = n // W
         c = n - r * W
         mask = moves[n]
         while mask:
             k, mask = _next_move(mask)
             m = (r + _DR[k]) * W + c + _DC[k]
-            if state[m] == 2:
+            if done[m]:
                 continue
-            dm = dn + (SQRT2 if k >= 4 else 1.0)
-            if dm < dist[m]:
-                counter += 1
-                dist[m] = dm
-                state[m] = 1
-                if size == keys.shape[0]:
-                    size = heap_compact(keys, 3, size, state, dist)
-                eid = entry_id(counter, m)
-                size = heap_push(keys, 3, size, fbits(dm), gbits(dm), eid, eid)
+            if k < 4:
+                dm = d + 1.0
+                if dm < dist[m]:
+                    dist[m] = dm
+                    qk[0, t0] = dm
+                    qv[0, t0] = m
+                    t0 += 1
+            else:
+                dm = d + SQRT2
+                if dm < dist[m]:
+                    dist[m] = dm
+                    qk[1, t1] = dm
+                    qv[1, t1] = m
+                    t1 += 1
 
 
 @njit(cache=True)
@@ -691,14 +719,15 @@ def dijkstra_batch(grids, gidx, H, W, sources, cc):
     N = gidx.shape[0]
     HW = H * W
     out = np.empty((N, HW), np.float64)
-    state = np.zeros(HW, np.uint8)
-    keys = np.empty((heap_capacity(HW), 3), np.uint64)
+    done = np.zeros(HW, np.uint8)
+    qk = np.empty((2, fifo_capacity(HW)), np.float64)
+    qv = np.empty((2, fifo_capacity(HW)), np.int32)
     moves = np.empty((grids.shape[0], HW), np.uint8)
     for j in range(grids.shape[0]):
         legal_moves(grids[j], H, W, cc, moves[j])
     for i in range(N):
-        state[:] = 0
-        dijkstra_into(moves[gidx[i]], H, W, sources[i], out[i], state, keys)
+        done[:] = 0
+        dijkstra_into(moves[gidx[i]], H, W, sources[i], out[i], done, qk, qv)
     return out
 
 
@@ -788,12 +817,32 @@ def _euclid(a, b, W):
 
 
 @njit(cache=True, _nrt=False)
-def theta_star(grid, moves, H, W, s, t, cc, g, parent, state, touched, expanded, path_out,
-               keys):
-    """Theta* (Nash et al. 2007) between cell centres, Euclidean heuristic, f-order,
-    no re-opening. ``moves``: the grid's :func:`legal_moves` for ``cc``. Returns
-    (found, cost, expansions, n_vertices); the turning points are in ``path_out``."""
+def theta_star(grid, moves, H, W, s, t, cc, limit, g, parent, state, touched, expanded,
+               path_out, keys, dist_out):
+    """Theta* (Nash et al. 2007, basic) between cell centres, no re-opening; the one
+    any-angle kernel (searches and the dataset's fields).
+
+    ``t >= 0``: towards ``t`` with the Euclidean heuristic, stops when ``t`` is popped;
+    the turning points go to ``path_out``. ``t < 0``: the any-angle distance *field* of
+    ``s`` (heuristic 0), run until OPEN is empty or the smallest open cost exceeds
+    ``limit``; ``dist_out`` (H*W float64, or size 0) receives every settled cell's cost
+    and inf elsewhere -- cells settle in cost order, so every cell whose cost is <=
+    ``limit`` gets exactly the value of the unlimited run. Order: smallest f, then
+    *smallest* g, then earliest inserted (a re-keyed node counts as inserted anew):
+    unlike the best-first searches, whose ties go to the largest g, because it gives
+    shorter any-angle paths (docs/results, session 7). ``keys``: a 3-word heap. A
+    neighbour ``m`` of ``n`` already open is skipped before the line-of-sight test when
+    ``g[parent(n)] + |parent(n) m|`` cannot improve it (the step from ``n`` cannot
+    either: ``g[n] = g[parent(n)] + |parent(n) n|``, triangle inequality). ``moves``:
+    the grid's :func:`legal_moves` for ``cc``. Returns (found, cost, expansions,
+    n_vertices); in field mode found is False and cost inf.
+    """
     mark = expanded.shape[0] > 0
+    field = t < 0
+    fill = dist_out.shape[0] > 0
+    if fill:
+        for i in range(H * W):
+            dist_out[i] = np.inf
     size = 0
     counter = 0
     state[s] = 1
@@ -802,50 +851,59 @@ def theta_star(grid, moves, H, W, s, t, cc, g, parent, state, touched, expanded,
     g[s] = 0.0
     parent[s] = s
     eid = entry_id(counter, s)
-    size = heap_push(keys, 3, size, fbits(_euclid(s, t, W)), gbits(0.0), eid, eid)
+    size = heap_push(keys, 3, size, fbits(0.0 if field else _euclid(s, t, W)), fbits(0.0),
+                     eid, eid)
     counter += 1
     found = False
     expansions = 0
     while size > 0:
         n, gw = heap_top(keys, 3)
         size = heap_pop(keys, 3, size)
-        if not is_live(state, g, n, gw):
+        if not (state[n] == 1 and gw == fbits(g[n])):
             continue
+        if field and g[n] > limit:
+            break
         state[n] = 2
         expansions += 1
         if mark:
             expanded[n] = True
+        if fill:
+            dist_out[n] = g[n]
         if n == t:
             found = True
             break
         r = n // W
         c = n - r * W
         p = parent[n]
+        gp = g[p]
         mask = moves[n]
         while mask:
             k, mask = _next_move(mask)
             m = (r + _DR[k]) * W + c + _DC[k]
-            if state[m] == 2:
+            sm = state[m]
+            if sm == 2:
                 continue
-            step = SQRT2 if k >= 4 else 1.0
+            gm = gp + _euclid(p, m, W)
+            if sm == 1 and not gm < g[m]:
+                continue  # even the shortcut through parent(n) cannot improve m
             if p != n and line_of_sight(grid, W, p, m, cc):
-                gm = g[p] + _euclid(p, m, W)
                 par = p
             else:
-                gm = g[n] + step
+                gm = g[n] + (SQRT2 if k >= 4 else 1.0)
                 par = n
-            if state[m] == 0:
+                if sm == 1 and not gm < g[m]:
+                    continue
+            if sm == 0:
                 touched[nt] = m
                 nt += 1
-            elif not gm < g[m]:
-                continue
             state[m] = 1
             g[m] = gm
             parent[m] = par
             if size == keys.shape[0]:
-                size = heap_compact(keys, 3, size, state, g)
+                size = heap_compact(keys, 3, size, state, g, True)
             eid = entry_id(counter, m)
-            size = heap_push(keys, 3, size, fbits(gm + _euclid(m, t, W)), gbits(gm), eid, eid)
+            size = heap_push(keys, 3, size, fbits(gm if field else gm + _euclid(m, t, W)),
+                             fbits(gm), eid, eid)
             counter += 1
     k = 0
     cost = np.inf
@@ -887,14 +945,108 @@ def theta_star_batch(grids, gidx, H, W, starts, goals, cc, want_expanded):
     moves = np.empty((grids.shape[0], HW), np.uint8)
     for j in range(grids.shape[0]):
         legal_moves(grids[j], H, W, cc, moves[j])
+    no_dist = np.empty(0, np.float64)
     total = 0
     for i in range(N):
-        fd, cst, ex, plen = theta_star(grids[gidx[i]], moves[gidx[i]], H, W, starts[i], goals[i], cc, g,
-                                       parent, state, touched, expanded[i], path_tmp,
-                                       keys)
+        fd, cst, ex, plen = theta_star(grids[gidx[i]], moves[gidx[i]], H, W, starts[i],
+                                       goals[i], cc, np.inf, g, parent, state, touched,
+                                       expanded[i], path_tmp, keys, no_dist)
         found[i] = fd
         cost[i] = cst
         exps[i] = ex
         paths, total = _append_path(paths, total, path_tmp, plen)
         offsets[i + 1] = total
     return found, cost, exps, offsets, paths[:total], expanded
+
+
+# --------------------------------------------------------------------------- fields
+# Whole-grid fields of one flat grid (bool, H*W), for the dataset's ground truth: each
+# allocates its buffers and runs the kernels above.
+
+
+@njit(cache=True)
+def distance_field(grid, H, W, s, cc):
+    """8-connected distances from flat cell ``s`` (:func:`dijkstra_into`): (H*W,) float64,
+    inf where unreachable or blocked (all inf when ``s`` is blocked)."""
+    HW = H * W
+    out = np.empty(HW, np.float64)
+    if grid[s]:
+        out[:] = np.inf
+        return out
+    moves = np.empty(HW, np.uint8)
+    legal_moves(grid, H, W, cc, moves)
+    dijkstra_into(moves, H, W, s, out, np.zeros(HW, np.uint8),
+                  np.empty((2, fifo_capacity(HW)), np.float64),
+                  np.empty((2, fifo_capacity(HW)), np.int32))
+    return out
+
+
+@njit(cache=True)
+def _theta_run(grid, H, W, s, t, cc, limit, dist_out):
+    HW = H * W
+    moves = np.empty(HW, np.uint8)
+    legal_moves(grid, H, W, cc, moves)
+    path = np.empty(HW, np.int64)
+    fd, cost, _, k = theta_star(grid, moves, H, W, s, t, cc, limit, np.empty(HW, np.float64),
+                                np.empty(HW, np.int64), np.zeros(HW, np.uint8),
+                                np.empty(HW, np.int64), np.zeros(0, np.bool_), path,
+                                np.empty((heap_capacity(HW), 3), np.uint64), dist_out)
+    return fd, cost, path[:k].copy()
+
+
+@njit(cache=True)
+def theta_field(grid, H, W, s, cc, limit):
+    """Any-angle distance field of flat cell ``s`` (:func:`theta_star` in field mode):
+    (H*W,) float64, inf where unreachable, blocked or above ``limit``."""
+    out = np.empty(H * W, np.float64)
+    if grid[s]:
+        out[:] = np.inf
+        return out
+    _theta_run(grid, H, W, s, -1, cc, limit, out)
+    return out
+
+
+@njit(cache=True)
+def theta_route(grid, H, W, s, t, cc):
+    """Theta* from flat ``s`` to flat ``t``: (cost, flat turning points from s to t);
+    (inf, empty) when unreachable or an end is blocked."""
+    if grid[s] or grid[t]:
+        return np.inf, np.zeros(0, np.int64)
+    fd, cost, path = _theta_run(grid, H, W, s, t, cc, np.inf, np.zeros(0, np.float64))
+    if not fd:
+        return np.inf, np.zeros(0, np.int64)
+    return cost, path
+
+
+@njit(cache=True)
+def mark_segments(vertices, W, mask):
+    """Set ``mask`` (flat uint8 or bool) on the cells crossed by the any-angle path
+    through flat ``vertices`` (:func:`segment_cells`), the first vertex included."""
+    if vertices.shape[0] == 0:
+        return
+    buf = np.empty(2 * W * 4 + 2, np.int64)
+    mask[vertices[0]] = 1
+    for i in range(1, vertices.shape[0]):
+        a = vertices[i - 1]
+        b = vertices[i]
+        ra = a // W
+        rb = b // W
+        span = abs(ra - rb) + abs((a - ra * W) - (b - rb * W)) + 1
+        if buf.shape[0] < span:
+            buf = np.empty(span, np.int64)
+        k = segment_cells(W, a, b, buf, 0)
+        for j in range(k):
+            mask[buf[j]] = 1
+
+
+@njit(cache=True)
+def ppm_ratio(num, ds, dg, out):
+    """``out[i] = min(1, num / (ds[i] + dg[i]))`` where the sum is finite and positive, 1
+    where it is 0, else 0 (the dataset's PPM ratio; flat float64 arrays)."""
+    for i in range(ds.shape[0]):
+        den = ds[i] + dg[i]
+        if np.isfinite(den) and den > 0.0:
+            v = num / den
+            out[i] = 1.0 if v > 1.0 else v
+        else:
+            out[i] = 1.0 if den == 0.0 else 0.0
