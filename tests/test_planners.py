@@ -322,3 +322,34 @@ def test_solve_with_planner(weights_dir, tmp_path, monkeypatch, capsys):
         code, cap = run(*args)
         assert code == 2 and cap.err.strip().splitlines()[-1].startswith("error: ")
         assert msg in cap.err
+
+
+def test_plan_batch_searches_large_maps_a_few_at_a_time(monkeypatch):
+    import transpath.planners as P
+    import transpath.search as S
+
+    assert P._chunks([10] * 5, 25) == [(0, 2), (2, 4), (4, 5)]
+    assert P._chunks([30, 1, 1], 25) == [(0, 1), (1, 3)]  # an oversized item goes alone
+    assert P._chunks([], 5) == []
+    rng = np.random.default_rng(3)
+    grids = [rng.random((20, 30)) < 0.2 for _ in range(5)]
+    for g in grids:
+        g[0, 0] = g[-1, -1] = False
+    starts, goals = np.zeros((5, 2), int), np.tile([19, 29], (5, 1))
+    maps = [rng.random((20, 30)).astype(np.float32) for _ in range(5)]
+    p = Planner.from_pretrained("gbfs-ppm", corner_cutting=False)
+    whole = p.plan_batch(grids, starts, goals, maps)
+    calls = []
+    real = S.search_batch
+
+    def counting(*a, **k):
+        calls.append(len(a[1]))
+        return real(*a, **k)
+
+    monkeypatch.setattr(S, "search_batch", counting)
+    monkeypatch.setattr(P, "SEARCH_CHUNK_CELLS", 2 * 600)
+    parts = p.plan_batch(grids, starts, goals, maps)
+    assert calls == [2, 2, 1]
+    for a, b in zip(whole, parts, strict=True):
+        assert (a.cost, a.expansions) == (b.cost, b.expansions)
+        np.testing.assert_array_equal(a.path, b.path)

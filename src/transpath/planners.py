@@ -686,10 +686,14 @@ class Planner:
         else:
             mlist = self.ground_truth(glist, s, t)
         t0 = time.process_time()
-        res = search_batch(self.spec.algorithm, glist, s, t, mlist,
-                           weight=self.spec.weight if self.spec.algorithm in (
-                               "astar", "focal_search") else None,
-                           corner_cutting=self.corner_cutting, return_expanded=return_expanded)
+        res = []
+        for lo, hi in _chunks([g.size for g in glist], SEARCH_CHUNK_CELLS):
+            res += search_batch(self.spec.algorithm, glist[lo:hi], s[lo:hi], t[lo:hi],
+                                None if mlist is None else mlist[lo:hi],
+                                weight=self.spec.weight if self.spec.algorithm in (
+                                    "astar", "focal_search") else None,
+                                corner_cutting=self.corner_cutting,
+                                return_expanded=return_expanded)
         search_s = time.process_time() - t0
         net_ms = 1000.0 * net_s / n
         search_ms = 1000.0 * search_s / n
@@ -710,6 +714,27 @@ class Planner:
         return self.plan_batch([g], np.array([st]), np.array([gl]),
                                None if map is None else [map],
                                return_expanded=return_expanded)[0]
+
+
+#: Cells of the maps searched in one ``search_batch`` call by :meth:`Planner.plan_batch`
+#: (their float64 copies: 32 MB): large maps go a few at a time, so memory stays bounded
+#: and reused (on a VM, fresh memory can cost more than the search: docs/results, session 7).
+SEARCH_CHUNK_CELLS = 1 << 22
+
+
+def _chunks(sizes: Sequence[int], limit: int) -> list[tuple[int, int]]:
+    """Consecutive ``(lo, hi)`` ranges whose sizes sum to at most ``limit`` (at least one
+    item each)."""
+    out: list[tuple[int, int]] = []
+    lo, total = 0, 0
+    for i, n in enumerate(sizes):
+        if i > lo and total + n > limit:
+            out.append((lo, i))
+            lo, total = i, 0
+        total += n
+    if lo < len(sizes):
+        out.append((lo, len(sizes)))
+    return out
 
 
 def resolve_planner(name: str, weights: str | Path | None = None, *,

@@ -188,12 +188,20 @@ def _run_batch(algorithm: str, ugrids: np.ndarray, gidx: np.ndarray, flat_s: np.
             float(cf_floor), cc, bool(reopen), bool(return_expanded))
     cells = np.empty((len(paths), 2), np.int64)  # every path's (row, col) in one pass
     np.divmod(paths, w, out=(cells[:, 0], cells[:, 1]))
+    expanded = ([e.reshape(h, w) for e in expd] if return_expanded
+                else [None] * len(found))
+    # SearchResult's own __init__ (frozen: one object.__setattr__ per field) cost a
+    # third of search_batch's Python time on small grids; filling __dict__ is the same
+    # object, built once
+    new, inf = object.__new__, math.inf
     out = []
-    rows = zip(found.tolist(), cost.tolist(), exps.tolist(), offs[:-1].tolist(),
-               offs[1:].tolist(), strict=True)
-    for i, (fd, c, x, lo, hi) in enumerate(rows):
-        e = expd[i].reshape(h, w) if return_expanded else None
-        out.append(SearchResult(fd, cells[lo:hi], c if fd else math.inf, x, e))
+    for fd, c, x, lo, hi, e in zip(found.tolist(), cost.tolist(), exps.tolist(),
+                                   offs[:-1].tolist(), offs[1:].tolist(), expanded,
+                                   strict=True):
+        r = new(SearchResult)
+        r.__dict__.update(found=fd, path=cells[lo:hi], cost=c if fd else inf,
+                          expansions=x, expanded=e)
+        out.append(r)
     return out
 
 
