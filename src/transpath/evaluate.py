@@ -239,6 +239,74 @@ def _pick_examples(hardness: np.ndarray, k: int) -> list[int]:
     return list(dict.fromkeys(idx))
 
 
+def _net_key(p: Planner) -> tuple:
+    """Planners with the same key share one network pass (the mode too: one 'multi'
+    network serves three planners with different heads)."""
+    return (id(p.model), p.mode, p.precision, str(p.device), p.channels_last)
+
+
+def _warm_networks(planners: Mapping[str, Planner], task: Any) -> None:
+    """One untimed forward pass per network (allocations, kernel selection)."""
+    warmed: set = set()
+    for p in planners.values():
+        if p.spec.learned and _net_key(p) not in warmed:
+            p.predict(np.asarray(task.grid, bool)[None], np.array([task.start]),
+                      np.array([task.goal]))
+            warmed.add(_net_key(p))
+
+
+def _plan_batch_all(batch: Sequence[Any], planners: Mapping[str, Planner], ref: Planner
+                    ) -> tuple[list[PlanResult], dict[str, tuple[list[PlanResult], float]]]:
+    """A*'s results on a batch of tasks, and each planner's (results, network seconds):
+    one network pass per shared network, ground truth computed once per mode."""
+    glist = [np.asarray(t.grid, dtype=bool) for t in batch]
+    st = np.array([tuple(t.start) for t in batch], dtype=np.int64)
+    gl = np.array([tuple(t.goal) for t in batch], dtype=np.int64)
+    preds: dict[tuple, tuple[list[np.ndarray], float, np.ndarray]] = {}
+    gts: dict[str, list[np.ndarray]] = {}
+    ref_res = ref.plan_batch(glist, st, gl)
+    out: dict[str, tuple[list[PlanResult], float]] = {}
+    for label, p in planners.items():
+        if p is ref:
+            out[label] = (ref_res, 0.0)
+            continue
+        maps, spent, guide = None, 0.0, None
+        if p.spec.learned:
+            k = _net_key(p)
+            if k not in preds:
+                preds[k] = p._predict(glist, st, gl)
+            maps, spent, guide = preds[k]
+        elif p.spec.oracle:
+            if p.mode not in gts:
+                stored = [_task_gt(t, p.mode) for t in batch]
+                if any(m is None for m in stored):
+                    stored = p.ground_truth(glist, st, gl)
+                gts[p.mode] = stored
+            maps = gts[p.mode]
+        out[label] = (p.plan_batch(glist, st, gl, maps, guide_expansions=guide), spent)
+    return ref_res, out
+
+
+def _examples(tasks: Sequence[Any], planners: Mapping[str, Planner], hardness: np.ndarray,
+              n_examples: int, group: str) -> list[Example]:
+    """``n_examples`` tasks (spread over the hardness) re-planned with expanded masks."""
+    examples = []
+    for i in _pick_examples(hardness, n_examples):
+        t = tasks[i]
+        g = np.asarray(t.grid, dtype=bool)
+        results = {}
+        for label, p in planners.items():
+            maps = None
+            if p.spec.oracle:
+                m = _task_gt(t, p.mode)
+                maps = None if m is None else [m]
+            results[label] = p.plan_batch([g], np.array([t.start]), np.array([t.goal]), maps,
+                                          return_expanded=True)[0]
+        examples.append(Example(i, g, tuple(t.start), tuple(t.goal), float(t.hardness), group,
+                                results))
+    return examples
+
+
 def evaluate_planners(tasks: Sequence[Any], planners: Mapping[str, Planner], *,
                       batch_size: int = 64, n_examples: int = 4, progress: bool = True,
                       desc: str = "evaluate", group: str = "") -> Evaluation:
@@ -272,56 +340,18 @@ def evaluate_planners(tasks: Sequence[Any], planners: Mapping[str, Planner], *,
     search_s = dict.fromkeys(labels, 0.0)
     a_cost = np.full(n, math.inf)
     a_exp = np.zeros(n, np.int64)
-
-    def key(p: Planner) -> tuple:
-        # the mode too: one 'multi' network serves three planners with different heads
-        return (id(p.model), p.mode, p.precision, str(p.device), p.channels_last)
-
-    # one untimed forward pass per network (allocations, kernel selection)
-    warmed: set = set()
-    t0 = tasks[0]
-    for p in planners.values():
-        if p.spec.learned and key(p) not in warmed:
-            p.predict(np.asarray(t0.grid, bool)[None], np.array([t0.start]), np.array([t0.goal]))
-            warmed.add(key(p))
+    _warm_networks(planners, tasks[0])
 
     bar = tqdm(total=n, desc=desc, unit="task", disable=not progress, dynamic_ncols=True,
                leave=False)
     try:
         for lo in range(0, n, batch_size):
             hi = min(n, lo + batch_size)
-            batch = tasks[lo:hi]
-            glist = [np.asarray(t.grid, dtype=bool) for t in batch]
-            st = np.array([tuple(t.start) for t in batch], dtype=np.int64)
-            gl = np.array([tuple(t.goal) for t in batch], dtype=np.int64)
-            preds: dict[tuple, tuple[list[np.ndarray], float]] = {}
-            gts: dict[str, list[np.ndarray]] = {}
-            ref_res = ref.plan_batch(glist, st, gl)
+            ref_res, per_planner = _plan_batch_all(tasks[lo:hi], planners, ref)
             for j, r in enumerate(ref_res):
                 a_cost[lo + j] = r.cost
                 a_exp[lo + j] = r.expansions
-            for label, p in planners.items():
-                if p is ref:
-                    res = ref_res
-                    spent = 0.0
-                else:
-                    maps = None
-                    spent = 0.0
-                    guide = None
-                    if p.spec.learned:
-                        k = key(p)
-                        if k not in preds:
-                            preds[k] = p._predict(glist, st, gl)
-                        maps, spent, guide = preds[k]
-                    elif p.spec.oracle:
-                        mode = p.mode
-                        if mode not in gts:
-                            stored = [_task_gt(t, mode) for t in batch]
-                            if any(m is None for m in stored):
-                                stored = p.ground_truth(glist, st, gl)
-                            gts[mode] = stored
-                        maps = gts[mode]
-                    res = p.plan_batch(glist, st, gl, maps, guide_expansions=guide)
+            for label, (res, spent) in per_planner.items():
                 net_s[label] += spent
                 search_s[label] += sum(r.search_ms for r in res) / 1000.0
                 for j, r in enumerate(res):
@@ -331,21 +361,7 @@ def evaluate_planners(tasks: Sequence[Any], planners: Mapping[str, Planner], *,
             bar.update(hi - lo)
     finally:
         bar.close()
-
-    examples = []
-    for i in _pick_examples(hardness, n_examples):
-        t = tasks[i]
-        g = np.asarray(t.grid, dtype=bool)
-        results = {}
-        for label, p in planners.items():
-            maps = None
-            if p.spec.oracle:
-                m = _task_gt(t, p.mode)
-                maps = None if m is None else [m]
-            results[label] = p.plan_batch([g], np.array([t.start]), np.array([t.goal]), maps,
-                                          return_expanded=True)[0]
-        examples.append(Example(i, g, tuple(t.start), tuple(t.goal), float(t.hardness), group,
-                                results))
+    examples = _examples(tasks, planners, hardness, n_examples, group)
     sources = {k: (p.weights_source or "") for k, p in planners.items()}
     return Evaluation(labels, {k: p.spec for k, p in planners.items()}, hardness, a_cost, a_exp,
                       found, cost, exps, net_s, search_s, np.full(n, group, dtype=object),
@@ -544,137 +560,6 @@ def tasks_csv(ev: Evaluation, task_ids: Sequence[int] | None = None) -> str:
     return buf.getvalue()
 
 
-def _new_figure(w: float, h: float):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(w, h))
-    FigureCanvasAgg(fig)
-    return fig
-
-
-def plot_boxplots(ev: Evaluation, path: str | Path, *,
-                  buckets: Sequence[float] = HARDNESS_BUCKETS) -> Path:
-    """boxplots.png: cost ratio (top) and expansions ratio (bottom) per planner, one
-    column per hardness bucket."""
-    from transpath.plot import save_figure
-
-    edges = list(buckets)
-    cols = []
-    for lo, hi in zip(edges[:-1], edges[1:], strict=True):
-        m = (ev.hardness >= lo) & (ev.hardness < hi)
-        if m.any():
-            cols.append((lo, hi, m))
-    if not cols:
-        cols = [(float(ev.hardness.min(initial=1.0)), math.inf, np.ones(ev.n, bool))]
-    labels = ev.labels
-    ratios = {k: ev.ratios(k) for k in labels}
-    fig = _new_figure(max(6.0, 0.9 + len(cols) * (0.9 + 0.32 * len(labels))), 7.5)
-    axes = fig.subplots(2, len(cols), squeeze=False, sharey="row")
-    import matplotlib
-
-    cmap = matplotlib.colormaps["tab20"]
-    for c, (lo, hi, m) in enumerate(cols):
-        for r, (key, name) in enumerate((("cost_ratio", "Cost ratio (%)"),
-                                         ("expansions_ratio", "Expansions ratio (%)"))):
-            ax = axes[r, c]
-            data = [ratios[k][key][m & ev.found[k]] for k in labels]
-            bp = ax.boxplot(data, patch_artist=True, widths=0.6, showfliers=True,
-                            flierprops={"markersize": 2, "alpha": 0.4},
-                            medianprops={"color": "black", "linewidth": 1.6})
-            for i, box in enumerate(bp["boxes"]):
-                box.set_facecolor(cmap(i % 20))
-            ax.axhline(100.0, color="grey", linewidth=0.8, linestyle="--")
-            if key == "expansions_ratio":
-                ax.set_yscale("log")
-            ax.set_xticks(range(1, len(labels) + 1))
-            ax.set_xticklabels(labels if r == 1 else [""] * len(labels), rotation=70,
-                               fontsize=7, ha="right")
-            if r == 0:
-                hi_s = "inf" if math.isinf(hi) else f"{hi:g}"
-                ax.set_title(f"hardness [{lo:g}, {hi_s}): {int(m.sum())} tasks", fontsize=9)
-            if c == 0:
-                ax.set_ylabel(name)
-    fig.suptitle(f"Cost and expansions relative to A* (100% = A*, dashed), per hardness "
-                 f"bucket; {ev.n} tasks; black line = median", fontsize=10)
-    fig.tight_layout()
-    return save_figure(fig, path)
-
-
-def _example_image(grid: np.ndarray, res: PlanResult, mode: str | None) -> np.ndarray:
-    img = np.ones(grid.shape + (3,), dtype=np.float64)
-    if res.predicted is not None and mode is not None:
-        a = np.asarray(res.predicted, dtype=np.float64)
-        if mode == "h":
-            top = np.max(a[~grid], initial=0.0)
-            a = a / top if top > 0 else a
-        a = np.clip(a, 0.0, 1.0)
-        a = (0.7 * a)[..., None]
-        img = (1.0 - a) * img + a * np.array([0.15, 0.35, 0.95])
-    if res.expanded is not None:
-        e = res.expanded & ~grid
-        img[e] = 0.55 * img[e] + 0.45 * np.array([0.1, 0.75, 0.2])
-    img[grid] = (0.15, 0.15, 0.18)
-    return img
-
-
-def _guide_name(spec: Any) -> str | None:
-    """What the blue shading of a planner's panel shows, e.g. 'predicted PPM'."""
-    if spec.mode is None:
-        return None
-    what = {"ppm": "PPM", "cf": "cf", "h": "h", "cost": "cost map"}[spec.mode]
-    return f"{'ground-truth' if spec.oracle else 'predicted'} {what}"
-
-
-def plot_examples(ev: Evaluation, path: str | Path) -> Path:
-    """examples.png: one row per sample task, one column per planner: obstacles
-    (dark), the predicted or ground-truth map (blue), expanded cells (green), path (red)."""
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import Patch
-
-    from transpath.plot import save_figure
-
-    rows, cols = max(1, len(ev.examples)), len(ev.labels)
-    fig = _new_figure(1.0 + 2.0 * cols, 0.6 + 2.25 * rows)
-    axes = fig.subplots(rows, cols, squeeze=False)
-    for r in range(rows):
-        for c, label in enumerate(ev.labels):
-            ax = axes[r, c]
-            ax.set_xticks([])
-            ax.set_yticks([])
-            if r >= len(ev.examples):
-                continue
-            ex = ev.examples[r]
-            res = ex.results[label]
-            ax.imshow(_example_image(ex.grid, res, ev.specs[label].mode),
-                      interpolation="nearest", origin="upper")
-            if res.found and len(res.path):
-                ax.plot(res.path[:, 1], res.path[:, 0], color=(0.85, 0.1, 0.1), linewidth=1.2)
-            ax.plot([ex.start[1]], [ex.start[0]], "o", color=(0.95, 0.6, 0.0), markersize=4)
-            ax.plot([ex.goal[1]], [ex.goal[0]], "*", color=(0.85, 0.1, 0.1), markersize=6)
-            cost = f"{res.cost:.1f}" if res.found else "none"
-            guide = _guide_name(ev.specs[label])
-            shade = f"\nblue: {guide}" if guide and r == 0 else ""
-            ax.set_title(f"{label}{shade}\n{res.expansions} exp, cost {cost}", fontsize=7)
-            if c == 0:
-                grp = f"{ex.group} " if ex.group else ""
-                ax.set_ylabel(f"{grp}task {ex.index}\nhardness {ex.hardness:.2f}", fontsize=7)
-    handles = [
-        Patch(color=(0.15, 0.15, 0.18), label="obstacle"),
-        Patch(color=(0.15, 0.35, 0.95), alpha=0.7, label="guidance map (predicted or "
-              "ground-truth PPM / cf / h, darker = higher)"),
-        Patch(color=(0.1, 0.75, 0.2), alpha=0.6, label="expanded cell"),
-        Line2D([], [], color=(0.85, 0.1, 0.1), linewidth=1.2, label="path"),
-        Line2D([], [], marker="o", linestyle="", color=(0.95, 0.6, 0.0), label="start"),
-        Line2D([], [], marker="*", linestyle="", color=(0.85, 0.1, 0.1), markersize=8,
-               label="goal"),
-    ]
-    fig.suptitle("Example searches (one row per task, one column per planner)", fontsize=10)
-    fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=7, frameon=False)
-    fig.tight_layout(rect=(0, 0.07 if rows > 1 else 0.12, 1, 0.96))
-    return save_figure(fig, path)
-
-
 def write_report(ev: Evaluation, out: str | Path, *, title: str,
                  meta: dict[str, Any] | None = None, tables: str | None = None,
                  summary: dict[str, Any] | None = None,
@@ -695,7 +580,9 @@ def write_report(ev: Evaluation, out: str | Path, *, title: str,
     atomic_write_text(files["summary.json"],
                       json.dumps(summary if summary is not None else ev.summary(), indent=2) + "\n")
     atomic_write_text(files["tasks.csv"], tasks_csv(ev, task_ids))
-    plot_boxplots(ev, files["boxplots.png"])
+    from transpath.plot import plot_boxplots, plot_examples
+
+    plot_boxplots(ev, files["boxplots.png"], buckets=HARDNESS_BUCKETS)
     plot_examples(ev, files["examples.png"])
     info = dict(meta or {})
     info["runtime"] = ev.runtime()

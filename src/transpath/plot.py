@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -213,3 +214,130 @@ def save_figure(fig: Figure, path: str | os.PathLike[str], *, dpi: int = 120) ->
     with atomic_path(target) as tmp:
         fig.savefig(tmp, format=fmt, dpi=dpi)
     return target
+
+
+def _new_figure(w: float, h: float) -> Figure:
+    fig = Figure(figsize=(w, h))
+    FigureCanvasAgg(fig)
+    return fig
+
+
+# --------------------------------------------------------------------------- evaluations
+# The figures of an evaluation report (transpath.evaluate.write_report); ``ev`` is an
+# ``evaluate.Evaluation`` (read by attribute only, so this module imports nothing above it).
+
+
+def plot_boxplots(ev: Any, path: str | os.PathLike[str], *, buckets: Sequence[float]) -> Path:
+    """boxplots.png: cost ratio (top) and expansions ratio (bottom) per planner against
+    A*, one column per hardness bucket (``buckets``: the bucket edges)."""
+    import math
+
+    edges = list(buckets)
+    cols = []
+    for lo, hi in zip(edges[:-1], edges[1:], strict=True):
+        m = (ev.hardness >= lo) & (ev.hardness < hi)
+        if m.any():
+            cols.append((lo, hi, m))
+    if not cols:
+        cols = [(float(ev.hardness.min(initial=1.0)), math.inf, np.ones(ev.n, bool))]
+    labels = ev.labels
+    ratios = {k: ev.ratios(k) for k in labels}
+    fig = _new_figure(max(6.0, 0.9 + len(cols) * (0.9 + 0.32 * len(labels))), 7.5)
+    axes = fig.subplots(2, len(cols), squeeze=False, sharey="row")
+    import matplotlib
+
+    cmap = matplotlib.colormaps["tab20"]
+    for c, (lo, hi, m) in enumerate(cols):
+        for r, (key, name) in enumerate((("cost_ratio", "Cost ratio (%)"),
+                                         ("expansions_ratio", "Expansions ratio (%)"))):
+            ax = axes[r, c]
+            data = [ratios[k][key][m & ev.found[k]] for k in labels]
+            bp = ax.boxplot(data, patch_artist=True, widths=0.6, showfliers=True,
+                            flierprops={"markersize": 2, "alpha": 0.4},
+                            medianprops={"color": "black", "linewidth": 1.6})
+            for i, box in enumerate(bp["boxes"]):
+                box.set_facecolor(cmap(i % 20))
+            ax.axhline(100.0, color="grey", linewidth=0.8, linestyle="--")
+            if key == "expansions_ratio":
+                ax.set_yscale("log")
+            ax.set_xticks(range(1, len(labels) + 1))
+            ax.set_xticklabels(labels if r == 1 else [""] * len(labels), rotation=70,
+                               fontsize=7, ha="right")
+            if r == 0:
+                hi_s = "inf" if math.isinf(hi) else f"{hi:g}"
+                ax.set_title(f"hardness [{lo:g}, {hi_s}): {int(m.sum())} tasks", fontsize=9)
+            if c == 0:
+                ax.set_ylabel(name)
+    fig.suptitle(f"Cost and expansions relative to A* (100% = A*, dashed), per hardness "
+                 f"bucket; {ev.n} tasks; black line = median", fontsize=10)
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def _example_image(grid: np.ndarray, res: Any, mode: str | None) -> np.ndarray:
+    img = np.ones(grid.shape + (3,), dtype=np.float64)
+    if res.predicted is not None and mode is not None:
+        a = np.asarray(res.predicted, dtype=np.float64)
+        if mode == "h":
+            top = np.max(a[~grid], initial=0.0)
+            a = a / top if top > 0 else a
+        a = np.clip(a, 0.0, 1.0)
+        a = (0.7 * a)[..., None]
+        img = (1.0 - a) * img + a * np.array([0.15, 0.35, 0.95])
+    if res.expanded is not None:
+        e = res.expanded & ~grid
+        img[e] = 0.55 * img[e] + 0.45 * np.array([0.1, 0.75, 0.2])
+    img[grid] = (0.15, 0.15, 0.18)
+    return img
+
+
+def _guide_name(spec: Any) -> str | None:
+    """What the blue shading of a planner's panel shows, e.g. 'predicted PPM'."""
+    if spec.mode is None:
+        return None
+    what = {"ppm": "PPM", "cf": "cf", "h": "h", "cost": "cost map"}[spec.mode]
+    return f"{'ground-truth' if spec.oracle else 'predicted'} {what}"
+
+
+def plot_examples(ev: Any, path: str | os.PathLike[str]) -> Path:
+    """examples.png: one row per sample task, one column per planner: obstacles
+    (dark), the predicted or ground-truth map (blue), expanded cells (green), path (red)."""
+    rows, cols = max(1, len(ev.examples)), len(ev.labels)
+    fig = _new_figure(1.0 + 2.0 * cols, 0.6 + 2.25 * rows)
+    axes = fig.subplots(rows, cols, squeeze=False)
+    for r in range(rows):
+        for c, label in enumerate(ev.labels):
+            ax = axes[r, c]
+            ax.set_xticks([])
+            ax.set_yticks([])
+            if r >= len(ev.examples):
+                continue
+            ex = ev.examples[r]
+            res = ex.results[label]
+            ax.imshow(_example_image(ex.grid, res, ev.specs[label].mode),
+                      interpolation="nearest", origin="upper")
+            if res.found and len(res.path):
+                ax.plot(res.path[:, 1], res.path[:, 0], color=(0.85, 0.1, 0.1), linewidth=1.2)
+            ax.plot([ex.start[1]], [ex.start[0]], "o", color=(0.95, 0.6, 0.0), markersize=4)
+            ax.plot([ex.goal[1]], [ex.goal[0]], "*", color=(0.85, 0.1, 0.1), markersize=6)
+            cost = f"{res.cost:.1f}" if res.found else "none"
+            guide = _guide_name(ev.specs[label])
+            shade = f"\nblue: {guide}" if guide and r == 0 else ""
+            ax.set_title(f"{label}{shade}\n{res.expansions} exp, cost {cost}", fontsize=7)
+            if c == 0:
+                grp = f"{ex.group} " if ex.group else ""
+                ax.set_ylabel(f"{grp}task {ex.index}\nhardness {ex.hardness:.2f}", fontsize=7)
+    handles = [
+        Patch(color=(0.15, 0.15, 0.18), label="obstacle"),
+        Patch(color=(0.15, 0.35, 0.95), alpha=0.7, label="guidance map (predicted or "
+              "ground-truth PPM / cf / h, darker = higher)"),
+        Patch(color=(0.1, 0.75, 0.2), alpha=0.6, label="expanded cell"),
+        Line2D([], [], color=(0.85, 0.1, 0.1), linewidth=1.2, label="path"),
+        Line2D([], [], marker="o", linestyle="", color=(0.95, 0.6, 0.0), label="start"),
+        Line2D([], [], marker="*", linestyle="", color=(0.85, 0.1, 0.1), markersize=8,
+               label="goal"),
+    ]
+    fig.suptitle("Example searches (one row per task, one column per planner)", fontsize=10)
+    fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=7, frameon=False)
+    fig.tight_layout(rect=(0, 0.07 if rows > 1 else 0.12, 1, 0.96))
+    return save_figure(fig, path)

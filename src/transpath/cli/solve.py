@@ -179,34 +179,12 @@ def solve(
     from rich.console import Console
 
     map_path, example = _resolve(map_arg, "MAP")
-    if (start is None) != (goal is None):
-        raise TranspathError("--start and --goal must be given together")
-    if scen is not None and start is not None:
-        raise TranspathError("give either --scen or --start/--goal, not both")
-    if scen is None and start is None:
-        if example is None:
-            raise TranspathError("give a task: --scen FILE.scen, or --start R,C --goal R,C")
-        scen = example  # a built-in example comes with its own scen file
-    if limit is not None and scen is None:
-        raise TranspathError("--limit applies to --scen only")
-    if planner is None and weights is not None:
-        raise TranspathError("--weights applies to --planner only")
-    if planner is not None and algorithm is not Algorithm.astar:
-        raise TranspathError("give either --planner or --algorithm, not both")
+    scen = _check_options(scen, start, goal, limit, example, planner, weights, algorithm)
     w = weight if planner is not None else _weight_for(algorithm, weight)
     if plot is not None:
         _check_plot_path(plot)
-
     grid = read_map(map_path)
-    entries: list[ScenEntry] | None = None
-    if scen is not None:
-        scen_path, _ = _resolve(scen, "--scen")
-        entries = _tasks_from_scen(scen_path, grid, map_path, limit)
-        tasks = [(e.start, e.goal) for e in entries]
-    else:
-        s = _check_cell(grid, _parse_cell(start, "--start"), "--start")
-        t = _check_cell(grid, _parse_cell(goal, "--goal"), "--goal")
-        tasks = [(s, t)]
+    entries, tasks = _load_tasks(grid, map_path, scen, start, goal, limit)
 
     out = Console(highlight=False, soft_wrap=False)
     if not out.is_terminal:  # piped or captured: no terminal width to respect
@@ -222,20 +200,74 @@ def solve(
         err.print(f"warning: the scen tasks name map {entries[0].map!r}, "
                   f"solving them on {map_path}")
 
-    results = []
+    lp = None
     if planner is not None:
         from transpath.planners import plan_on_grid, resolve_planner
 
         lp = resolve_planner(planner, weights, corner_cutting=corner_cutting, weight=w)
         results = plan_on_grid(lp, grid, tasks, expanded_first=plot is not None)
         algorithm = lp.name  # type: ignore[assignment]  # the label of tables and plots
-    if planner is None:
+    else:
         from transpath.search import solve as solve_algorithm
-    for i, (s, t) in enumerate(tasks if planner is None else []):
-        want_mask = plot is not None and i == 0
-        results.append(solve_algorithm(grid, s, t, algorithm, weight=w, corner_cutting=corner_cutting,
-                                  return_expanded=want_mask))
 
+        results = [solve_algorithm(grid, s, t, algorithm, weight=w, corner_cutting=corner_cutting,
+                                   return_expanded=plot is not None and i == 0)
+                   for i, (s, t) in enumerate(tasks)]
+
+    rows = _rows(tasks, results, entries)
+    if json_out:
+        for row in rows:
+            typer.echo(json.dumps({k: row[k] for k in JSON_KEYS}))
+    else:
+        _print_table(out, rows, entries, algorithm, corner_cutting, map_path)
+    if plot is not None:
+        _write_plot(plot, grid, tasks[0], results[0], rows[0], algorithm, map_path, lp)
+        note.print(f"plot written to {plot}")
+    n_unfound = sum(not row["found"] for row in rows)
+    if n_unfound:
+        # the documented convention: exit 1 when any task has no path (results are printed)
+        note.print(f"{n_unfound} of {len(rows)} task(s): no path from start to goal (exit 1)")
+        raise typer.Exit(1)
+
+
+def _check_options(scen: str | None, start: str | None, goal: str | None, limit: int | None,
+                   example: str | None, planner: str | None, weights: str | None,
+                   algorithm: Algorithm) -> str | None:
+    """Refuse contradictory options in one line; returns the scen to solve (a built-in
+    example map brings its own)."""
+    if (start is None) != (goal is None):
+        raise TranspathError("--start and --goal must be given together")
+    if scen is not None and start is not None:
+        raise TranspathError("give either --scen or --start/--goal, not both")
+    if scen is None and start is None:
+        if example is None:
+            raise TranspathError("give a task: --scen FILE.scen, or --start R,C --goal R,C")
+        scen = example  # a built-in example comes with its own scen file
+    if limit is not None and scen is None:
+        raise TranspathError("--limit applies to --scen only")
+    if planner is None and weights is not None:
+        raise TranspathError("--weights applies to --planner only")
+    if planner is not None and algorithm is not Algorithm.astar:
+        raise TranspathError("give either --planner or --algorithm, not both")
+    return scen
+
+
+def _load_tasks(grid: np.ndarray, map_path: Path, scen: str | None, start: str | None,
+                goal: str | None, limit: int | None
+                ) -> tuple[list[ScenEntry] | None, list[tuple[tuple[int, int], tuple[int, int]]]]:
+    """(scen entries or None, the (start, goal) tasks) of the command line."""
+    if scen is not None:
+        scen_path, _ = _resolve(scen, "--scen")
+        entries = _tasks_from_scen(scen_path, grid, map_path, limit)
+        return entries, [(e.start, e.goal) for e in entries]
+    assert start is not None and goal is not None
+    s = _check_cell(grid, _parse_cell(start, "--start"), "--start")
+    t = _check_cell(grid, _parse_cell(goal, "--goal"), "--goal")
+    return None, [(s, t)]
+
+
+def _rows(tasks: list, results: list, entries: list[ScenEntry] | None) -> list[dict]:
+    """One printable row per task (the keys of ``--json``)."""
     rows = []
     for i, ((s, t), r) in enumerate(zip(tasks, results, strict=True)):
         found = bool(r.found)
@@ -248,36 +280,28 @@ def solve(
             "path_len": int(len(r.path)) if found else 0,
             "scen_optimal": float(entries[i].optimal_length) if entries is not None else None,
         })
+    return rows
 
-    if json_out:
-        for row in rows:
-            typer.echo(json.dumps({k: row[k] for k in JSON_KEYS}))
-    else:
-        _print_table(out, rows, entries, algorithm, corner_cutting, map_path)
 
-    if plot is not None:
-        from transpath.plot import plot_search, save_figure
+def _write_plot(plot: Path, grid: np.ndarray, task: tuple, result: object, row: dict,
+                algorithm: object, map_path: Path, lp: object | None) -> None:
+    """--plot: the first task's search, with the planner's map as the overlay."""
+    from transpath.plot import plot_search, save_figure
 
-        label = getattr(algorithm, "value", algorithm)
-        title = f"{label} on {map_path.name}: " + (
-            f"cost {rows[0]['cost']:.4f}, {rows[0]['expansions']} expansions"
-            if rows[0]["found"] else f"no path, {rows[0]['expansions']} expansions")
-        overlay, overlay_label = None, "overlay"
-        if planner is not None:
-            from transpath.planners import overlay_map
+    label = getattr(algorithm, "value", algorithm)
+    title = f"{label} on {map_path.name}: " + (
+        f"cost {row['cost']:.4f}, {row['expansions']} expansions"
+        if row["found"] else f"no path, {row['expansions']} expansions")
+    overlay, overlay_label = None, "overlay"
+    if lp is not None:
+        from transpath.planners import overlay_map
 
-            overlay = overlay_map(results[0], lp.mode)
-            kind = "ground-truth" if lp.spec.oracle else "predicted"
-            overlay_label = f"{kind} {'PPM' if lp.mode == 'ppm' else lp.mode}"
-        fig = plot_search(grid, results[0], title=title, start=tasks[0][0], goal=tasks[0][1],
-                          overlay=overlay, overlay_label=overlay_label)
-        save_figure(fig, plot)
-        note.print(f"plot written to {plot}")
-    n_unfound = sum(not row["found"] for row in rows)
-    if n_unfound:
-        # the documented convention: exit 1 when any task has no path (results are printed)
-        note.print(f"{n_unfound} of {len(rows)} task(s): no path from start to goal (exit 1)")
-        raise typer.Exit(1)
+        overlay = overlay_map(result, lp.mode)  # type: ignore[attr-defined]
+        kind = "ground-truth" if lp.spec.oracle else "predicted"  # type: ignore[attr-defined]
+        overlay_label = f"{kind} {'PPM' if lp.mode == 'ppm' else lp.mode}"  # type: ignore[attr-defined]
+    fig = plot_search(grid, result, title=title, start=task[0], goal=task[1],
+                      overlay=overlay, overlay_label=overlay_label)
+    save_figure(fig, plot)
 
 
 def _print_table(out, rows: list[dict], entries: list[ScenEntry] | None, algorithm: Algorithm,

@@ -323,15 +323,8 @@ def build_dataset(out: Path | str, config: BuildConfig | None = None, *,
         raise TranspathError(f"--out {out}: exists and is not a folder")
     cfg = config.manifest_config()
     manifest_path = out / MANIFEST
-    if manifest_path.exists():
-        try:
-            old = json.loads(manifest_path.read_text())["config"]
-        except (ValueError, KeyError):
-            raise TranspathError(f"{manifest_path}: unreadable manifest; remove {out} and rebuild") from None
-        if old == cfg:
-            return manifest_path
-        raise TranspathError(f"--out {out}: holds a complete dataset built with other settings "
-                             f"({old}); choose another folder or delete it")
+    if _complete(manifest_path, cfg, out):
+        return manifest_path
     _check_disk(out, config)
     mp_dir = Path(mp_dir) if mp_dir is not None else None
     # every input is read and checked before anything is written
@@ -340,19 +333,7 @@ def build_dataset(out: Path | str, config: BuildConfig | None = None, *,
     checksums: dict[str, str] = {}
     for _, _, checks in pools.values():
         checksums.update(checks)
-    # the resume key: the settings and the sources' sha256 (another --mp-dir with other
-    # files must not be mixed into a half-finished build)
-    cfg_bytes = json.dumps({**cfg, "source_checksums": checksums}, indent=2,
-                           sort_keys=True).encode()
-    parts_dir = out / _PARTS
-    parts_dir.mkdir(parents=True, exist_ok=True)
-    cfg_file = parts_dir / "config.json"
-    started = any(parts_dir.glob("*.npz"))
-    if cfg_file.exists() and started and cfg_file.read_bytes() != cfg_bytes:
-        raise TranspathError(f"--out {out}: holds an unfinished build with other settings or "
-                             f"source files ({cfg_file}); rerun it with those, or delete the folder")
-    if not cfg_file.exists() or cfg_file.read_bytes() != cfg_bytes:  # new, or never started
-        atomic_write_bytes(cfg_file, cfg_bytes)
+    parts_dir = _start_parts(out, cfg, checksums)
 
     jobs = []
     bases: dict[str, np.ndarray] = {}
@@ -370,11 +351,55 @@ def build_dataset(out: Path | str, config: BuildConfig | None = None, *,
                 continue
             jobs.append((cfg, split, c, lo, pool[assign[lo:hi]], part,
                          (hi - lo) * N_VARIANTS * config.tasks_per_map))
-
     total = sum(sizes.values()) * N_VARIANTS * config.tasks_per_map
-    done_tasks = total - sum(j[-1] for j in jobs)
+    _run_jobs(jobs, workers, total, progress, on_chunk)
+
+    counts = {}
+    for split in SPLITS:
+        n = _assemble_split(out, split, n_chunks[split], bases[split])
+        counts[split] = {"base_maps": sizes[split], "maps": sizes[split] * N_VARIANTS, "tasks": n}
+    _write_manifest(out, cfg, counts, checksums)
+    shutil.rmtree(parts_dir, ignore_errors=True)
+    return manifest_path
+
+
+def _complete(manifest_path: Path, cfg: dict, out: Path) -> bool:
+    """Whether ``out`` already holds the complete build of ``cfg`` (another one: refused)."""
+    if not manifest_path.exists():
+        return False
+    try:
+        old = json.loads(manifest_path.read_text())["config"]
+    except (ValueError, KeyError):
+        raise TranspathError(f"{manifest_path}: unreadable manifest; remove {out} and rebuild") from None
+    if old == cfg:
+        return True
+    raise TranspathError(f"--out {out}: holds a complete dataset built with other settings "
+                         f"({old}); choose another folder or delete it")
+
+
+def _start_parts(out: Path, cfg: dict, checksums: dict[str, str]) -> Path:
+    """The folder of finished chunks, keyed by the settings and the sources' sha256 (a
+    half-finished build of other settings or other source files is refused)."""
+    cfg_bytes = json.dumps({**cfg, "source_checksums": checksums}, indent=2,
+                           sort_keys=True).encode()
+    parts_dir = out / _PARTS
+    parts_dir.mkdir(parents=True, exist_ok=True)
+    cfg_file = parts_dir / "config.json"
+    started = any(parts_dir.glob("*.npz"))
+    if cfg_file.exists() and started and cfg_file.read_bytes() != cfg_bytes:
+        raise TranspathError(f"--out {out}: holds an unfinished build with other settings or "
+                             f"source files ({cfg_file}); rerun it with those, or delete the folder")
+    if not cfg_file.exists() or cfg_file.read_bytes() != cfg_bytes:  # new, or never started
+        atomic_write_bytes(cfg_file, cfg_bytes)
+    return parts_dir
+
+
+def _run_jobs(jobs: list, workers: int, total: int, progress: bool,
+              on_chunk: Callable[[int], None] | None) -> None:
+    """Build the missing chunks (in ``workers`` processes), with a progress bar."""
     from tqdm import tqdm
 
+    done_tasks = total - sum(j[-1] for j in jobs)
     bar = tqdm(total=total, initial=done_tasks, unit="task", desc="build", disable=not progress,
                dynamic_ncols=True)
     finished = 0
@@ -403,10 +428,10 @@ def build_dataset(out: Path | str, config: BuildConfig | None = None, *,
     finally:
         bar.close()
 
-    counts = {}
-    for split in SPLITS:
-        n = _assemble_split(out, split, n_chunks[split], bases[split])
-        counts[split] = {"base_maps": sizes[split], "maps": sizes[split] * N_VARIANTS, "tasks": n}
+
+def _write_manifest(out: Path, cfg: dict, counts: dict, checksums: dict[str, str]) -> None:
+    """The manifest: settings, counts, sources' and files' sha256 (written last, atomically:
+    its presence means the build is complete)."""
     files = {}
     for split in SPLITS:
         for name in ("maps", "tasks", "ppm_index", "ppm_value", "variants", "base_sources"):
@@ -423,9 +448,8 @@ def build_dataset(out: Path | str, config: BuildConfig | None = None, *,
         "source_checksums": checksums,
         "files": files,
     }
-    atomic_write_bytes(manifest_path, (json.dumps(manifest, indent=2, sort_keys=True) + "\n").encode())
-    shutil.rmtree(parts_dir, ignore_errors=True)
-    return manifest_path
+    atomic_write_bytes(out / MANIFEST,
+                       (json.dumps(manifest, indent=2, sort_keys=True) + "\n").encode())
 
 
 def _check_disk(out: Path, config: BuildConfig) -> None:

@@ -113,6 +113,74 @@ class FitResult:
     stop_reason: str | None = None  # None (schedule done), 'time' or 'signal'
 
 
+def _devices(config: TrainConfig) -> tuple[str, str, bool]:
+    """(accelerator, Lightning precision, channels_last) of a run."""
+    accelerator = config.accelerator
+    if accelerator == "auto":
+        accelerator = "cuda" if torch.cuda.is_available() else "cpu"
+    if accelerator == "cuda":
+        torch.set_float32_matmul_precision("high")  # TF32 for the fp32 parts
+    precision = _resolve_precision(config, accelerator)
+    channels_last = config.channels_last
+    if channels_last is None:
+        channels_last = accelerator == "cpu" or precision != "32-true"
+    return accelerator, precision, channels_last
+
+
+def _plan_schedule(config: TrainConfig, dm: TaskDataModule, run_dir: Path, accelerator: str,
+                   precision: str, channels_last: bool) -> dict[str, Any]:
+    """With ``plan_minutes``: measure the step speed and set ``config.epochs`` /
+    ``samples_per_epoch`` to fill the budget (a DDP worker reads rank 0's plan); returns
+    the plan for the run info (empty without ``plan_minutes``)."""
+    extra: dict[str, Any] = {}
+    child = int(os.environ.get("LOCAL_RANK", "0")) > 0  # a DDP worker process
+    if config.plan_minutes is not None and child:  # use rank 0's plan
+        saved = read_run_info(run_dir).get("train_config", {})
+        config.epochs = int(saved.get("epochs", config.epochs))
+        config.samples_per_epoch = saved.get("samples_per_epoch", config.samples_per_epoch)
+    elif config.plan_minutes is not None:
+        assert dm.train_ds is not None
+        # a differentiable-A* step takes seconds: fewer steps measure it well enough
+        n = (8, 2) if config.objective == "diff-astar" else (30, 5)
+        sps = measure_speed(config, dm.train_ds, accelerator, precision, channels_last,
+                            steps=n[0], warmup=n[1])
+        world = _device_count(accelerator, config.devices)
+        config.epochs, config.samples_per_epoch = plan_epochs(
+            config, dm.n_train, sps * world, world)
+        extra["plan"] = {"measured_samples_per_s": sps * world, "devices": world,
+                         "epochs": config.epochs,
+                         "samples_per_epoch": config.samples_per_epoch}
+        print(f"[train] measured {sps * world:.1f} samples/s: planning {config.epochs} "
+              f"epoch(s) of {config.samples_per_epoch} samples for ~{config.plan_minutes:g} "
+              "min", file=sys.stderr, flush=True)
+    return extra
+
+
+def _trainer(config: TrainConfig, run_dir: Path, accelerator: str, precision: str,
+             callbacks: list[pl.Callback], progress: bool, deterministic: bool) -> pl.Trainer:
+    """The Lightning trainer of a run: its loggers (CSV, TensorBoard when installed),
+    our callbacks, no Lightning checkpointing (RunCheckpoint does it)."""
+    from lightning.pytorch.loggers import CSVLogger, TensorBoardLogger
+
+    # one CSV version per session (version_0, version_1 after a resume...): Lightning's
+    # CSV writer would otherwise overwrite the earlier sessions' rows
+    loggers: list[Any] = [CSVLogger(run_dir / "logs", name="csv")]
+    with contextlib.suppress(Exception):  # tensorboard is optional at run time
+        loggers.append(TensorBoardLogger(run_dir / "logs", name="tb", version=0,
+                                         default_hp_metric=False))
+    devices = config.devices
+    if accelerator == "cpu" and devices == "auto":
+        devices = 1
+    return pl.Trainer(
+        accelerator=accelerator, devices=devices, precision=precision,  # type: ignore[arg-type]
+        max_epochs=config.epochs, logger=loggers, callbacks=callbacks,
+        enable_checkpointing=False, enable_progress_bar=progress, enable_model_summary=False,
+        num_sanity_val_steps=0, log_every_n_steps=min(50, 10 ** 9), use_distributed_sampler=False,
+        deterministic=deterministic, default_root_dir=str(run_dir),
+        gradient_clip_val=config.grad_clip,
+    )
+
+
 def fit(
     config: TrainConfig,
     run_dir: str | os.PathLike[str],
@@ -145,37 +213,9 @@ def fit(
 
     dm = TaskDataModule(config, data_dir, train_dataset=train_dataset, val_dataset=val_dataset,
                         val_hard_dataset=val_hard_dataset)
-    accelerator = config.accelerator
-    if accelerator == "auto":
-        accelerator = "cuda" if torch.cuda.is_available() else "cpu"
-    if accelerator == "cuda":
-        torch.set_float32_matmul_precision("high")  # TF32 for the fp32 parts
-    precision = _resolve_precision(config, accelerator)
-    channels_last = config.channels_last
-    if channels_last is None:
-        channels_last = accelerator == "cpu" or precision != "32-true"
+    accelerator, precision, channels_last = _devices(config)
     if not resume:
-        extra: dict[str, Any] = {}
-        child = int(os.environ.get("LOCAL_RANK", "0")) > 0  # a DDP worker process
-        if config.plan_minutes is not None and child:  # use rank 0's plan
-            saved = read_run_info(run_dir).get("train_config", {})
-            config.epochs = int(saved.get("epochs", config.epochs))
-            config.samples_per_epoch = saved.get("samples_per_epoch", config.samples_per_epoch)
-        elif config.plan_minutes is not None:
-            assert dm.train_ds is not None
-            # a differentiable-A* step takes seconds: fewer steps measure it well enough
-            n = (8, 2) if config.objective == "diff-astar" else (30, 5)
-            sps = measure_speed(config, dm.train_ds, accelerator, precision, channels_last,
-                                steps=n[0], warmup=n[1])
-            world = _device_count(accelerator, config.devices)
-            config.epochs, config.samples_per_epoch = plan_epochs(
-                config, dm.n_train, sps * world, world)
-            extra["plan"] = {"measured_samples_per_s": sps * world, "devices": world,
-                             "epochs": config.epochs,
-                             "samples_per_epoch": config.samples_per_epoch}
-            print(f"[train] measured {sps * world:.1f} samples/s: planning {config.epochs} "
-                  f"epoch(s) of {config.samples_per_epoch} samples for ~{config.plan_minutes:g} "
-                  "min", file=sys.stderr, flush=True)
+        extra = _plan_schedule(config, dm, run_dir, accelerator, precision, channels_last)
         _write_run_info(run_dir, config, data_str, extra)
     torch.manual_seed(_mix_seed(config.seed, 0x1417))  # weight init depends on the seed only
     module = TransPathModule(config, channels_last=channels_last)
@@ -189,25 +229,7 @@ def fit(
     cbs: list[pl.Callback] = [ckpt_cb, *callbacks]
     if not progress:
         cbs.append(LineProgress())
-    from lightning.pytorch.loggers import CSVLogger, TensorBoardLogger
-
-    # one CSV version per session (version_0, version_1 after a resume...): Lightning's
-    # CSV writer would otherwise overwrite the earlier sessions' rows
-    loggers: list[Any] = [CSVLogger(run_dir / "logs", name="csv")]
-    with contextlib.suppress(Exception):  # tensorboard is optional at run time
-        loggers.append(TensorBoardLogger(run_dir / "logs", name="tb", version=0,
-                                         default_hp_metric=False))
-    devices = config.devices
-    if accelerator == "cpu" and devices == "auto":
-        devices = 1
-    trainer = pl.Trainer(
-        accelerator=accelerator, devices=devices, precision=precision,  # type: ignore[arg-type]
-        max_epochs=config.epochs, logger=loggers, callbacks=cbs,
-        enable_checkpointing=False, enable_progress_bar=progress, enable_model_summary=False,
-        num_sanity_val_steps=0, log_every_n_steps=min(50, 10 ** 9), use_distributed_sampler=False,
-        deterministic=deterministic, default_root_dir=str(run_dir),
-        gradient_clip_val=config.grad_clip,
-    )
+    trainer = _trainer(config, run_dir, accelerator, precision, cbs, progress, deterministic)
     ckpt_path = ckpt_cb.ckpt_path if resume else None
     from lightning.pytorch.utilities.exceptions import SIGTERMException
 
