@@ -341,3 +341,36 @@ def plot_examples(ev: Any, path: str | os.PathLike[str]) -> Path:
     fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=7, frameon=False)
     fig.tight_layout(rect=(0, 0.07 if rows > 1 else 0.12, 1, 0.96))
     return save_figure(fig, path)
+
+
+def plot_dataset_tasks(tasks: Sequence[Any], paths: Sequence[np.ndarray],
+                       indices: Sequence[int], title: str) -> Figure:
+    """One row per dataset task: the map with its optimal path, start and goal; h*, cf and
+    the PPM target, each with a colour bar. ``tasks``: objects with ``grid``, ``hstar``,
+    ``cf``, ``ppm`` ((H, W) arrays), ``start``, ``goal`` ((row, col)), ``optimal_cost``,
+    ``hardness``; ``paths``: each task's optimal path ((K, 2) (row, col), start first);
+    ``indices``: the tasks' numbers in their split (row titles)."""
+    fig = _new_figure(10.0, 2.6 * len(tasks))
+    axes = fig.subplots(len(tasks), 4, squeeze=False)
+    for row, t, path, i in zip(axes, tasks, paths, indices, strict=True):
+        row[0].imshow(t.grid, cmap="gray_r", interpolation="nearest")
+        row[0].plot(path[:, 1], path[:, 0], "-", color="tab:orange", lw=1.5)
+        row[0].plot(t.start[1], t.start[0], "o", color="tab:green", ms=5)
+        row[0].plot(t.goal[1], t.goal[0], "*", color="tab:red", ms=8)
+        row[0].set_title(f"#{i} cost {t.optimal_cost:.1f}, hardness {t.hardness:.2f}", fontsize=8)
+        hs = np.where(np.isfinite(t.hstar), t.hstar, np.nan)
+        im = row[1].imshow(hs, cmap="viridis", interpolation="nearest")
+        fig.colorbar(im, ax=row[1], fraction=0.046, pad=0.03, label="cost to goal")
+        row[1].set_title("h* (blank: blocked / unreachable)", fontsize=8)
+        im = row[2].imshow(t.cf, cmap="magma", vmin=0, vmax=1, interpolation="nearest")
+        fig.colorbar(im, ax=row[2], fraction=0.046, pad=0.03, label="octile / h*")
+        row[2].set_title("cf", fontsize=8)
+        im = row[3].imshow(t.ppm, cmap="hot", vmin=0, vmax=1, interpolation="nearest")
+        fig.colorbar(im, ax=row[3], fraction=0.046, pad=0.03, label="path probability")
+        row[3].set_title(f"PPM target ({int((t.ppm > 0).sum())} cells)", fontsize=8)
+        for ax in row:
+            ax.set_xticks([])
+            ax.set_yticks([])
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    return fig

@@ -352,8 +352,13 @@ def block_graph(grid: np.ndarray, k: int, corner_cutting: bool = True) -> BlockG
     size = np.maximum(np.bincount(ids, minlength=n + 1), 1)
     mr = np.bincount(ids, rr, minlength=n + 1) / size
     mc = np.bincount(ids, cc, minlength=n + 1) / size
-    order = np.lexsort(((rr - mr[ids]) ** 2 + (cc - mc[ids]) ** 2, ids))
-    first = order[np.r_[True, ids[order][1:] != ids[order][:-1]]] if len(ids) else order
+    # each component's cell nearest its centroid (the first in raster order on a tie)
+    d = (rr - mr[ids]) ** 2 + (cc - mc[ids]) ** 2
+    best = np.full(n + 1, np.inf)
+    np.minimum.at(best, ids, d)
+    near = np.flatnonzero(d == best[ids])
+    _, first = np.unique(ids[near], return_index=True)
+    first = near[first]
     cells = np.zeros((n + 1, 2), dtype=np.int64)
     cells[ids[first]] = np.stack([rr[first], cc[first]], axis=1)
     a_parts, b_parts = [], []

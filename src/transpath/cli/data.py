@@ -84,13 +84,9 @@ def show_cmd(
     n: int = typer.Option(8, "-n", help="Number of tasks (evenly spaced through the split)."),
 ) -> None:
     """Render tasks: map with start, goal and optimal path; h*, cf and PPM panels."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     from transpath.data.dataset import open_dataset
-    from transpath.io.atomic import atomic_path
+    from transpath.plot import plot_dataset_tasks, save_figure
+    from transpath.search import path_from_distances
 
     if n < 1:
         raise TranspathError(f"-n: need at least 1, got {n}")
@@ -98,38 +94,15 @@ def show_cmd(
         raise TranspathError(f"--out {out}: expected a .png file name")
     ds = open_dataset(folder, split)
     idx = np.linspace(0, len(ds) - 1, min(n, len(ds))).astype(int)
-    fig, axes = plt.subplots(len(idx), 4, figsize=(10, 2.6 * len(idx)), squeeze=False)
-    from transpath.search import path_from_distances
-
-    for row, i in zip(axes, idx, strict=True):
-        t = ds[int(i)]
-        # h* is the distance field from the goal: the path read off it runs goal -> start
-        path = path_from_distances(t.grid, t.hstar, t.goal, t.start, t.corner_cutting)[::-1]
-        row[0].imshow(t.grid, cmap="gray_r", interpolation="nearest")
-        row[0].plot(path[:, 1], path[:, 0], "-", color="tab:orange", lw=1.5)
-        row[0].plot(t.start[1], t.start[0], "o", color="tab:green", ms=5)
-        row[0].plot(t.goal[1], t.goal[0], "*", color="tab:red", ms=8)
-        row[0].set_title(f"#{i} cost {t.optimal_cost:.1f}, hardness {t.hardness:.2f}", fontsize=8)
-        hs = np.where(np.isfinite(t.hstar), t.hstar, np.nan)
-        im = row[1].imshow(hs, cmap="viridis", interpolation="nearest")
-        fig.colorbar(im, ax=row[1], fraction=0.046, pad=0.03, label="cost to goal")
-        row[1].set_title("h* (blank: blocked / unreachable)", fontsize=8)
-        im = row[2].imshow(t.cf, cmap="magma", vmin=0, vmax=1, interpolation="nearest")
-        fig.colorbar(im, ax=row[2], fraction=0.046, pad=0.03, label="octile / h*")
-        row[2].set_title("cf", fontsize=8)
-        im = row[3].imshow(t.ppm, cmap="hot", vmin=0, vmax=1, interpolation="nearest")
-        fig.colorbar(im, ax=row[3], fraction=0.046, pad=0.03, label="path probability")
-        row[3].set_title(f"PPM target ({int((t.ppm > 0).sum())} cells)", fontsize=8)
-        for ax in row:
-            ax.set_xticks([])
-            ax.set_yticks([])
-    fig.suptitle(f"{Path(folder).name} ({split}): map with optimal path (orange), start "
-                 "(green), goal (red); ground truth per task", fontsize=10)
-    fig.tight_layout()
+    tasks = [ds[int(i)] for i in idx]
+    # h* is the distance field from the goal: the path read off it runs goal -> start
+    paths = [path_from_distances(t.grid, t.hstar, t.goal, t.start, t.corner_cutting)[::-1]
+             for t in tasks]
+    fig = plot_dataset_tasks(tasks, paths, [int(i) for i in idx],
+                             f"{Path(folder).name} ({split}): map with optimal path (orange), "
+                             "start (green), goal (red); ground truth per task")
     out.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_path(out) as tmp:
-        fig.savefig(tmp, dpi=100)
-    plt.close(fig)
+    save_figure(fig, out, dpi=100)
     typer.echo(f"wrote {out} ({len(idx)} tasks from {split})")
 
 
@@ -141,32 +114,11 @@ def _describe(a: np.ndarray) -> str:
             f"p95 {q[2]:.2f}  max {a.max():.2f}")
 
 
-def dataset_stats(folder: Path | str) -> dict:
-    """Counts and distributions of a dataset (per split); see ``transpath data stats``."""
-    from transpath.data.dataset import open_dataset, read_manifest
-
-    man = read_manifest(folder)
-    out = {"config": man["config"], "splits": {}}
-    for split in ("train", "val", "test"):
-        ds = open_dataset(folder, split)
-        t = ds.tasks
-        hard = np.asarray(t["hardness"])
-        out["splits"][split] = {
-            "base_maps": int(len(ds.base_sources)),
-            "maps": int(len(ds.maps)),
-            "tasks": int(len(t)),
-            "hardness": hard,
-            "share_hard": float((hard >= 1.05).mean()) if len(hard) else 0.0,
-            "optimal_cost": np.asarray(t["optimal_cost"]),
-            "ppm_cells": np.asarray(t["ppm_count"]).astype(np.float64),
-            "obstacle_density": float(np.asarray(ds.maps).mean()),
-        }
-    return out
-
-
 @data_app.command("stats")
 def stats_cmd(folder: Path = typer.Argument(..., help="Dataset folder.")) -> None:
     """Counts, hardness histogram, path-length and PPM tunnel-size statistics."""
+    from transpath.data.dataset import dataset_stats
+
     st = dataset_stats(folder)
     c = st["config"]
     typer.echo(f"{folder}: source {c['source']}, seed {c['seed']}, corner cutting "

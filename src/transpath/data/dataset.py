@@ -314,3 +314,26 @@ class TorchTaskDataset:
 
         x, y = self.arrays(int(i))
         return torch.from_numpy(x), torch.from_numpy(y)
+
+
+def dataset_stats(folder: Path | str) -> dict:
+    """Counts and distributions of a built dataset, per split (``transpath data stats``
+    prints them): base maps, maps, tasks, hardness (array) and the share >= 1.05, optimal
+    costs and PPM cell counts (arrays), obstacle density."""
+    man = read_manifest(folder)
+    out = {"config": man["config"], "splits": {}}
+    for split in ("train", "val", "test"):
+        ds = open_dataset(folder, split)
+        t = ds.tasks
+        hard = np.asarray(t["hardness"])
+        out["splits"][split] = {
+            "base_maps": int(len(ds.base_sources)),
+            "maps": int(len(ds.maps)),
+            "tasks": int(len(t)),
+            "hardness": hard,
+            "share_hard": float((hard >= 1.05).mean()) if len(hard) else 0.0,
+            "optimal_cost": np.asarray(t["optimal_cost"]),
+            "ppm_cells": np.asarray(t["ppm_count"]).astype(np.float64),
+            "obstacle_density": float(np.asarray(ds.maps).mean()),
+        }
+    return out

@@ -111,6 +111,14 @@ def create_app(config: PlaygroundConfig | None = None,
                   docs_url=None, redoc_url=None)  # the Swagger page loads from a CDN
     app.state.playground = pg
 
+    _add_error_handling(app)
+    _add_map_routes(app, pg)
+    _add_plan_routes(app, pg)
+    return app
+
+
+def _add_error_handling(app: FastAPI) -> None:
+    """The body-size guard and one JSON error line per failure (4xx for the user's)."""
     @app.middleware("http")
     async def limit_body(request: Request, call_next: Any) -> Response:
         if request.method in ("POST", "PUT", "PATCH"):
@@ -142,6 +150,11 @@ def create_app(config: PlaygroundConfig | None = None,
     async def unexpected(_: Request, exc: Exception) -> JSONResponse:
         log.exception("unexpected error")
         return JSONResponse({"error": f"internal error: {type(exc).__name__}: {exc}"}, 500)
+
+
+def _add_map_routes(app: FastAPI, pg: Playground) -> None:
+    """The page, health, the planner list and the map sources."""
+    from transpath import __version__
 
     @app.get("/", include_in_schema=False)
     async def index() -> FileResponse:
@@ -184,6 +197,9 @@ def create_app(config: PlaygroundConfig | None = None,
         return await run_in_threadpool(pg.parse_upload, req.map_text, req.scen_text,
                                        req.map_name, req.scen_name)
 
+
+def _add_plan_routes(app: FastAPI, pg: Playground) -> None:
+    """Planning and the exports (.map, .scen, PNG)."""
     def _plan(req: PlanRequest) -> dict[str, Any]:
         grid = grid_from_rows(req.grid)
         return pg.plan(grid, req.start, req.goal, req.planners,
@@ -217,5 +233,3 @@ def create_app(config: PlaygroundConfig | None = None,
         png = await run_in_threadpool(work)
         return Response(png, media_type="image/png", headers={
             "Content-Disposition": 'attachment; filename="comparison.png"'})
-
-    return app
