@@ -207,3 +207,16 @@ def test_block_route_takes_the_door_a_pooled_grid_misses():
     closed = g.copy()
     closed[60, 33] = True
     assert block_graph(closed, 4, False).route((2, 2), (2, 62))[0] is None
+
+
+def test_corridor_score_in_windows_equals_the_whole_map():
+    rng = np.random.default_rng(7)
+    ppm = np.zeros((150, 130), np.float32)
+    boxes = [(0, 0), (30, 40), (86, 66), (100, 100)]  # the last one clipped at the edge
+    for r0, c0 in boxes:
+        ppm[r0:r0 + 64, c0:c0 + 64] = np.maximum(ppm[r0:r0 + 64, c0:c0 + 64],
+                                                 rng.random((64, 64))[:150 - r0, :130 - c0])
+    for dilation in (0, 1, 2):
+        whole = corridor_score(ppm, 0.5, dilation, 8)
+        sparse = corridor_score(ppm, 0.5, dilation, 8, boxes=boxes, tile=64)
+        np.testing.assert_array_equal(whole, sparse)

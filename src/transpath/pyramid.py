@@ -133,6 +133,7 @@ class _Task:
     next_route: list[tuple[int, int]] | None = None  # the route already on the next level
     guide_expansions: int = 0
     windows: int = 0
+    boxes: list[tuple[int, int]] | None = None  # the full-resolution level's window corners
     route_cost: float = math.inf  # the top level's route cost (on the pooled grid)
     dropped: bool = False  # an A* descent not needed (its route agreed with the network's)
 
@@ -244,10 +245,15 @@ def route_windows(grid: np.ndarray, route: Sequence[tuple[int, int]], cfg: Pyram
 
 
 def corridor_score(ppm: np.ndarray, threshold: float = 0.5, dilation: int = 1,
-                   levels: int = 0) -> np.ndarray:
+                   levels: int = 0, boxes: Sequence[tuple[int, int]] | None = None,
+                   tile: int = 64) -> np.ndarray:
     """The search score of a stitched PPM: 1.0 on the corridor (cells within ``dilation``
     cells of PPM >= ``threshold``), the PPM (capped at 0.99; with ``levels`` > 0 rounded
-    down to multiples of 1 / ``levels``) elsewhere; float32."""
+    down to multiples of 1 / ``levels``) elsewhere; float32. ``boxes``: the top-left
+    corners of the ``tile x tile`` windows outside which ``ppm`` is 0 -- the score is then
+    computed in those windows (and ``dilation`` cells around them) only; the same values."""
+    if boxes is not None:
+        return _corridor_in_boxes(ppm, threshold, dilation, levels, boxes, tile)
     from scipy import ndimage
 
     core = ppm >= threshold
@@ -383,6 +389,23 @@ def block_graph(grid: np.ndarray, k: int, corner_cutting: bool = True) -> BlockG
     return BlockGraph(k, labels, cells, edges)
 
 
+def _corridor_in_boxes(ppm: np.ndarray, threshold: float, dilation: int, levels: int,
+                       boxes: Sequence[tuple[int, int]], tile: int) -> np.ndarray:
+    """:func:`corridor_score` of a PPM that is 0 outside the windows ``boxes``."""
+    h, w = ppm.shape
+    d = max(0, int(dilation))
+    out = np.zeros((h, w), np.float32)
+    for r0, c0 in sorted(set(boxes)):
+        # the window and d cells around it are written; 2d around it are read
+        wr0, wc0 = max(0, r0 - d), max(0, c0 - d)
+        wr1, wc1 = min(h, r0 + tile + d), min(w, c0 + tile + d)
+        rr0, rc0 = max(0, r0 - 2 * d), max(0, c0 - 2 * d)
+        rr1, rc1 = min(h, r0 + tile + 2 * d), min(w, c0 + tile + 2 * d)
+        sc = corridor_score(ppm[rr0:rr1, rc0:rc1], threshold, dilation, levels)
+        out[wr0:wr1, wc0:wc1] = sc[wr0 - rr0:wr1 - rr0, wc0 - rc0:wc1 - rc0]
+    return out
+
+
 def _route(grid: np.ndarray, start: tuple[int, int], goal: tuple[int, int],
            ppm: np.ndarray | None, corner_cutting: bool
            ) -> tuple[list[tuple[int, int]] | None, int, float]:
@@ -431,9 +454,12 @@ def _coarse_cells(task: _Task, k: int) -> tuple[tuple[int, int], tuple[int, int]
     return (task.start[0] // k, task.start[1] // k), (task.goal[0] // k, task.goal[1] // k)
 
 
+_Background = tuple[np.ndarray, int, float]  # (coarser level's PPM, pool ratio, weight)
+
+
 def _plan_level(task: _Task, g: np.ndarray, cfg: PyramidConfig, inputs: list[_Input],
                 shared: dict[tuple[int, ...], tuple[int, int, int]]
-                ) -> tuple[_Placed, np.ndarray | None]:
+                ) -> tuple[_Placed, _Background | None]:
     """Queue the network inputs of a task's next level on its level grid ``g``; returns
     where their outputs go and the background (None at the top level)."""
     t = cfg.tile
@@ -447,10 +473,7 @@ def _plan_level(task: _Task, g: np.ndarray, cfg: PyramidConfig, inputs: list[_In
         inputs.append((pad, *_coarse_cells(task, k)))
         return [(len(inputs) - 1, 0, 0)], None
     f = task.levels[task.level - 1] // k
-    up = np.kron(task.ppm, np.ones((f, f), dtype=np.float32))
-    bg = np.zeros((h, w), dtype=np.float32)
-    hh, ww = min(h, up.shape[0]), min(w, up.shape[1])
-    bg[:hh, :ww] = cfg.background * up[:hh, :ww]
+    bg = (task.ppm, f, cfg.background)  # the background, computed in the windows only
     placed: _Placed = []
     q = cfg.share_cells
     for sub, a0, a1, r0, c0 in route_windows(g, _refine_route(task, g, f), cfg):
@@ -464,16 +487,24 @@ def _plan_level(task: _Task, g: np.ndarray, cfg: PyramidConfig, inputs: list[_In
     return placed, bg
 
 
-def _stitch(g: np.ndarray, placed: _Placed, bg: np.ndarray | None, out: np.ndarray,
+def _stitch(g: np.ndarray, placed: _Placed, bg: _Background | None, out: np.ndarray,
             tile: int) -> np.ndarray:
-    """A level's PPM: the network outputs ``out`` placed on the background by maximum."""
+    """A level's PPM: in each window, the maximum of the network output and the background
+    (``weight`` x the coarser level's PPM, upsampled); 0 outside the windows, so that the
+    work grows with the number of windows, not with the map's area."""
     h, w = g.shape
     if bg is None:  # top level: the one tile, or nothing (an A* descent)
         return out[placed[0][0]][:h, :w].copy() if placed else np.zeros((h, w), np.float32)
+    coarse, f, weight = bg
+    ppm = np.zeros((h, w), np.float32)  # untouched pages stay unallocated
     for i, r0, c0 in placed:
         hh, ww = min(tile, h - r0), min(tile, w - c0)
-        np.maximum(bg[r0:r0 + hh, c0:c0 + ww], out[i][:hh, :ww], out=bg[r0:r0 + hh, c0:c0 + ww])
-    return bg
+        rows = np.minimum(np.arange(r0, r0 + hh) // f, coarse.shape[0] - 1)
+        cols = np.minimum(np.arange(c0, c0 + ww) // f, coarse.shape[1] - 1)
+        win = ppm[r0:r0 + hh, c0:c0 + ww]
+        np.maximum(win, weight * coarse[rows[:, None], cols[None, :]], out=win)
+        np.maximum(win, out[i][:hh, :ww], out=win)
+    return ppm
 
 
 def _on_level(cells: Sequence[tuple[int, int]], k: int) -> list[tuple[int, int]]:
@@ -540,6 +571,7 @@ def _merge(tasks: Sequence[_Task], cfg: PyramidConfig) -> tuple[list[np.ndarray]
     """One score map per input task (the maximum over its descents) and its expansions."""
     n = len(tasks) // len(cfg.top_routes)
     merged: list[np.ndarray | None] = [None] * n
+    boxes: list[list[tuple[int, int]] | None] = [[] for _ in range(n)]
     guide = np.zeros(n, dtype=np.int64)
     for task in tasks:
         guide[task.owner] += task.guide_expansions
@@ -547,8 +579,13 @@ def _merge(tasks: Sequence[_Task], cfg: PyramidConfig) -> tuple[list[np.ndarray]
             continue
         m = merged[task.owner]
         merged[task.owner] = task.ppm if m is None else np.maximum(m, task.ppm)  # type: ignore[arg-type]
+        b = boxes[task.owner]
+        if task.boxes is None or b is None:  # a descent without windows: score everywhere
+            boxes[task.owner] = None
+        else:
+            b.extend(task.boxes)
     maps = [corridor_score(m, cfg.corridor_threshold, cfg.corridor_dilation,  # type: ignore[arg-type]
-                           cfg.outside_levels) for m in merged]
+                           cfg.outside_levels, b, cfg.tile) for m, b in zip(merged, boxes, strict=True)]
     return maps, guide
 
 
@@ -599,6 +636,8 @@ def pyramid_ppm(grids: Sequence[np.ndarray], starts: np.ndarray, goals: np.ndarr
                              dtype=np.float32)
         for task, (g, placed, bg) in zip(todo, plans, strict=True):
             task.windows += len(placed)
+            if task.levels[task.level] == 1 and bg is not None:
+                task.boxes = [(r0, c0) for _, r0, c0 in placed]
             graph = None
             k = task.levels[task.level]
             if task.level == 0 and k > 1 and cfg.top_graph == "blocks":
