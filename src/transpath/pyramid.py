@@ -29,14 +29,17 @@ network input a ``tile x tile`` (64x64) map instead:
    cells along the coarser route, mapped to this level (each coarse cell -> its free
    cell nearest the block centre). A window's local start and goal are the route points
    ``reach`` (28) cells behind and ahead of its centre (snapped to the nearest free cell
-   of the window). All windows of all tasks go through the network in one batch; their
-   PPMs are stitched by maximum over ``background`` (0.3) x the coarser level's PPM
-   upsampled. GBFS on the stitched PPM gives this level's route.
+   of the window). All windows of all tasks go through the network in one batch; in each
+   window their PPMs are stitched by maximum over ``background`` (0.3) x the coarser
+   level's PPM upsampled (outside the windows the level's PPM is 0: the work grows with
+   the number of windows, not with the map's area). GBFS on the stitched PPM gives this
+   level's route.
 4. **Native level.** The stitched full-resolution PPM is turned into the search's
    score by :func:`corridor_score`: cells within ``corridor_dilation`` (1) cells of a
    cell with PPM >= ``corridor_threshold`` (0.5) score 1.0 -- a corridor in which GBFS
    and Focal Search break the tie by f, i.e. search it like A* -- and every other cell
-   keeps its PPM rounded down to ``outside_levels`` (8) bands: where the corridor is
+   keeps its PPM rounded down to ``outside_levels`` (8) bands (computed in the windows
+   only, see :func:`corridor_score`'s ``boxes``): where the corridor is
    wrong, the search leaves it towards higher PPM band by band and in A* order within a
    band, which finds near-optimal detours (docs/results, session 6: continuous PPM
    outside, i.e. greedy, 107.2% cost on Paris_1_256; 8 bands 102.7%, 4 bands 101.5%, at
