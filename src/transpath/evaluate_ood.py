@@ -194,32 +194,14 @@ def ood_tasks(grid: np.ndarray, n: int, *, min_hardness: float = 1.05, seed: int
     return out
 
 
-def run_evaluation_ood(out: str | Path, *, maps: Sequence[str | Path] | None = None,
-                       sizes: Sequence[int] = DEFAULT_SIZES, n_tasks: int = 1000,
-                       planners: Sequence[str] | None = None, compare: str | None = None,
-                       weights_dir: str | Path | None = None, min_hardness: float = 1.05,
-                       method: str = "max", threshold: float = 0.5,
-                       corner_cutting: bool = True, device: str | None = None,
-                       precision: str = "fp32", batch_size: int = 64, seed: int = 0,
-                       progress: bool = True, log: Callable[[str], None] | None = None
-                       ) -> tuple[Evaluation, dict[str, Path]]:
-    """``transpath evaluate-ood``: every planner on rescaled MovingAI maps; writes the report.
-
-    Returns the joined evaluation (all maps and sizes) and the written files.
-    """
+def _ood_task_sets(paths: Sequence[Path], sizes: Sequence[int], n_tasks: int,
+                   min_hardness: float, method: str, threshold: float, seed: int,
+                   corner_cutting: bool, log: Callable[[str], None]
+                   ) -> list[tuple[str, list[OODTask]]]:
+    """Every map read, rescaled and given its tasks before any planner runs: a bad or
+    degenerate map is refused or skipped (logged) up front, not after hours of work."""
     from transpath.io import read_map
 
-    log = log or (lambda s: None)
-    started = time.perf_counter()
-    if n_tasks < 1:
-        raise TranspathError(f"--tasks: must be >= 1, got {n_tasks}")
-    sizes = [int(s) for s in sizes]
-    if not sizes or min(sizes) < 8:
-        raise TranspathError(f"--sizes: need sizes >= 8, got {sizes}")
-    paths = [resolve_map(m) for m in (maps or DEFAULT_OOD_MAPS)]
-    check_out_dir(out)
-    # every map is read, rescaled and given its tasks before any planner runs: a bad or
-    # degenerate map is refused or skipped up front, not after hours of work
     todo: list[tuple[str, list[OODTask]]] = []
     for pi, path in enumerate(paths):
         grid = read_map(path)
@@ -238,6 +220,33 @@ def run_evaluation_ood(out: str | Path, *, maps: Sequence[str | Path] | None = N
             if len(tasks) < n_tasks:
                 log(f"{name}: only {len(tasks)} tasks with hardness >= {min_hardness:g} found")
             todo.append((name, tasks))
+    return todo
+
+
+def run_evaluation_ood(out: str | Path, *, maps: Sequence[str | Path] | None = None,
+                       sizes: Sequence[int] = DEFAULT_SIZES, n_tasks: int = 1000,
+                       planners: Sequence[str] | None = None, compare: str | None = None,
+                       weights_dir: str | Path | None = None, min_hardness: float = 1.05,
+                       method: str = "max", threshold: float = 0.5,
+                       corner_cutting: bool = True, device: str | None = None,
+                       precision: str = "fp32", batch_size: int = 64, seed: int = 0,
+                       progress: bool = True, log: Callable[[str], None] | None = None
+                       ) -> tuple[Evaluation, dict[str, Path]]:
+    """``transpath evaluate-ood``: every planner on rescaled MovingAI maps; writes the report.
+
+    Returns the joined evaluation (all maps and sizes) and the written files.
+    """
+    log = log or (lambda s: None)
+    started = time.perf_counter()
+    if n_tasks < 1:
+        raise TranspathError(f"--tasks: must be >= 1, got {n_tasks}")
+    sizes = [int(s) for s in sizes]
+    if not sizes or min(sizes) < 8:
+        raise TranspathError(f"--sizes: need sizes >= 8, got {sizes}")
+    paths = [resolve_map(m) for m in (maps or DEFAULT_OOD_MAPS)]
+    check_out_dir(out)
+    todo = _ood_task_sets(paths, sizes, n_tasks, min_hardness, method, threshold, seed,
+                          corner_cutting, log)
     if not todo:
         raise TranspathError("evaluate-ood: no tasks on any map")
     explicit = planners is not None

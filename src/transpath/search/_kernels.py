@@ -382,9 +382,11 @@ def _best_first_kernel(QM: int, HM: int):
     """The best-first kernel, compiled for queue mode ``QM`` and heuristic mode ``HM``
     (compile-time constants, so that numba folds the other modes' branches out of the
     inner loop; -1: the mode is read from the ``qmode`` / ``hmode`` argument at run time).
-    One source for every variant; :func:`best_first_for` picks one."""
+    One source for every variant; :func:`best_first_for` picks one. Each variant gets a
+    name of its own (``best_first_q{QM}_h{HM}``), hence a numba cache file of its own:
+    variants sharing one cache index could be overwritten by another process compiling a
+    different variant at the same time, and then load its code."""
 
-    @njit(cache=True, _nrt=False)
     def best_first(moves, H, W, s, t, qmode_arg, hmode_arg, hweight, fw, hmap, score, cf_floor, reopen,
                    g, hval, parent, state, touched, expanded, path_out, ka, kb, kc):
         """Generic best-first search from ``s`` to ``t`` (flat indices) on a grid given by
@@ -534,7 +536,10 @@ def _best_first_kernel(QM: int, HM: int):
             state[touched[i]] = 0
         return found, cost, expansions, plen
 
-    return best_first
+    name = f"best_first_q{QM}_h{HM}".replace("-", "m")
+    best_first.__name__ = name
+    best_first.__qualname__ = name
+    return njit(cache=True, _nrt=False)(best_first)
 
 
 #: The generic kernel (modes at run time), e.g. for ``py_func`` tests.

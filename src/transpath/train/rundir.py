@@ -221,6 +221,50 @@ def _machine_description(tcfg: dict[str, Any]) -> str:
             f"{tcfg.get('threads') or 'default'} torch threads)")
 
 
+def _model_from_checkpoint(ckpt: dict[str, Any], mcfg: ModelConfig, ck_path: Path
+                           ) -> TransPathNet:
+    """The network of a Lightning checkpoint (its ``model.`` weights), in eval mode."""
+    model = TransPathNet(mcfg)
+    prefix = "model."
+    sd = {k[len(prefix):]: v.contiguous() for k, v in ckpt["state_dict"].items()
+          if k.startswith(prefix)}
+    try:
+        model.load_state_dict(sd)
+    except RuntimeError as e:
+        raise TranspathError(f"{ck_path}: weights do not match the saved model config ({e})") from None
+    return model.eval()
+
+
+def _checkpoint_val_metrics(ckpt: dict[str, Any], run: Path, step: int) -> dict[str, float]:
+    """The validation metrics of the checkpoint's step (the run's metrics file when it is
+    of that step, else those the checkpoint callback saved)."""
+    val_metrics: dict[str, float] = {}
+    for key, state in ckpt.get("callbacks", {}).items():
+        if "RunCheckpoint" in str(key) and isinstance(state, dict):
+            val_metrics = dict(state.get("val_metrics", {}))
+    with contextlib.suppress(Exception):
+        vm = json.loads((run / VAL_METRICS_NAME).read_text())
+        if int(vm["global_step"]) == step:
+            val_metrics = dict(vm["metrics"])
+    return val_metrics
+
+
+def _add_init_chain(md: dict[str, str], tcfg: dict[str, Any], info: dict[str, Any]) -> None:
+    """A warm start counts the training that made its starting weights: the budget is
+    "from scratch", so training_hours sums this run and its --init chain."""
+    init = tcfg.get("init_weights")
+    if not init:
+        return
+    own_h = float(info.get("wall_seconds", 0.0)) / 3600.0
+    own_cpu = float(info.get("cpu_seconds", 0.0)) / 3600.0
+    prev_h, prev_cpu = _init_training_hours(str(init))
+    md["init_weights"] = str(init)
+    md["init_training_hours"] = "unknown" if prev_h is None else f"{prev_h:.3f}"
+    if prev_h is not None:
+        md["training_hours"] = f"{own_h + prev_h:.3f}"
+        md["training_cpu_hours"] = f"{own_cpu + (prev_cpu or 0.0):.3f}"
+
+
 def export_run(
     run_dir: str | os.PathLike[str],
     out: str | os.PathLike[str],
@@ -248,25 +292,9 @@ def export_run(
     ckpt = load_checkpoint(ck_path)
     info = ckpt["transpath"]
     mcfg = ModelConfig.from_dict(info["model_config"])
-    model = TransPathNet(mcfg)
-    prefix = "model."
-    sd = {k[len(prefix):]: v.contiguous() for k, v in ckpt["state_dict"].items()
-          if k.startswith(prefix)}
-    try:
-        model.load_state_dict(sd)
-    except RuntimeError as e:
-        raise TranspathError(f"{ck_path}: weights do not match the saved model config ({e})") from None
-    model.eval()
+    model = _model_from_checkpoint(ckpt, mcfg, ck_path)
     step = int(ckpt.get("global_step", 0))
-    val_metrics: dict[str, float] = {}
-    for key, state in ckpt.get("callbacks", {}).items():
-        if "RunCheckpoint" in str(key) and isinstance(state, dict):
-            val_metrics = dict(state.get("val_metrics", {}))
-    vm_file = run / VAL_METRICS_NAME
-    with contextlib.suppress(Exception):
-        vm = json.loads(vm_file.read_text())
-        if int(vm["global_step"]) == step:
-            val_metrics = dict(vm["metrics"])
+    val_metrics = _checkpoint_val_metrics(ckpt, run, step)
     tcfg = info.get("train_config", {})
     samples_seen = int(info.get("samples_seen", 0))
     md = {
@@ -283,18 +311,7 @@ def export_run(
         "training_machine": _machine_description(tcfg),
         "val_metrics": json.dumps(val_metrics, sort_keys=True),
     }
-    init = tcfg.get("init_weights")
-    if init:
-        # a warm start counts the training that made its starting weights: the budget is
-        # "from scratch", so training_hours sums this run and its --init chain
-        own_h = float(info.get("wall_seconds", 0.0)) / 3600.0
-        own_cpu = float(info.get("cpu_seconds", 0.0)) / 3600.0
-        prev_h, prev_cpu = _init_training_hours(str(init))
-        md["init_weights"] = str(init)
-        md["init_training_hours"] = "unknown" if prev_h is None else f"{prev_h:.3f}"
-        if prev_h is not None:
-            md["training_hours"] = f"{own_h + prev_h:.3f}"
-            md["training_cpu_hours"] = f"{own_cpu + (prev_cpu or 0.0):.3f}"
+    _add_init_chain(md, tcfg, info)
     md.update(_grid_rules_and_hash(read_run_info(run).get("data_dir")))
     extra_hashes = {}
     for d in tcfg.get("extra_train_data", []) or []:
