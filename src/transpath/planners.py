@@ -45,14 +45,10 @@ from typing import Any
 
 import numpy as np
 
+from transpath.algorithms import NO_ORACLE_MODES, PLANNER_NAMES, PLANNERS
 from transpath.errors import TranspathError
 from transpath.search import SearchResult
 
-#: The planners, in the order of the paper's tables (oracle rows last).
-PLANNER_NAMES: tuple[str, ...] = (
-    "astar", "wastar", "wastar-cf", "focal-ppm", "gbfs-ppm", "astar-hl", "neural-astar",
-    "oracle-wastar-cf", "oracle-focal-ppm", "oracle-gbfs-ppm", "oracle-astar-hl",
-)
 #: Learned planners that have official TransPath weights (``weights="official"``).
 OFFICIAL_PLANNERS: tuple[str, ...] = ("wastar-cf", "focal-ppm", "gbfs-ppm")
 #: Shipped weights file name (in ``transpath/pretrained/``) per network mode: ``cf`` and
@@ -94,18 +90,6 @@ class PlannerSpec:
         return re.sub(r"-w[0-9.]+$", "", self.name.removeprefix("oracle-"))
 
 
-# base name -> (algorithm, mode, default weight, weighted (bound = weight), fixed bound)
-_BASE: dict[str, tuple[str, str | None, float, bool, float | None]] = {
-    "astar": ("astar", None, 1.0, False, 1.0),
-    "wastar": ("astar", None, 2.0, True, None),
-    "wastar-cf": ("wastar_cf", "cf", 1.0, False, None),
-    "focal-ppm": ("focal_search", "ppm", 2.0, True, None),
-    "gbfs-ppm": ("gbfs", "ppm", 1.0, False, None),
-    "astar-hl": ("astar_heuristic", "h", 1.0, False, None),
-    "neural-astar": ("astar_costmap", "cost", 1.0, False, None),
-}
-#: Modes without a ground truth (no oracle planner).
-_NO_ORACLE = (None, "cost")
 
 
 def _fmt_weight(w: float) -> str:
@@ -125,13 +109,13 @@ def planner_spec(name: str, weight: float | None = None) -> PlannerSpec:
     rest = name.removeprefix("oracle-")
     m = re.fullmatch(r"(.+?)-w([0-9]+(?:\.[0-9]+)?)", rest)
     suffix_w = None
-    if m and m.group(1) in _BASE:
+    if m and m.group(1) in PLANNERS:
         rest, suffix_w = m.group(1), float(m.group(2))
-    if rest not in _BASE or (oracle and _BASE[rest][1] in _NO_ORACLE):
+    if rest not in PLANNERS or (oracle and PLANNERS[rest][1] in NO_ORACLE_MODES):
         choices = ", ".join(PLANNER_NAMES)
         raise TranspathError(f"planner: unknown name {name!r}; choose from {choices} "
                              "(wastar / focal-ppm take a -w<weight> suffix, e.g. focal-ppm-w4)")
-    algorithm, mode, w_default, weighted, fixed_bound = _BASE[rest]
+    algorithm, mode, w_default, weighted, fixed_bound = PLANNERS[rest]
     if suffix_w is not None and weight is not None and suffix_w != float(weight):
         raise TranspathError(f"planner {name!r}: weight {weight:g} contradicts the name")
     w = suffix_w if suffix_w is not None else (w_default if weight is None else float(weight))
