@@ -96,7 +96,17 @@ def uses_start(mode: str) -> bool:
 def h_is_residual(mode: str) -> bool:
     """Whether the h head of ``mode`` is a residual over octile (every mode but ``'h'``)."""
     return "h" in heads(mode) and mode != "h"
-PRESETS = ("paper", "compact", "cnn")
+#: The presets as data: name -> the fields that differ from :class:`ModelConfig`'s defaults
+#: (the paper's network). ``compact``: dropout off -- on a CPU the dropout RNG costs ~25%
+#: of a training step, and the x16-augmented TMP data regularises; override if needed.
+PRESET_FIELDS: dict[str, dict[str, object]] = {
+    "paper": {},
+    "compact": {"widths": (16, 32, 64, 128), "stem_kernel": 3, "n_heads": 4,
+                "norm_groups": 8, "skip_connections": True,
+                "cnn_dropout": 0.0, "attn_dropout": 0.0},
+    "cnn": {"n_transformer_blocks": 0},
+}
+PRESETS = tuple(PRESET_FIELDS)
 
 
 # -----------------------------------------------------------------------------
@@ -160,18 +170,9 @@ class ModelConfig:
     @classmethod
     def preset(cls, name: str, mode: str = "ppm", **overrides: object) -> ModelConfig:
         """A named configuration: ``'paper'``, ``'compact'`` or ``'cnn'``, for ``mode``."""
-        if name == "paper":
-            base: dict[str, object] = {}
-        elif name == "compact":
-            # Dropout off: on a CPU the dropout RNG costs ~25% of a training step,
-            # and the x16-augmented TMP data regularises; override if needed.
-            base = dict(widths=(16, 32, 64, 128), stem_kernel=3, n_heads=4,
-                        norm_groups=8, skip_connections=True,
-                        cnn_dropout=0.0, attn_dropout=0.0)
-        elif name == "cnn":
-            base = dict(n_transformer_blocks=0)
-        else:
+        if name not in PRESET_FIELDS:
             raise TranspathError(f"unknown model preset {name!r}; choose one of {PRESETS}")
+        base = dict(PRESET_FIELDS[name])
         base.update(overrides)
         return cls(name=name, mode=mode, **base)  # type: ignore[arg-type]
 
