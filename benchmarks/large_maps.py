@@ -4,9 +4,11 @@ For each map, the longest ``--buckets`` scen buckets (``--per-bucket`` tasks eac
 corner cutting: A* as the reference, then GBFS+PPM and FS+PPM guided by
 
 * ``native``: the network on the whole map (what transpath did before the pyramid);
-* ``pyramid``: :mod:`transpath.pyramid` with one top route (the network's);
-* ``pyramid+astar``: the pyramid with two descents, the network's top route and A*'s on
-  the pooled map, merged by maximum;
+* ``pyramid``: :mod:`transpath.pyramid` as shipped: the top route is A* on the map's
+  block graph;
+* ``pyramid+network``: the pyramid with two descents, the network's top route (checked
+  on the block graph) and the graph's A* route, merged by maximum;
+* ``pyramid-pooled``: session 6's pyramid: both top routes on the pooled grid;
 
 and prints per map and per class (city, game, ...) the mean expansions and cost ratios
 to A* (%, coarse-route expansions included), the guidance and search ms per task, and
@@ -14,6 +16,7 @@ the peak resident memory of the process. ``native`` is skipped on maps above
 ``--native-max`` cells a side (its attention grows with the square of the cells).
 
     python benchmarks/large_maps.py --threads 1 [--weights W.safetensors] [--maps a,b]
+        [--methods pyramid-pooled,pyramid+network,pyramid]
 """
 
 from __future__ import annotations
@@ -38,7 +41,7 @@ DEFAULT_MAPS = ("Berlin_1_256,Boston_0_256,Paris_1_256,AR0011SR,BigGameHunters,b
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--maps", default=DEFAULT_MAPS)
-    ap.add_argument("--methods", default="native,pyramid,pyramid+astar")
+    ap.add_argument("--methods", default="native,pyramid-pooled,pyramid+network,pyramid")
     ap.add_argument("--weights", default=None, help="PPM weights (default: shipped)")
     ap.add_argument("--buckets", type=int, default=2)
     ap.add_argument("--per-bucket", type=int, default=10)
@@ -46,8 +49,13 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=1)
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
-    configs = {"pyramid": PyramidConfig(), "pyramid+astar": PyramidConfig(
-        top_routes=("network", "astar"))}
+    configs = {"pyramid": PyramidConfig(),
+               "pyramid+network": PyramidConfig(top_routes=("network", "astar")),
+               "pyramid-pooled": PyramidConfig(top_routes=("network", "astar"),
+                                               top_graph="pooled")}
+    bad = [m for m in args.methods.split(",") if m != "native" and m not in configs]
+    if bad:
+        raise SystemExit(f"--methods: unknown {bad}; choose from native, {', '.join(configs)}")
     methods = args.methods.split(",")
     planners = {}
     for m in methods:
