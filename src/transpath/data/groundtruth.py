@@ -80,6 +80,18 @@ def _flat(grid: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(grid, dtype=bool).reshape(-1)
 
 
+def _path_mask(verts: np.ndarray, h: int, w: int) -> np.ndarray:
+    """Flat bool mask of the cells crossed by the any-angle path through the flat
+    turning points ``verts`` (:func:`transpath.search.theta_path_cells`)."""
+    from transpath.search import theta_path_cells
+
+    mask = np.zeros(h * w, dtype=np.bool_)
+    if len(verts):
+        cells = theta_path_cells(np.empty((h, w), bool), np.stack(np.divmod(verts, w), axis=1))
+        mask[cells[:, 0] * w + cells[:, 1]] = True
+    return mask
+
+
 def _cf_flat(dist_g: np.ndarray, h: int, w: int, goal: int) -> np.ndarray:
     octl = octile_map((h, w), divmod(goal, w)).reshape(-1)
     cf = np.zeros(h * w, dtype=np.float32)
@@ -134,7 +146,7 @@ def _ppm_flat(blocked: np.ndarray, h: int, w: int, s: int, g: int, costs: str, c
         out **= power
     if threshold > 0:
         out[out < threshold] = 0.0
-    K.mark_segments(verts, w, mask)
+    mask = _path_mask(verts, h, w)
     out[mask] = 1.0
     return out.astype(np.float32), theta_cost, mask
 
@@ -170,9 +182,7 @@ def theta_path_mask(grid: np.ndarray, start: Sequence[int], goal: Sequence[int],
     t = validate_cell(g, goal, "goal")
     h, w = g.shape
     _, verts = K.theta_route(_flat(g), h, w, s[0] * w + s[1], t[0] * w + t[1], corner_cutting)
-    mask = np.zeros(h * w, dtype=np.bool_)
-    K.mark_segments(verts, w, mask)
-    return mask.reshape(h, w)
+    return _path_mask(verts, h, w).reshape(h, w)
 
 
 def cf_map(grid: np.ndarray, goal: Sequence[int], *, corner_cutting: bool = True) -> np.ndarray:

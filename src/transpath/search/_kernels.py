@@ -1024,27 +1024,6 @@ def theta_route(grid, H, W, s, t, cc):
 
 
 @njit(cache=True)
-def mark_segments(vertices, W, mask):
-    """Set ``mask`` (flat uint8 or bool) on the cells crossed by the any-angle path
-    through flat ``vertices`` (:func:`segment_cells`), the first vertex included."""
-    if vertices.shape[0] == 0:
-        return
-    buf = np.empty(2 * W * 4 + 2, np.int64)
-    mask[vertices[0]] = 1
-    for i in range(1, vertices.shape[0]):
-        a = vertices[i - 1]
-        b = vertices[i]
-        ra = a // W
-        rb = b // W
-        span = abs(ra - rb) + abs((a - ra * W) - (b - rb * W)) + 1
-        if buf.shape[0] < span:
-            buf = np.empty(span, np.int64)
-        k = segment_cells(W, a, b, buf, 0)
-        for j in range(k):
-            mask[buf[j]] = 1
-
-
-@njit(cache=True)
 def ppm_ratio(num, ds, dg, out):
     """``out[i] = min(1, num / (ds[i] + dg[i]))`` where the sum is finite and positive, 1
     where it is 0, else 0 (the dataset's PPM ratio; flat float64 arrays)."""
