@@ -560,9 +560,9 @@ def test_heap_compaction_with_a_small_capacity(monkeypatch):
     calls = {"compact": 0}
     compact, push = K.heap_compact, K.heap_push
 
-    def counting_compact(keys, words, size, state, g, small_g=False):
+    def counting_compact(keys, words, size, state, g, op, small_g=False):
         calls["compact"] += 1
-        return compact(keys, words, size, state, g, small_g)
+        return compact(keys, words, size, state, g, op, small_g)
 
     def checked_push(keys, words, size, *entry):
         if size >= keys.shape[0]:
@@ -606,9 +606,8 @@ def test_heap_compaction_with_a_small_capacity(monkeypatch):
                 K.legal_moves(flat, h, w, cc, moves)
                 return (moves, h, w, s, t, q, hm, 1.0, 1.5, hmap, score, 1e-3, True,
                         np.empty(hw), np.empty(hw),
-                        np.empty(hw, np.int64), np.zeros(hw, np.uint8),
-                        np.empty(hw, np.int64), np.zeros(0, np.bool_),
-                        np.empty(hw, np.int64), ka, kb, kc)
+                        np.empty(hw, np.int64), np.zeros(hw + 1, np.uint32),
+                        np.zeros(0, np.bool_), np.empty(hw, np.int64), ka, kb, kc)
             before = calls["compact"]
             small = run(K.best_first.py_func, make, 12)
             full = K.best_first(*make(K.heap_capacity(hw)))
@@ -621,7 +620,7 @@ def test_heap_compaction_with_a_small_capacity(monkeypatch):
 
         def make_t(rows, s=s, t=t, mv=mv, dist=0):
             return (flat, mv, h, w, s, t, True, np.inf, np.empty(hw),
-                    np.empty(hw, np.int64), np.zeros(hw, np.uint8), np.empty(hw, np.int64),
+                    np.empty(hw, np.int64), np.zeros(hw + 1, np.uint32),
                     np.zeros(0, np.bool_), np.empty(hw, np.int64),
                     np.empty((rows, 3), np.uint64), np.empty(dist))
         before = calls["compact"]
@@ -669,13 +668,56 @@ def test_specialised_kernels_match_the_generic_one():
                     path = np.empty(hw, np.int64)
                     r = kern(moves, h, w, s, t, q, hm, 1.0, 1.5, hmap, score, 1e-3, True,
                              np.empty(hw), np.empty(hw), np.empty(hw, np.int64),
-                             np.zeros(hw, np.uint8), np.empty(hw, np.int64),
-                             np.zeros(0, np.bool_), path,
+                             np.zeros(hw + 1, np.uint32), np.zeros(0, np.bool_), path,
                              np.empty((K.heap_capacity(hw), 4 if q == K.Q_GBFS else 3), np.uint64),
                              np.empty((K.heap_capacity(hw), 3), np.uint64),
                              np.empty((K.heap_capacity(hw), 4), np.uint64))
                     outs.append((r[:3], path[:r[3]].tolist()))
                 assert outs[0] == outs[1], (q, hm, cc)
+
+
+def test_stamp_array_reused_across_searches_and_past_the_wrap():
+    """One stamp array serves search after search without a reset (each search takes
+    the next epoch); near the counter's end it is zeroed once and searches stay exact.
+    Every search here must equal the same search on a fresh array."""
+    from transpath.search import _kernels as K
+
+    rng = np.random.default_rng(3)
+    h = w = 24
+    hw = h * w
+    grid = rng.random((h, w)) < 0.25
+    flat = grid.ravel()
+    free = np.flatnonzero(~flat)
+    moves = np.empty(hw, np.uint8)
+    K.legal_moves(flat, h, w, False, moves)
+    rows = K.heap_capacity(hw)
+
+    def astar(s, t, state):
+        path = np.empty(hw, np.int64)
+        r = K.best_first(moves, h, w, s, t, K.Q_ASTAR, K.H_OCTILE, 1.0, 1.0, np.zeros(1),
+                         np.zeros(1), 1e-3, True, np.empty(hw), np.empty(hw),
+                         np.empty(hw, np.int64), state, np.zeros(0, np.bool_), path,
+                         np.empty((rows, 3), np.uint64), np.empty((rows, 3), np.uint64),
+                         np.empty((rows, 4), np.uint64))
+        return r, path[:r[3]].tolist()
+
+    def theta(s, t, state):
+        path = np.empty(hw, np.int64)
+        r = K.theta_star(flat, moves, h, w, s, t, False, np.inf, np.empty(hw),
+                         np.empty(hw, np.int64), state, np.zeros(0, np.bool_), path,
+                         np.empty((rows, 3), np.uint64), np.empty(0))
+        return r, path[:r[3]].tolist()
+
+    shared = np.zeros(hw + 1, np.uint32)
+    shared[-1] = K.STAMP_LIMIT - 8  # a few searches before the wrap
+    epochs = []
+    for i in range(12):
+        s, t = (int(x) for x in rng.choice(free, 2, replace=False))
+        run = astar if i % 2 else theta
+        assert run(s, t, shared) == run(s, t, np.zeros(hw + 1, np.uint32)), i
+        epochs.append(int(shared[-1]))
+    assert epochs[:3] == [K.STAMP_LIMIT - 6, K.STAMP_LIMIT - 4, K.STAMP_LIMIT - 2]
+    assert epochs[3:6] == [2, 4, 6]  # zeroed once, then counting again
 
 
 def test_theta_star_tie_break_smallest_g_first():

@@ -233,13 +233,12 @@ class _Workspace(threading.local):
         return moves
 
     def get(self, cells: int) -> tuple[np.ndarray, ...]:
-        """(g, hval, parent, state, touched, path) for ``cells`` cells, ``state`` all
-        zero (the kernels leave it so)."""
+        """(g, hval, parent, state, path) for ``cells`` cells; ``state`` the kernels'
+        stamp array (``cells + 1`` uint32, see ``_kernels``), valid across searches."""
         if cells <= self.cells:
             return self.bufs
         bufs = (np.empty(cells), np.empty(cells), np.empty(cells, np.int64),
-                np.zeros(cells, np.uint8), np.empty(cells, np.int64),
-                np.empty(cells, np.int64))
+                np.zeros(cells + 1, np.uint32), np.empty(cells, np.int64))
         if cells <= self.MAX_CELLS:
             self.cells, self.bufs = cells, bufs
         return bufs
@@ -273,7 +272,7 @@ def _single(algorithm: str, grid: np.ndarray, start: Cell, goal: Cell, cmap: np.
     h, w = grid.shape
     if h * w > _WORKSPACE.MAX_CELLS:
         check_search_memory(h, w)
-    g, hval, parent, state, touched, path = _WORKSPACE.get(h * w)
+    g, hval, parent, state, path = _WORKSPACE.get(h * w)
     expanded = np.zeros(h * w if return_expanded else 0, np.bool_)
     flat = grid.ravel()
     fs, ft = s[0] * w + s[1], t[0] * w + t[1]
@@ -281,7 +280,7 @@ def _single(algorithm: str, grid: np.ndarray, start: Cell, goal: Cell, cmap: np.
     if algorithm == "theta_star":
         found, cost, exps, plen = K.theta_star(flat, _WORKSPACE.legal_moves(flat, h, w, cc),
                                                h, w, fs, ft, cc, math.inf, g, parent, state,
-                                               touched, expanded, path,
+                                               expanded, path,
                                                _WORKSPACE.heap(h * w, 3), _NO_DIST)
     else:
         qmode, hmode, kind, hweight, fw = _kernel_args(algorithm, weight)
@@ -295,7 +294,7 @@ def _single(algorithm: str, grid: np.ndarray, start: Cell, goal: Cell, cmap: np.
             _WORKSPACE.legal_moves(flat, h, w, cc), h, w, fs, ft, qmode, hmode, hweight, fw,
             cell_map if kind in ("h", "cf", "cost") else dummy,
             cell_map if kind == "score" else dummy,
-            float(cf_floor), bool(reopen), g, hval, parent, state, touched, expanded,
+            float(cf_floor), bool(reopen), g, hval, parent, state, expanded,
             path, ka, kb, kc)
     return _result(found, cost, exps, path[:plen], w,
                    expanded.reshape(h, w) if return_expanded else None)
@@ -381,8 +380,8 @@ def theta_star(grid: np.ndarray, start: Cell, goal: Cell, *, corner_cutting: boo
                    return_expanded, False)
 
 
-#: Bytes of work memory a search needs per grid cell (g, h, parent, state, touched list,
-#: path, legal moves, heap entries: measured ~60; rounded up).
+#: Bytes of work memory a search needs per grid cell (g, h, parent, state stamps, path,
+#: legal moves, heap entries: measured ~60; rounded up).
 BYTES_PER_CELL = 96
 
 

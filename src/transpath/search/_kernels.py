@@ -14,9 +14,13 @@ and deterministic) in the high 32 bits, the node in the low 32. Pops are bottom-
 a tournament over the four children. A node whose ``g`` improves is pushed again;
 its older entries become stale (their g word differs from the node's current g --
 g only ever drops strictly --, or the node is closed, see :func:`is_live`) and are
-dropped when they surface: they are never expanded nor counted. A full heap is compacted (stale entries removed,
-heap rebuilt); a capacity of ``2 * H * W + 8`` rows (see :func:`heap_capacity`)
-therefore always suffices.
+dropped when they surface: they are never expanded nor counted. A full heap is
+compacted (stale entries removed, heap rebuilt); a capacity of ``2 * H * W + 8`` rows
+(see :func:`heap_capacity`) therefore always suffices.
+
+Hot loops index arrays through :func:`_u` (the index as uint64): for a signed index
+numba emits a negative-index wrap-around test on every access (this and the stamps
+below made the searches 8-14% faster: docs/results, session 8).
 
 Key rows: f-order ``(fbits(f), gbits(g), id)`` (3 words): smaller f, then larger g,
 then FIFO; score-order ``(sbits(-score), fbits(f), gbits(g), id)`` (4 words): higher
@@ -31,10 +35,13 @@ The search kernels (:func:`best_first`, :func:`theta_star`, :func:`dijkstra_into
 allocate nothing: every buffer is passed in, so batches and repeated calls reuse
 them, and they are compiled without numba's reference counting (``_nrt=False``),
 which would otherwise dominate the run time. Per-node buffers: ``g``, ``hval``
-(float64), ``parent``, ``touched`` (int64), ``state`` (uint8: 0 unseen, 1 open,
-2 closed). ``state`` must be all zero on entry and is left all zero on
-exit (only the cells listed in ``touched`` are reset), so a search costs
-O(cells touched), not O(H * W).
+(float64), ``parent`` (int64) and ``state``, a uint32 *stamp* array of H*W + 1
+entries whose last entry is an epoch counter: each search takes the next two values
+(:func:`begin_search`: OPEN = epoch, CLOSED = epoch + 1), so every stamp below OPEN
+means unseen and no search has to reset what the previous one touched -- a search
+costs O(cells touched), not O(H * W), with no list of touched cells to keep (the
+whole array is zeroed once every ~2**31 searches, when the counter would wrap).
+A fresh stamp array is ``np.zeros(H * W + 1, np.uint32)``.
 """
 
 from __future__ import annotations
@@ -137,11 +144,19 @@ def _lt_words(a0, a1, a2, a3, b0, b1, b2, b3, four):
 
 
 @njit(cache=True, inline="always")
+def _u(i):
+    """A row index as uint64: numba indexes with unsigned integers without the
+    negative-index wrap-around test it adds for signed ones (a select per access)."""
+    return np.uint64(i)
+
+
+@njit(cache=True, inline="always")
 def _lt(keys, words, i, j):
     """Whether row ``i`` orders before row ``j`` (3 or 4 words, lexicographic)."""
     four = words == 4
-    return _lt_words(keys[i, 0], keys[i, 1], keys[i, 2], keys[i, 3] if four else keys[i, 2],
-                     keys[j, 0], keys[j, 1], keys[j, 2], keys[j, 3] if four else keys[j, 2],
+    ui, uj = _u(i), _u(j)
+    return _lt_words(keys[ui, 0], keys[ui, 1], keys[ui, 2], keys[ui, 3] if four else keys[ui, 2],
+                     keys[uj, 0], keys[uj, 1], keys[uj, 2], keys[uj, 3] if four else keys[uj, 2],
                      four)
 
 
@@ -149,7 +164,8 @@ def _lt(keys, words, i, j):
 def _lt_row(keys, words, i, x0, x1, x2, x3):
     """Whether row ``i`` orders before the entry (x0, x1, x2[, x3])."""
     four = words == 4
-    return _lt_words(keys[i, 0], keys[i, 1], keys[i, 2], keys[i, 3] if four else keys[i, 2],
+    ui = _u(i)
+    return _lt_words(keys[ui, 0], keys[ui, 1], keys[ui, 2], keys[ui, 3] if four else keys[ui, 2],
                      x0, x1, x2, x3, four)
 
 
@@ -157,26 +173,27 @@ def _lt_row(keys, words, i, x0, x1, x2, x3):
 def _row_lt(x0, x1, x2, x3, keys, words, i):
     """Whether the entry (x0, x1, x2[, x3]) orders before row ``i``."""
     four = words == 4
-    return _lt_words(x0, x1, x2, x3, keys[i, 0], keys[i, 1], keys[i, 2],
-                     keys[i, 3] if four else keys[i, 2], four)
+    ui = _u(i)
+    return _lt_words(x0, x1, x2, x3, keys[ui, 0], keys[ui, 1], keys[ui, 2],
+                     keys[ui, 3] if four else keys[ui, 2], four)
 
 
 @njit(cache=True, inline="always")
 def _copy_row(keys, words, dst, src):
-    keys[dst, 0] = keys[src, 0]
-    keys[dst, 1] = keys[src, 1]
-    keys[dst, 2] = keys[src, 2]
+    keys[_u(dst), 0] = keys[_u(src), 0]
+    keys[_u(dst), 1] = keys[_u(src), 1]
+    keys[_u(dst), 2] = keys[_u(src), 2]
     if words == 4:
-        keys[dst, 3] = keys[src, 3]
+        keys[_u(dst), 3] = keys[_u(src), 3]
 
 
 @njit(cache=True, inline="always")
 def _set_row(keys, words, i, x0, x1, x2, x3):
-    keys[i, 0] = x0
-    keys[i, 1] = x1
-    keys[i, 2] = x2
+    keys[_u(i), 0] = x0
+    keys[_u(i), 1] = x1
+    keys[_u(i), 2] = x2
     if words == 4:
-        keys[i, 3] = x3
+        keys[_u(i), 3] = x3
 
 
 @njit(cache=True, inline="always")
@@ -188,11 +205,31 @@ def heap_top(keys, words):
 
 
 @njit(cache=True, inline="always")
-def is_live(state, g, x, gword):
-    """Whether an entry of node ``x`` with g word ``gword`` is the node's latest: a
-    node is pushed again only when its g strictly drops, so older entries carry
-    another g; closed nodes' entries are stale too."""
-    return state[x] == 1 and gword == gbits(g[x])
+def is_live(state, g, x, gword, op):
+    """Whether an entry of node ``x`` with g word ``gword`` is the node's latest
+    (``op``: this search's OPEN stamp, :func:`begin_search`): a node is pushed again
+    only when its g strictly drops, so older entries carry another g; closed nodes'
+    entries are stale too."""
+    return state[_u(x)] == op and gword == gbits(g[_u(x)])
+
+
+#: the epoch at which :func:`begin_search` zeroes the stamps instead of wrapping
+STAMP_LIMIT = 0xFFFFFFF0
+
+
+@njit(cache=True, _nrt=False)
+def begin_search(state):
+    """Start a search on the stamp array ``state`` (uint32, cells + 1; see the module
+    docstring): returns this search's OPEN stamp (CLOSED is OPEN + 1; any stamp below
+    OPEN means unseen) as int64."""
+    last = state.shape[0] - 1
+    op = np.int64(state[last]) + 2
+    if op >= STAMP_LIMIT:
+        for i in range(last):
+            state[i] = 0
+        op = np.int64(2)
+    state[last] = op
+    return op
 
 
 @njit(cache=True, inline="always", _nrt=False)
@@ -259,15 +296,16 @@ def heap_pop(keys, words, size):
 
 
 @njit(cache=True, _nrt=False)
-def heap_compact(keys, words, size, state, g, small_g=False):
-    """Drop the stale entries (see :func:`is_live`; ``small_g``: entries whose g word is
-    ``fbits(g)``, Theta*'s) and rebuild the heap; returns the new size."""
+def heap_compact(keys, words, size, state, g, op, small_g=False):
+    """Drop the stale entries (see :func:`is_live`, ``op`` the OPEN stamp; ``small_g``:
+    entries whose g word is ``fbits(g)``, Theta*'s) and rebuild the heap; returns the
+    new size."""
     last = words - 1
     j = 0
     for i in range(size):
         x = np.int64(keys[i, last] & np.uint64(0xFFFFFFFF))
         gw = keys[i, last - 1]
-        if (state[x] == 1 and gw == fbits(g[x])) if small_g else is_live(state, g, x, gw):
+        if (state[x] == op and gw == fbits(g[x])) if small_g else is_live(state, g, x, gw, op):
             _copy_row(keys, words, j, i)
             j += 1
     # Floyd's heap construction: sift every inner node down
@@ -387,8 +425,8 @@ def _best_first_kernel(QM: int, HM: int):
     variants sharing one cache index could be overwritten by another process compiling a
     different variant at the same time, and then load its code."""
 
-    def best_first(moves, H, W, s, t, qmode_arg, hmode_arg, hweight, fw, hmap, score, cf_floor, reopen,
-                   g, hval, parent, state, touched, expanded, path_out, ka, kb, kc):
+    def best_first(moves, H, W, s, t, qmode_arg, hmode_arg, hweight, fw, hmap, score, cf_floor,
+                   reopen, g, hval, parent, state, expanded, path_out, ka, kb, kc):
         """Generic best-first search from ``s`` to ``t`` (flat indices) on a grid given by
         its legal moves (``moves``, :func:`legal_moves`: the move rule is in there).
 
@@ -418,9 +456,9 @@ def _best_first_kernel(QM: int, HM: int):
         sc = 0
         counter = 0
 
-        state[s] = 1
-        touched[0] = s
-        nt = 1
+        op = begin_search(state)
+        closed = op + 1
+        state[s] = op
         g[s] = 0.0
         hval[s] = _heuristic(s, s // W, s % W, tr, tc, hmode, hweight, hmap, cf_floor)
         parent[s] = -1
@@ -443,19 +481,19 @@ def _best_first_kernel(QM: int, HM: int):
                 while sc > 0:
                     x, gw = heap_top(kc, 4)
                     sc = heap_pop(kc, 4, sc)
-                    if is_live(state, g, x, gw):
+                    if is_live(state, g, x, gw, op):
                         n = x
                         break
             else:
                 while sa > 0:
                     x, gw = heap_top(ka, wa)
                     sa = heap_pop(ka, wa, sa)
-                    if is_live(state, g, x, gw):
+                    if is_live(state, g, x, gw, op):
                         n = x
                         break
             if n < 0:
                 break
-            state[n] = 2
+            state[_u(n)] = closed
             expansions += 1
             if mark:
                 expanded[n] = True
@@ -465,51 +503,50 @@ def _best_first_kernel(QM: int, HM: int):
             if focal:  # make OPEN's top valid: it gives f_min below
                 while sa > 0:
                     x, gw = heap_top(ka, wa)
-                    if is_live(state, g, x, gw):
+                    if is_live(state, g, x, gw, op):
                         break
                     sa = heap_pop(ka, wa, sa)
             # ---- expand
             r = n // W
             c = n - r * W
-            gn = g[n]
-            mask = moves[n]
+            gn = g[_u(n)]
+            mask = moves[_u(n)]
             while mask:  # the legal moves, in the order of _DR / _DC
                 k, mask = _next_move(mask)
                 rr = r + _DR[k]
                 cm = c + _DC[k]
                 m = rr * W + cm
+                um = _u(m)
                 if cell_cost:  # Neural A*: the learned cost replaces the move's
-                    gm = gn + hmap[m]
+                    gm = gn + hmap[um]
                 else:
                     gm = gn + (SQRT2 if k >= 4 else 1.0)
-                st = state[m]
-                if st == 0:
-                    touched[nt] = m
-                    nt += 1
+                st = state[um]
+                if st < op:  # unseen in this search
                     if not octile_h:
-                        hval[m] = _heuristic(m, rr, cm, tr, tc, hmode, hweight, hmap, cf_floor)
-                elif st == 1:
-                    if not gm < g[m]:
+                        hval[um] = _heuristic(m, rr, cm, tr, tc, hmode, hweight, hmap, cf_floor)
+                elif st == op:
+                    if not gm < g[um]:
                         continue
-                elif not (reopen and gm + REOPEN_EPS < g[m]):
+                elif not (reopen and gm + REOPEN_EPS < g[um]):
                     continue
-                state[m] = 1
-                g[m] = gm
-                parent[m] = n
+                state[um] = op
+                g[um] = gm
+                parent[um] = n
                 if octile_h:  # recomputed: cheaper than a store and a load
                     fm = gm + hweight * _octile(rr, cm, tr, tc)
                 else:
-                    fm = gm + hval[m]
+                    fm = gm + hval[um]
                 eid = entry_id(counter, m)
                 if sa == ka.shape[0]:
-                    sa = heap_compact(ka, wa, sa, state, g)
+                    sa = heap_compact(ka, wa, sa, state, g, op)
                 if by_score:
-                    sa = heap_push(ka, wa, sa, sbits(-score[m]), fbits(fm), gbits(gm), eid)
+                    sa = heap_push(ka, wa, sa, sbits(-score[um]), fbits(fm), gbits(gm), eid)
                 else:
                     sa = heap_push(ka, wa, sa, fbits(fm), gbits(gm), eid, eid)
                 if focal:  # parked outside FOCAL until f_min is known again (below)
                     if sb == kb.shape[0]:
-                        sb = heap_compact(kb, 3, sb, state, g)
+                        sb = heap_compact(kb, 3, sb, state, g, op)
                     sb = heap_push(kb, 3, sb, fbits(fm), gbits(gm), eid, eid)
                 counter += 1
             if focal and sa > 0:
@@ -523,17 +560,15 @@ def _best_first_kernel(QM: int, HM: int):
                     ngx = kb[0, 1]
                     eid = kb[0, 2]
                     sb = heap_pop(kb, 3, sb)
-                    if is_live(state, g, x, gw):
+                    if is_live(state, g, x, gw, op):
                         if sc == kc.shape[0]:
-                            sc = heap_compact(kc, 4, sc, state, g)
+                            sc = heap_compact(kc, 4, sc, state, g, op)
                         sc = heap_push(kc, 4, sc, sbits(-score[x]), fx, ngx, eid)
 
         plen = 0
         cost = np.inf
         if found:
             plen, cost = _trace(parent, t, path_out, W)
-        for i in range(nt):
-            state[touched[i]] = 0
         return found, cost, expansions, plen
 
     name = f"best_first_q{QM}_h{HM}".replace("-", "m")
@@ -586,8 +621,7 @@ def best_first_batch(grids, gidx, H, W, starts, goals, qmode, hmode, hweight, fw
     g = np.empty(HW, np.float64)
     hval = np.empty(HW, np.float64)
     parent = np.empty(HW, np.int64)
-    state = np.zeros(HW, np.uint8)
-    touched = np.empty(HW, np.int64)
+    state = np.zeros(HW + 1, np.uint32)
     path_tmp = np.empty(HW, np.int64)
     cap = heap_capacity(HW)
     capf = cap if qmode == Q_FOCAL else 1
@@ -613,37 +647,37 @@ def best_first_batch(grids, gidx, H, W, starts, goals, qmode, hmode, hweight, fw
         if qmode == Q_ASTAR and hmode == H_OCTILE:
             fd, cst, ex, plen = _bf_astar(
                 moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
-                cf_floor, reopen, g, hval, parent, state, touched, expanded[i], path_tmp,
+                cf_floor, reopen, g, hval, parent, state, expanded[i], path_tmp,
                 ka, kb, kc)
         elif qmode == Q_ASTAR and hmode == H_MAP:
             fd, cst, ex, plen = _bf_map(
                 moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
-                cf_floor, reopen, g, hval, parent, state, touched, expanded[i], path_tmp,
+                cf_floor, reopen, g, hval, parent, state, expanded[i], path_tmp,
                 ka, kb, kc)
         elif qmode == Q_ASTAR and hmode == H_CF:
             fd, cst, ex, plen = _bf_cf(
                 moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
-                cf_floor, reopen, g, hval, parent, state, touched, expanded[i], path_tmp,
+                cf_floor, reopen, g, hval, parent, state, expanded[i], path_tmp,
                 ka, kb, kc)
         elif qmode == Q_ASTAR and hmode == H_COST:
             fd, cst, ex, plen = _bf_cost(
                 moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
-                cf_floor, reopen, g, hval, parent, state, touched, expanded[i], path_tmp,
+                cf_floor, reopen, g, hval, parent, state, expanded[i], path_tmp,
                 ka, kb, kc)
         elif qmode == Q_FOCAL and hmode == H_OCTILE:
             fd, cst, ex, plen = _bf_focal(
                 moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
-                cf_floor, reopen, g, hval, parent, state, touched, expanded[i], path_tmp,
+                cf_floor, reopen, g, hval, parent, state, expanded[i], path_tmp,
                 ka, kb, kc)
         elif qmode == Q_GBFS and hmode == H_OCTILE:
             fd, cst, ex, plen = _bf_gbfs(
                 moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
-                cf_floor, reopen, g, hval, parent, state, touched, expanded[i], path_tmp,
+                cf_floor, reopen, g, hval, parent, state, expanded[i], path_tmp,
                 ka, kb, kc)
         else:
             fd, cst, ex, plen = best_first(
                 moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
-                cf_floor, reopen, g, hval, parent, state, touched, expanded[i], path_tmp,
+                cf_floor, reopen, g, hval, parent, state, expanded[i], path_tmp,
                 ka, kb, kc)
         found[i] = fd
         cost[i] = cst
@@ -683,38 +717,39 @@ def dijkstra_into(moves, H, W, s, dist, done, qk, qv):
     qk[0, 0] = 0.0
     qv[0, 0] = s
     while h0 < t0 or h1 < t1:
-        if h1 >= t1 or (h0 < t0 and qk[0, h0] <= qk[1, h1]):
-            d = qk[0, h0]
-            n = np.int64(qv[0, h0])
+        if h1 >= t1 or (h0 < t0 and qk[0, _u(h0)] <= qk[1, _u(h1)]):
+            d = qk[0, _u(h0)]
+            n = np.int64(qv[0, _u(h0)])
             h0 += 1
         else:
-            d = qk[1, h1]
-            n = np.int64(qv[1, h1])
+            d = qk[1, _u(h1)]
+            n = np.int64(qv[1, _u(h1)])
             h1 += 1
-        if done[n]:
+        if done[_u(n)]:
             continue
-        done[n] = 1
+        done[_u(n)] = 1
         r = n // W
         c = n - r * W
-        mask = moves[n]
+        mask = moves[_u(n)]
         while mask:
             k, mask = _next_move(mask)
             m = (r + _DR[k]) * W + c + _DC[k]
-            if done[m]:
+            um = _u(m)
+            if done[um]:
                 continue
             if k < 4:
                 dm = d + 1.0
-                if dm < dist[m]:
-                    dist[m] = dm
-                    qk[0, t0] = dm
-                    qv[0, t0] = m
+                if dm < dist[um]:
+                    dist[um] = dm
+                    qk[0, _u(t0)] = dm
+                    qv[0, _u(t0)] = m
                     t0 += 1
             else:
                 dm = d + SQRT2
-                if dm < dist[m]:
-                    dist[m] = dm
-                    qk[1, t1] = dm
-                    qv[1, t1] = m
+                if dm < dist[um]:
+                    dist[um] = dm
+                    qk[1, _u(t1)] = dm
+                    qv[1, _u(t1)] = m
                     t1 += 1
 
 
@@ -753,7 +788,7 @@ def line_of_sight(grid, W, a, b, cc):
     dc = abs(c1 - c)
     sr = 1 if r1 > r else -1
     sc = 1 if c1 > c else -1
-    if grid[r * W + c]:
+    if grid[_u(r * W + c)]:
         return False
     ir = 0
     ic = 0
@@ -761,7 +796,7 @@ def line_of_sight(grid, W, a, b, cc):
         lhs = (1 + 2 * ic) * dr
         rhs = (1 + 2 * ir) * dc
         if lhs == rhs:
-            if not cc and (grid[(r + sr) * W + c] or grid[r * W + c + sc]):
+            if not cc and (grid[_u((r + sr) * W + c)] or grid[_u(r * W + c + sc)]):
                 return False
             r += sr
             c += sc
@@ -773,7 +808,7 @@ def line_of_sight(grid, W, a, b, cc):
         else:
             r += sr
             ir += 1
-        if grid[r * W + c]:
+        if grid[_u(r * W + c)]:
             return False
     return True
 
@@ -822,8 +857,8 @@ def _euclid(a, b, W):
 
 
 @njit(cache=True, _nrt=False)
-def theta_star(grid, moves, H, W, s, t, cc, limit, g, parent, state, touched, expanded,
-               path_out, keys, dist_out):
+def theta_star(grid, moves, H, W, s, t, cc, limit, g, parent, state, expanded, path_out,
+               keys, dist_out):
     """Theta* (Nash et al. 2007, basic) between cell centres, no re-opening; the one
     any-angle kernel (searches and the dataset's fields).
 
@@ -850,9 +885,9 @@ def theta_star(grid, moves, H, W, s, t, cc, limit, g, parent, state, touched, ex
             dist_out[i] = np.inf
     size = 0
     counter = 0
-    state[s] = 1
-    touched[0] = s
-    nt = 1
+    op = begin_search(state)
+    closed = op + 1
+    state[s] = op
     g[s] = 0.0
     parent[s] = s
     eid = entry_id(counter, s)
@@ -864,48 +899,46 @@ def theta_star(grid, moves, H, W, s, t, cc, limit, g, parent, state, touched, ex
     while size > 0:
         n, gw = heap_top(keys, 3)
         size = heap_pop(keys, 3, size)
-        if not (state[n] == 1 and gw == fbits(g[n])):
+        if not (state[_u(n)] == op and gw == fbits(g[_u(n)])):
             continue
-        if field and g[n] > limit:
+        if field and g[_u(n)] > limit:
             break
-        state[n] = 2
+        state[_u(n)] = closed
         expansions += 1
         if mark:
             expanded[n] = True
         if fill:
-            dist_out[n] = g[n]
+            dist_out[n] = g[_u(n)]
         if n == t:
             found = True
             break
         r = n // W
         c = n - r * W
-        p = parent[n]
-        gp = g[p]
-        mask = moves[n]
+        p = parent[_u(n)]
+        gp = g[_u(p)]
+        mask = moves[_u(n)]
         while mask:
             k, mask = _next_move(mask)
             m = (r + _DR[k]) * W + c + _DC[k]
-            sm = state[m]
-            if sm == 2:
+            um = _u(m)
+            sm = state[um]
+            if sm == closed:
                 continue
             gm = gp + _euclid(p, m, W)
-            if sm == 1 and not gm < g[m]:
+            if sm == op and not gm < g[um]:
                 continue  # even the shortcut through parent(n) cannot improve m
             if p != n and line_of_sight(grid, W, p, m, cc):
                 par = p
             else:
-                gm = g[n] + (SQRT2 if k >= 4 else 1.0)
+                gm = g[_u(n)] + (SQRT2 if k >= 4 else 1.0)
                 par = n
-                if sm == 1 and not gm < g[m]:
+                if sm == op and not gm < g[um]:
                     continue
-            if sm == 0:
-                touched[nt] = m
-                nt += 1
-            state[m] = 1
-            g[m] = gm
-            parent[m] = par
+            state[um] = op
+            g[um] = gm
+            parent[um] = par
             if size == keys.shape[0]:
-                size = heap_compact(keys, 3, size, state, g, True)
+                size = heap_compact(keys, 3, size, state, g, op, True)
             eid = entry_id(counter, m)
             size = heap_push(keys, 3, size, fbits(gm if field else gm + _euclid(m, t, W)),
                              fbits(gm), eid, eid)
@@ -924,8 +957,6 @@ def theta_star(grid, moves, H, W, s, t, cc, limit, g, parent, state, touched, ex
         cost = 0.0
         for i in range(1, k):
             cost += _euclid(path_out[i - 1], path_out[i], W)
-    for i in range(nt):
-        state[touched[i]] = 0
     return found, cost, expansions, k
 
 
@@ -937,8 +968,7 @@ def theta_star_batch(grids, gidx, H, W, starts, goals, cc, want_expanded):
     HW = H * W
     g = np.empty(HW, np.float64)
     parent = np.empty(HW, np.int64)
-    state = np.zeros(HW, np.uint8)
-    touched = np.empty(HW, np.int64)
+    state = np.zeros(HW + 1, np.uint32)
     path_tmp = np.empty(HW, np.int64)
     keys = np.empty((heap_capacity(HW), 3), np.uint64)
     found = np.zeros(N, np.bool_)
@@ -954,8 +984,8 @@ def theta_star_batch(grids, gidx, H, W, starts, goals, cc, want_expanded):
     total = 0
     for i in range(N):
         fd, cst, ex, plen = theta_star(grids[gidx[i]], moves[gidx[i]], H, W, starts[i],
-                                       goals[i], cc, np.inf, g, parent, state, touched,
-                                       expanded[i], path_tmp, keys, no_dist)
+                                       goals[i], cc, np.inf, g, parent, state, expanded[i],
+                                       path_tmp, keys, no_dist)
         found[i] = fd
         cost[i] = cst
         exps[i] = ex
@@ -993,8 +1023,8 @@ def _theta_run(grid, H, W, s, t, cc, limit, dist_out):
     legal_moves(grid, H, W, cc, moves)
     path = np.empty(HW, np.int64)
     fd, cost, _, k = theta_star(grid, moves, H, W, s, t, cc, limit, np.empty(HW, np.float64),
-                                np.empty(HW, np.int64), np.zeros(HW, np.uint8),
-                                np.empty(HW, np.int64), np.zeros(0, np.bool_), path,
+                                np.empty(HW, np.int64), np.zeros(HW + 1, np.uint32),
+                                np.zeros(0, np.bool_), path,
                                 np.empty((heap_capacity(HW), 3), np.uint64), dist_out)
     return fd, cost, path[:k].copy()
 
