@@ -327,10 +327,11 @@ def test_solve_with_planner(weights_dir, tmp_path, monkeypatch, capsys):
 def test_plan_batch_searches_large_maps_a_few_at_a_time(monkeypatch):
     import transpath.planners as P
     import transpath.search as S
+    from transpath.search import chunk_ranges
 
-    assert P._chunks([10] * 5, 25) == [(0, 2), (2, 4), (4, 5)]
-    assert P._chunks([30, 1, 1], 25) == [(0, 1), (1, 3)]  # an oversized item goes alone
-    assert P._chunks([], 5) == []
+    assert chunk_ranges([10] * 5, 25) == [(0, 2), (2, 4), (4, 5)]
+    assert chunk_ranges([30, 1, 1], 25) == [(0, 1), (1, 3)]  # an oversized item goes alone
+    assert chunk_ranges([], 5) == []
     rng = np.random.default_rng(3)
     grids = [rng.random((20, 30)) < 0.2 for _ in range(5)]
     for g in grids:

@@ -118,6 +118,35 @@ def test_pyramid_ppm_feeds_the_network_tiles_only_and_batches_tasks():
     np.testing.assert_array_equal(guide, guide2)
 
 
+def test_pyramid_cache_and_groups_change_nothing(monkeypatch):
+    """Reused level arrays (zeroed where written), cached block graphs and pooled
+    fractions, and tasks cut into groups give exactly the maps of a fresh single run."""
+    import transpath.pyramid as PY
+
+    rng = np.random.default_rng(4)
+    grid = random_grid(200, 170, seed=5)
+    free = np.argwhere(~grid)
+    pick = rng.choice(len(free), (6, 2), replace=False)
+    starts, goals = free[pick[:, 0]], free[pick[:, 1]]
+
+    def predict(g, s, t):
+        rr, cc = np.mgrid[:64, :64]
+        d = np.hypot(rr[None] - s[:, 0, None, None], cc[None] - s[:, 1, None, None])
+        return np.exp(-d / 20.0).astype(np.float32) * (~g)
+
+    fresh, guide = pyramid_ppm([grid] * 6, starts, goals, predict)
+    cache = PY.PyramidCache()
+    monkeypatch.setattr(PY, "GROUP_CELLS", 2 * grid.size)  # three groups of two tasks
+    for _ in range(2):  # the second pass takes every level array from the pool
+        maps, guide2 = pyramid_ppm([grid.copy()] * 6, starts, goals, predict, cache=cache)
+        for a, b in zip(fresh, maps, strict=True):
+            np.testing.assert_array_equal(a, b)
+        np.testing.assert_array_equal(guide, guide2)
+    assert cache.pool.free and len(cache._per_map) == 1  # one map, found by its content
+    for arrays in cache.pool.free.values():
+        assert all(not a.any() for a in arrays)  # handed back zeroed
+
+
 @pytest.fixture(scope="module")
 def ppm_planners():
     from transpath.planners import Planner

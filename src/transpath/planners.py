@@ -400,6 +400,7 @@ class Planner:
         from transpath.pyramid import PyramidConfig
 
         self.pyramid = pyramid if pyramid is not None else PyramidConfig()
+        self._pyramid_cache: Any = None  # pyramid.PyramidCache, made on first use
         if int(batch_size) < 1:
             raise TranspathError(f"batch_size: must be >= 1, got {batch_size}")
         self.corner_cutting = bool(corner_cutting)
@@ -556,7 +557,7 @@ class Planner:
     def _predict(self, glist: list[np.ndarray], starts: np.ndarray, goals: np.ndarray
                  ) -> tuple[list[np.ndarray], float, np.ndarray]:
         """(maps, network seconds, guide expansions per task) for N tasks."""
-        from transpath.pyramid import pyramid_ppm
+        from transpath.pyramid import PyramidCache, pyramid_ppm
 
         groups: dict[tuple[int, int], list[int]] = {}
         large: list[int] = []
@@ -580,8 +581,11 @@ class Planner:
             def predict(g: np.ndarray, s: np.ndarray, t: np.ndarray) -> np.ndarray:
                 return self._predict_same_shape(g, s, t)[0]
 
+            if self._pyramid_cache is None:
+                self._pyramid_cache = PyramidCache(tile=self.pyramid.tile)
             m, exps = pyramid_ppm([glist[i] for i in large], starts[large], goals[large],
-                                  predict, self.pyramid, map_corner_cutting=self.corner_cutting)
+                                  predict, self.pyramid, map_corner_cutting=self.corner_cutting,
+                                  cache=self._pyramid_cache)
             seconds += time.perf_counter() - t0
             for j, i in enumerate(large):
                 maps[i] = m[j]
@@ -644,7 +648,7 @@ class Planner:
         that produced those maps (added to each result's expansions). Returns one
         :class:`PlanResult` per task.
         """
-        from transpath.search import search_batch
+        from transpath.search import chunk_ranges, search_batch
 
         glist = _as_grids(grids)
         n = len(glist)
@@ -671,7 +675,7 @@ class Planner:
             mlist = self.ground_truth(glist, s, t)
         t0 = time.process_time()
         res = []
-        for lo, hi in _chunks([g.size for g in glist], SEARCH_CHUNK_CELLS):
+        for lo, hi in chunk_ranges([g.size for g in glist], SEARCH_CHUNK_CELLS):
             res += search_batch(self.spec.algorithm, glist[lo:hi], s[lo:hi], t[lo:hi],
                                 None if mlist is None else mlist[lo:hi],
                                 weight=self.spec.weight if self.spec.algorithm in (
@@ -706,19 +710,6 @@ class Planner:
 SEARCH_CHUNK_CELLS = 1 << 22
 
 
-def _chunks(sizes: Sequence[int], limit: int) -> list[tuple[int, int]]:
-    """Consecutive ``(lo, hi)`` ranges whose sizes sum to at most ``limit`` (at least one
-    item each)."""
-    out: list[tuple[int, int]] = []
-    lo, total = 0, 0
-    for i, n in enumerate(sizes):
-        if i > lo and total + n > limit:
-            out.append((lo, i))
-            lo, total = i, 0
-        total += n
-    if lo < len(sizes):
-        out.append((lo, len(sizes)))
-    return out
 
 
 def resolve_planner(name: str, weights: str | Path | None = None, *,

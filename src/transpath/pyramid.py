@@ -137,6 +137,7 @@ class _Task:
     guide_expansions: int = 0
     windows: int = 0
     boxes: list[tuple[int, int]] | None = None  # the full-resolution level's window corners
+    ppm_boxes: list[tuple[int, int]] | None = None  # where ppm was written (None: not pooled)
     route_cost: float = math.inf  # the top level's route cost (on the pooled grid)
     dropped: bool = False  # an A* descent not needed (its route agreed with the network's)
 
@@ -491,15 +492,16 @@ def _plan_level(task: _Task, g: np.ndarray, cfg: PyramidConfig, inputs: list[_In
 
 
 def _stitch(g: np.ndarray, placed: _Placed, bg: _Background | None, out: np.ndarray,
-            tile: int) -> np.ndarray:
+            tile: int, pool: _Pool) -> np.ndarray:
     """A level's PPM: in each window, the maximum of the network output and the background
     (``weight`` x the coarser level's PPM, upsampled); 0 outside the windows, so that the
-    work grows with the number of windows, not with the map's area."""
+    work grows with the number of windows, not with the map's area (below the top level
+    the array comes from ``pool``)."""
     h, w = g.shape
     if bg is None:  # top level: the one tile, or nothing (an A* descent)
         return out[placed[0][0]][:h, :w].copy() if placed else np.zeros((h, w), np.float32)
     coarse, f, weight = bg
-    ppm = np.zeros((h, w), np.float32)  # untouched pages stay unallocated
+    ppm = pool.take((h, w))
     for i, r0, c0 in placed:
         hh, ww = min(tile, h - r0), min(tile, w - c0)
         rows = np.minimum(np.arange(r0, r0 + hh) // f, coarse.shape[0] - 1)
@@ -543,10 +545,12 @@ def _top_route_on_blocks(task: _Task, g: np.ndarray, graph: BlockGraph,
 
 
 def _advance(task: _Task, g: np.ndarray, ppm: np.ndarray, corner_cutting: bool,
-             graph: BlockGraph | None = None) -> None:
-    """Store a level's PPM; above the full resolution, find the route the next level
-    refines (GBFS on the PPM; A* on an A* descent's top level; at the top level through
-    ``graph`` when given)."""
+             graph: BlockGraph | None = None, pool: _Pool | None = None,
+             boxes: list[tuple[int, int]] | None = None) -> None:
+    """Store a level's PPM (``boxes``: the windows written in it when it came from
+    ``pool``; the coarser level's array goes back there); above the full resolution, find
+    the route the next level refines (GBFS on the PPM; A* on an A* descent's top level; at
+    the top level through ``graph`` when given)."""
     k = task.levels[task.level]
     if k > 1:
         cs, cg = _coarse_cells(task, k)
@@ -566,7 +570,10 @@ def _advance(task: _Task, g: np.ndarray, ppm: np.ndarray, corner_cutting: bool,
         if top_astar:  # the route is the guidance
             rc = np.array(route)
             ppm[rc[:, 0], rc[:, 1]] = 1.0
+    if pool is not None and task.ppm is not None and task.ppm_boxes is not None:
+        pool.give(task.ppm, task.ppm_boxes)  # the coarser level is no longer needed
     task.ppm = ppm
+    task.ppm_boxes = boxes
     task.level += 1
 
 
@@ -594,8 +601,8 @@ def _merge(tasks: Sequence[_Task], cfg: PyramidConfig) -> tuple[list[np.ndarray]
 
 def pyramid_ppm(grids: Sequence[np.ndarray], starts: np.ndarray, goals: np.ndarray,
                 predict: Predict, config: PyramidConfig | None = None, *,
-                corner_cutting: bool = True, map_corner_cutting: bool | None = None
-                ) -> tuple[list[np.ndarray], np.ndarray]:
+                corner_cutting: bool = True, map_corner_cutting: bool | None = None,
+                cache: PyramidCache | None = None) -> tuple[list[np.ndarray], np.ndarray]:
     """Guidance maps of N tasks on grids of any size (module docstring).
 
     ``grids``: N (H, W) bool arrays (True = blocked; sizes may differ); ``starts``,
@@ -603,20 +610,44 @@ def pyramid_ppm(grids: Sequence[np.ndarray], starts: np.ndarray, goals: np.ndarr
     of ``tile x tile`` maps (it should chunk large batches itself). ``corner_cutting``: the
     move rule of the coarse routes (planners leave it True, see above);
     ``map_corner_cutting``: the map's own rule, that of the block graph (None: the same).
-    Returns the N score
-    maps (float32, aligned with the grids: :func:`corridor_score` of the stitched PPM)
-    and (N,) int64 expansions of the coarse-level route searches.
+    ``cache``: what to reuse across calls (a :class:`PyramidCache`; None: a fresh one).
+    Tasks go through the levels together, one network batch per level, in groups of at
+    most :data:`GROUP_CELLS` map cells (the next group reuses a group's level arrays).
+    Returns the N score maps (float32, aligned with the grids: :func:`corridor_score` of
+    the stitched PPM) and (N,) int64 expansions of the coarse-level route searches.
     """
+    from transpath.search import chunk_ranges
+
     cfg = config or PyramidConfig()
-    tasks = [_Task(np.asarray(g, dtype=bool), (int(s[0]), int(s[1])), (int(e[0]), int(e[1])),
-                   pyramid_levels(np.shape(g), cfg.tile), top, i)
-             for i, (g, s, e) in enumerate(zip(grids, np.asarray(starts), np.asarray(goals),
-                                               strict=True))
-             for top in cfg.top_routes]
-    fractions: dict[tuple[int, int], np.ndarray] = {}  # (id(grid), k) -> blocked fractions
-    graphs: dict[tuple[int, int], BlockGraph] = {}  # (id(grid), k) -> top-level block graph
+    cache = cache if cache is not None else PyramidCache()
     rule = corner_cutting if map_corner_cutting is None else bool(map_corner_cutting)
-    while True:  # one round = every unfinished descent's next level, one network batch
+    glist = [np.asarray(g, dtype=bool) for g in grids]
+    st, gl = np.asarray(starts), np.asarray(goals)
+    if len(st) != len(glist) or len(gl) != len(glist):
+        raise TranspathError(f"pyramid: {len(glist)} grids but {len(st)} starts and "
+                             f"{len(gl)} goals")
+    maps: list[np.ndarray] = []
+    guide = np.zeros(len(glist), dtype=np.int64)
+    for lo, hi in chunk_ranges([g.size for g in glist], GROUP_CELLS):
+        tasks = [_Task(glist[i], (int(st[i][0]), int(st[i][1])), (int(gl[i][0]), int(gl[i][1])),
+                       pyramid_levels(glist[i].shape, cfg.tile), top, i - lo)
+                 for i in range(lo, hi) for top in cfg.top_routes]
+        _descend(tasks, predict, cfg, cache, corner_cutting, rule)
+        m, exps = _merge(tasks, cfg)
+        for task in tasks:  # the full-resolution PPMs are in the score maps now
+            if task.ppm is not None and task.ppm_boxes is not None:
+                cache.pool.give(task.ppm, task.ppm_boxes)
+            task.ppm = None
+        maps.extend(m)
+        guide[lo:hi] = exps
+    return maps, guide
+
+
+def _descend(tasks: list[_Task], predict: Predict, cfg: PyramidConfig, cache: PyramidCache,
+             corner_cutting: bool, rule: bool) -> None:
+    """Take every task from its top level to the full resolution, one network batch per
+    round (every unfinished descent's next level)."""
+    while True:
         todo = [task for task in tasks if task.level < len(task.levels)]
         if not todo:
             break
@@ -625,11 +656,8 @@ def pyramid_ppm(grids: Sequence[np.ndarray], starts: np.ndarray, goals: np.ndarr
         plans = []
         for task in todo:
             k = task.levels[task.level]
-            key = (id(task.grid), k)
-            if k > 1 and key not in fractions:
-                fractions[key] = pool_fraction(task.grid, k)
-            g = level_grid(task.grid, k, task.start, task.goal, cfg.pool_threshold,
-                           fractions.get(key))
+            frac = cache.fraction(task.grid, k) if k > 1 else None
+            g = level_grid(task.grid, k, task.start, task.goal, cfg.pool_threshold, frac)
             plans.append((g, *_plan_level(task, g, cfg, inputs, shared)))
         out = np.zeros((0, cfg.tile, cfg.tile), np.float32)
         if inputs:
@@ -639,15 +667,96 @@ def pyramid_ppm(grids: Sequence[np.ndarray], starts: np.ndarray, goals: np.ndarr
                              dtype=np.float32)
         for task, (g, placed, bg) in zip(todo, plans, strict=True):
             task.windows += len(placed)
+            boxes = [(r0, c0) for _, r0, c0 in placed] if bg is not None else None
             if task.levels[task.level] == 1 and bg is not None:
-                task.boxes = [(r0, c0) for _, r0, c0 in placed]
+                task.boxes = boxes
             graph = None
             k = task.levels[task.level]
             if task.level == 0 and k > 1 and cfg.top_graph == "blocks":
-                key = (id(task.grid), k)
-                if key not in graphs:
-                    graphs[key] = block_graph(task.grid, k, rule)
-                graph = graphs[key]
-            _advance(task, g, _stitch(g, placed, bg, out, cfg.tile), corner_cutting, graph)
+                graph = cache.graph(task.grid, k, rule)
+            _advance(task, g, _stitch(g, placed, bg, out, cfg.tile, cache.pool), corner_cutting,
+                     graph, cache.pool, boxes)
         _drop_agreeing_descents(todo, cfg.astar_margin)
-    return _merge(tasks, cfg)
+
+
+#: Map cells guided together (:func:`pyramid_ppm`): more tasks go in groups, so that the
+#: level arrays of one group are reused by the next instead of fresh memory (which costs
+#: more than the work on a VM: docs/results, sessions 7-8).
+GROUP_CELLS = 1 << 24
+
+
+class _Pool:
+    """Zeroed float32 level arrays by shape: an array handed back is zeroed where it was
+    written (its windows) and handed out again; at most ``limit`` bytes are kept."""
+
+    def __init__(self, tile: int = 64, limit: int = 1 << 30) -> None:
+        self.tile, self.limit, self.kept = tile, limit, 0
+        self.free: dict[tuple[int, int], list[np.ndarray]] = {}
+
+    def take(self, shape: tuple[int, int]) -> np.ndarray:
+        """A zeroed float32 array of ``shape``."""
+        have = self.free.get(shape)
+        if have:
+            arr = have.pop()
+            self.kept -= arr.nbytes
+            return arr
+        return np.zeros(shape, np.float32)
+
+    def give(self, arr: np.ndarray, boxes: Sequence[tuple[int, int]]) -> None:
+        """Hand back ``arr``, written only in the ``tile x tile`` windows at ``boxes``."""
+        if self.kept + arr.nbytes > self.limit:
+            return
+        t = self.tile
+        for r0, c0 in set(boxes):
+            arr[r0:r0 + t, c0:c0 + t] = 0.0
+        self.free.setdefault(arr.shape, []).append(arr)
+        self.kept += arr.nbytes
+
+
+class PyramidCache:
+    """What :func:`pyramid_ppm` reuses across calls: per map (by content) the pooled
+    fractions and the block graphs, and zeroed level arrays. A
+    :class:`~transpath.planners.Planner` keeps one, so that planning again on the same map
+    builds nothing twice; ``maps``: how many maps' structures are kept (least recently
+    used dropped first)."""
+
+    def __init__(self, maps: int = 4, tile: int = 64) -> None:
+        from collections import OrderedDict
+
+        self.maps = maps
+        self.pool = _Pool(tile)
+        self._per_map: OrderedDict[bytes, dict[tuple, object]] = OrderedDict()
+        self._keys: dict[int, tuple[np.ndarray, bytes]] = {}  # id(grid) -> (grid, key)
+
+    def _entry(self, grid: np.ndarray) -> dict[tuple, object]:
+        import hashlib
+
+        seen = self._keys.get(id(grid))
+        if seen is not None and seen[0] is grid:
+            key = seen[1]
+        else:  # a content key: the same map in another array shares its structures
+            key = (str(grid.shape).encode() + hashlib.blake2b(
+                np.packbits(grid, axis=None).tobytes(), digest_size=16).digest())
+            self._keys = {id(grid): (grid, key)}  # only the last grid's identity
+        entry = self._per_map.pop(key, None)
+        if entry is None:
+            entry = {}
+            while len(self._per_map) >= self.maps:
+                self._per_map.popitem(last=False)
+        self._per_map[key] = entry
+        return entry
+
+    def fraction(self, grid: np.ndarray, k: int) -> np.ndarray:
+        """:func:`pool_fraction` of ``grid`` at ``k``, computed once per map."""
+        entry = self._entry(grid)
+        if ("fraction", k) not in entry:
+            entry[("fraction", k)] = pool_fraction(grid, k)
+        return entry[("fraction", k)]  # type: ignore[return-value]
+
+    def graph(self, grid: np.ndarray, k: int, corner_cutting: bool) -> BlockGraph:
+        """:func:`block_graph` of ``grid``, computed once per map, ``k`` and rule."""
+        entry = self._entry(grid)
+        key = ("graph", k, bool(corner_cutting))
+        if key not in entry:
+            entry[key] = block_graph(grid, k, corner_cutting)
+        return entry[key]  # type: ignore[return-value]

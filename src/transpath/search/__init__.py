@@ -642,6 +642,21 @@ def search_batch(algorithm: str, grids: np.ndarray | Sequence[np.ndarray], start
     return results  # type: ignore[return-value]
 
 
+def chunk_ranges(sizes: Sequence[int], limit: int) -> list[tuple[int, int]]:
+    """Consecutive ``(lo, hi)`` index ranges whose ``sizes`` sum to at most ``limit``
+    (at least one item each): how large batches of maps are cut into calls."""
+    out: list[tuple[int, int]] = []
+    lo, total = 0, 0
+    for i, n in enumerate(sizes):
+        if i > lo and total + n > limit:
+            out.append((lo, i))
+            lo, total = i, 0
+        total += n
+    if lo < len(sizes):
+        out.append((lo, len(sizes)))
+    return out
+
+
 def warmup() -> None:
     """Compile (or load from numba's cache) every kernel on a tiny grid."""
     grid = np.zeros((3, 3), bool)
