@@ -47,7 +47,10 @@ network input a ``tile x tile`` (64x64) map instead:
 
 Every network call is a batch of ``tile x tile`` inputs, so network memory is bounded
 by the batch size whatever the map size, and the number of windows grows with the route
-length (not the area). The coarse-level GBFS runs are the method's own search work:
+length (not the area). Tasks are guided in groups of at most :data:`GROUP_CELLS` map cells;
+a :class:`PyramidCache` (a planner keeps one) holds each map's pooled fractions and block
+graphs, found again by the map's content, and the zeroed level arrays the next group or
+call reuses. The coarse-level GBFS runs are the method's own search work:
 their expansions are returned (``guide_expansions``) and :class:`~transpath.planners.Planner`
 adds them to the task's expansions. Coarse routes allow corner cutting by default (a
 diagonal between two pooled blocks says little about the cells inside them; forbidding it

@@ -74,6 +74,7 @@ __all__ = [
     "astar",
     "astar_costmap",
     "astar_heuristic",
+    "chunk_ranges",
     "dijkstra",
     "dijkstra_batch",
     "focal_search",
@@ -81,6 +82,7 @@ __all__ = [
     "goal_closeness",
     "line_of_sight",
     "path_from_distances",
+    "release_buffers",
     "search_batch",
     "solve",
     "theta_path_cells",
@@ -172,20 +174,30 @@ def _run_batch(algorithm: str, ugrids: np.ndarray, gidx: np.ndarray, flat_s: np.
                corner_cutting: bool, return_expanded: bool, reopen: bool) -> list[SearchResult]:
     """Run one same-shape batch: task i on ``ugrids[gidx[i]]`` ((G, H, W) bool);
     ``maps`` (N, H*W) or (1, 1); ``flat_s``/``flat_t`` flat cell indices."""
-    _, h, w = ugrids.shape
-    flat = ugrids.reshape(ugrids.shape[0], h * w)
+    g_, h, w = ugrids.shape
+    hw = h * w
+    flat = ugrids.reshape(g_, hw)
     cc = bool(corner_cutting)
+    # the workspace's buffers (reused by the next batch: fresh memory can cost more than
+    # the search on large maps, docs/results sessions 7-8)
+    g, hval, parent, state, path = _WORKSPACE.get(hw)
+    moves = _WORKSPACE.scratch("moves", g_ * hw, np.uint8).reshape(g_, hw)
     if algorithm == "theta_star":
         found, cost, exps, offs, paths, expd = K.theta_star_batch(
-            flat, gidx, h, w, flat_s, flat_t, cc, bool(return_expanded))
+            flat, gidx, h, w, flat_s, flat_t, cc, bool(return_expanded), g, parent, state,
+            path, _WORKSPACE.heap(hw, 3), moves)
     else:
         qmode, hmode, kind, hweight, fw = _kernel_args(algorithm, weight)
         dummy = np.zeros((1, 1), np.float64)
         hmaps = maps if kind in ("h", "cf", "cost") else dummy
         scores = maps if kind == "score" else dummy
+        focal = qmode == K.Q_FOCAL
         found, cost, exps, offs, paths, expd = K.best_first_batch(
             flat, gidx, h, w, flat_s, flat_t, qmode, hmode, hweight, fw, hmaps, scores,
-            float(cf_floor), cc, bool(reopen), bool(return_expanded))
+            float(cf_floor), cc, bool(reopen), bool(return_expanded), g, hval, parent, state,
+            path, _WORKSPACE.heap(hw, 4 if qmode == K.Q_GBFS else 3),
+            _WORKSPACE.heap(hw, 3, 1) if focal else _NO_HEAP,
+            _WORKSPACE.heap(hw, 4, 2) if focal else _NO_HEAP4, moves)
     cells = np.empty((len(paths), 2), np.int64)  # every path's (row, col) in one pass
     np.divmod(paths, w, out=(cells[:, 0], cells[:, 1]))
     expanded = ([e.reshape(h, w) for e in expd] if return_expanded
@@ -206,15 +218,17 @@ def _run_batch(algorithm: str, ugrids: np.ndarray, gidx: np.ndarray, flat_s: np.
 
 
 class _Workspace(threading.local):
-    """Per-thread work buffers reused by single searches (kept for grids up to
-    ``MAX_CELLS`` cells; larger grids get fresh buffers each call)."""
+    """Per-thread work buffers reused by searches and batches (kept for grids up to
+    ``MAX_CELLS`` cells; larger grids get fresh buffers each call). Only the pages a
+    search touches become resident; :func:`release_buffers` drops them all."""
 
-    MAX_CELLS = 1 << 20
+    MAX_CELLS = 1 << 24
 
     def __init__(self) -> None:
         self.cells = 0
         self.bufs: tuple[np.ndarray, ...] = ()
         self.heaps: dict[int, tuple[int, np.ndarray]] = {}
+        self.scratches: dict[str, np.ndarray] = {}
         self.moves_key: tuple[int, int, bool] | None = None
         self.moves_grid = b""
         self.moves = np.zeros(0, np.uint8)
@@ -243,6 +257,17 @@ class _Workspace(threading.local):
             self.cells, self.bufs = cells, bufs
         return bufs
 
+    def scratch(self, name: str, size: int, dtype: type) -> np.ndarray:
+        """A 1-D array of ``size`` elements (contents undefined), kept under ``name`` while
+        ``size`` stays within ``MAX_CELLS`` cells' worth of float64."""
+        have = self.scratches.get(name)
+        if have is not None and have.dtype == dtype and have.size >= size:
+            return have[:size]
+        arr = np.empty(size, dtype)
+        if arr.nbytes <= 8 * self.MAX_CELLS:
+            self.scratches[name] = arr
+        return arr
+
     def heap(self, cells: int, words: int, slot: int = 0) -> np.ndarray:
         """A heap of ``words``-word entries (uint64 rows) for ``cells`` cells; ``slot``
         tells apart the heaps one search uses at once."""
@@ -262,6 +287,12 @@ _NO_HEAP4 = np.empty((1, 4), np.uint64)
 _WORKSPACE = _Workspace()
 
 
+def release_buffers() -> None:
+    """Drop the work buffers this thread's searches keep for reuse (they grow to the
+    largest grid searched, up to 2**24 cells)."""
+    _WORKSPACE.__init__()
+
+
 def _single(algorithm: str, grid: np.ndarray, start: Cell, goal: Cell, cmap: np.ndarray | None,
             weight: float, cf_floor: float, corner_cutting: bool, return_expanded: bool,
             reopen: bool) -> SearchResult:
@@ -270,7 +301,7 @@ def _single(algorithm: str, grid: np.ndarray, start: Cell, goal: Cell, cmap: np.
     t = validate_cell(grid, goal, "goal")
     weight = _check_weight(weight, algorithm)
     h, w = grid.shape
-    if h * w > _WORKSPACE.MAX_CELLS:
+    if h * w > 1 << 20:  # small grids always fit
         check_search_memory(h, w)
     g, hval, parent, state, path = _WORKSPACE.get(h * w)
     expanded = np.zeros(h * w if return_expanded else 0, np.bool_)
@@ -575,7 +606,10 @@ def _check_maps_3d(maps: np.ndarray | None, shape: tuple[int, int, int],
     m = np.asarray(maps)
     if m.shape != shape:
         raise TranspathError(f"maps: expected shape {shape} ({kind}), got {m.shape}")
-    m = np.ascontiguousarray(m, dtype=np.float64)
+    if m.dtype != np.float64 or not m.flags.c_contiguous:  # converted into a reused buffer
+        buf = _WORKSPACE.scratch("maps", m.size, np.float64).reshape(m.shape)
+        np.copyto(buf, m)
+        m = buf
     if not np.all(np.isfinite(m)):
         raise TranspathError(f"maps: {kind} contains NaN or infinite values")
     if kind != "score" and m.min() < 0:
@@ -633,8 +667,16 @@ def search_batch(algorithm: str, grids: np.ndarray | Sequence[np.ndarray], start
             sub_maps = None
         elif isinstance(maps, np.ndarray) and len(tasks) == n:
             sub_maps = maps
-        else:
-            sub_maps = np.stack([np.asarray(maps[int(i)]) for i in tasks])
+        else:  # stacked straight into the reused float64 buffer
+            parts = [np.asarray(maps[int(i)]) for i in tasks]
+            for i, part in zip(tasks, parts, strict=True):
+                if part.shape != shape:
+                    raise TranspathError(f"maps[{int(i)}]: expected shape {shape} ({kind}), "
+                                         f"got {part.shape}")
+            sub_maps = _WORKSPACE.scratch("maps", len(parts) * shape[0] * shape[1],
+                                          np.float64).reshape(len(parts), *shape)
+            for j, part in enumerate(parts):
+                sub_maps[j] = part
         m = _check_maps_3d(sub_maps, (len(tasks), *shape), kind)
         res = _run_batch(name, ug, gidx, s, t, m, wt, floor, corner_cutting, return_expanded, ro)
         for j, i in enumerate(tasks):

@@ -610,24 +610,18 @@ def _append_path(paths, total, src, plen):
 
 @njit(cache=True)
 def best_first_batch(grids, gidx, H, W, starts, goals, qmode, hmode, hweight, fw, hmaps, scores,
-                     cf_floor, cc, reopen, want_expanded):
+                     cf_floor, cc, reopen, want_expanded, g, hval, parent, state, path_tmp,
+                     ka, kb, kc, moves):
     """Run :func:`best_first` on N tasks: task i searches ``grids[gidx[i]]`` ((G, H*W)).
 
-    ``hmaps``/``scores``: (N, H*W), or (1, 1) when unused. Returns (found, cost,
+    ``hmaps``/``scores``: (N, H*W), or (1, 1) when unused. Work buffers as for
+    :func:`best_first` (at least H*W cells; ``state`` a stamp array; ``kb``/``kc`` of one
+    row unless Q_FOCAL) and ``moves`` ((G, H*W) uint8, overwritten with each grid's legal
+    moves): passed in so that repeated batches reuse memory. Returns (found, cost,
     expansions, offsets, paths, expanded) with task i's path in
     ``paths[offsets[i]:offsets[i + 1]]``."""
     N = gidx.shape[0]
     HW = H * W
-    g = np.empty(HW, np.float64)
-    hval = np.empty(HW, np.float64)
-    parent = np.empty(HW, np.int64)
-    state = np.zeros(HW + 1, np.uint32)
-    path_tmp = np.empty(HW, np.int64)
-    cap = heap_capacity(HW)
-    capf = cap if qmode == Q_FOCAL else 1
-    ka = np.empty((cap, 4 if qmode == Q_GBFS else 3), np.uint64)
-    kb = np.empty((capf, 3), np.uint64)
-    kc = np.empty((capf, 4), np.uint64)
     found = np.zeros(N, np.bool_)
     cost = np.empty(N, np.float64)
     exps = np.empty(N, np.int64)
@@ -636,7 +630,6 @@ def best_first_batch(grids, gidx, H, W, starts, goals, qmode, hmode, hweight, fw
     expanded = np.zeros((N, HW if want_expanded else 0), np.bool_)
     use_h = hmaps.shape[1] == HW
     use_s = scores.shape[1] == HW
-    moves = np.empty((grids.shape[0], HW), np.uint8)
     for j in range(grids.shape[0]):
         legal_moves(grids[j], H, W, cc, moves[j])
     total = 0
@@ -961,23 +954,19 @@ def theta_star(grid, moves, H, W, s, t, cc, limit, g, parent, state, expanded, p
 
 
 @njit(cache=True)
-def theta_star_batch(grids, gidx, H, W, starts, goals, cc, want_expanded):
-    """Theta* on N tasks (task i on ``grids[gidx[i]]``); returns (found, cost,
-    expansions, offsets, vertices, expanded)."""
+def theta_star_batch(grids, gidx, H, W, starts, goals, cc, want_expanded, g, parent, state,
+                     path_tmp, keys, moves):
+    """Theta* on N tasks (task i on ``grids[gidx[i]]``; buffers as for
+    :func:`best_first_batch`); returns (found, cost, expansions, offsets, vertices,
+    expanded)."""
     N = gidx.shape[0]
     HW = H * W
-    g = np.empty(HW, np.float64)
-    parent = np.empty(HW, np.int64)
-    state = np.zeros(HW + 1, np.uint32)
-    path_tmp = np.empty(HW, np.int64)
-    keys = np.empty((heap_capacity(HW), 3), np.uint64)
     found = np.zeros(N, np.bool_)
     cost = np.empty(N, np.float64)
     exps = np.empty(N, np.int64)
     offsets = np.zeros(N + 1, np.int64)
     paths = np.empty(1024, np.int64)
     expanded = np.zeros((N, HW if want_expanded else 0), np.bool_)
-    moves = np.empty((grids.shape[0], HW), np.uint8)
     for j in range(grids.shape[0]):
         legal_moves(grids[j], H, W, cc, moves[j])
     no_dist = np.empty(0, np.float64)
