@@ -6,9 +6,13 @@ scen tasks of its longest bucket scaled with it, so the optimal paths keep their
 and grow f times longer). Per factor it prints A*'s expansions and CPU ms per task,
 GBFS+PPM's expansions, guidance ms (network, pooling, stitching, coarse routes) and
 search ms per task, and the end-to-end ratio (guidance + search) / A*. No corner cutting.
+``--repeat R`` measures every factor R times in the same process and prints each pass
+(pass 1 is cold: the planner's first call on the map builds its block graph, and every
+large buffer is fresh memory; later passes are warm, as in a process that plans many
+tasks on one map).
 
     python benchmarks/break_even.py --threads 1 [--map Berlin_1_256] [--factors 1,2,4,8]
-        [--engine torch|openvino]
+        [--engine torch|openvino] [--repeat 2]
 """
 
 from __future__ import annotations
@@ -32,6 +36,7 @@ def main() -> None:
     ap.add_argument("--tasks", type=int, default=10)
     ap.add_argument("--engine", default="torch")
     ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--repeat", type=int, default=1)
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     path = resolve_map(args.map)
@@ -43,28 +48,35 @@ def main() -> None:
     warmup()
     print(f"{path.stem}, longest bucket, {len(tasks)} tasks; engine {args.engine}, "
           f"{args.threads} thread(s)")
-    print("| scale | map | A* expansions | A* ms | GBFS+PPM expansions | guidance ms | "
+    print("| scale | map | pass | A* expansions | A* ms | GBFS+PPM expansions | guidance ms | "
           "search ms | end-to-end / A* |")
-    print("|---|---|---:|---:|---:|---:|---:|---:|")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|")
     for f in (int(x) for x in args.factors.split(",")):
         grid = np.kron(base, np.ones((f, f), bool)) if f > 1 else base
         off = f // 2
         s = np.array([[t.start[0] * f + off, t.start[1] * f + off] for t in tasks])
         g = np.array([[t.goal[0] * f + off, t.goal[1] * f + off] for t in tasks])
         n = len(tasks)
-        t0 = time.process_time()
-        ref = search_batch("astar", [grid] * n, s, g, corner_cutting=False)
-        a_ms = 1000 * (time.process_time() - t0) / n
-        t0 = time.perf_counter()
-        maps, _, guide = planner._predict([grid] * n, s, g)
-        net_ms = 1000 * (time.perf_counter() - t0) / n
-        res = planner.plan_batch([grid] * n, s, g, maps, guide_expansions=guide)
-        srch = float(np.mean([r.search_ms for r in res]))
-        a_exp = np.mean([r.expansions for r in ref])
-        p_exp = np.mean([r.expansions for r in res])
-        print(f"| x{f} | {grid.shape[0]}x{grid.shape[1]} | {a_exp:,.0f} | {a_ms:.1f} | "
-              f"{p_exp:,.0f} ({100 * p_exp / a_exp:.1f}%) | {net_ms:.1f} | {srch:.2f} | "
-              f"{(net_ms + srch) / a_ms:.2f}x |", flush=True)
+        for rep in range(1, args.repeat + 1):
+            row(planner, grid, s, g, n, f, rep)
+
+
+def row(planner: Planner, grid: np.ndarray, s: np.ndarray, g: np.ndarray, n: int, f: int,
+        rep: int) -> None:
+    """Measure and print one pass of one factor: A*, then the planner, same tasks."""
+    t0 = time.process_time()
+    ref = search_batch("astar", [grid] * n, s, g, corner_cutting=False)
+    a_ms = 1000 * (time.process_time() - t0) / n
+    t0 = time.perf_counter()
+    maps, _, guide = planner._predict([grid] * n, s, g)
+    net_ms = 1000 * (time.perf_counter() - t0) / n
+    res = planner.plan_batch([grid] * n, s, g, maps, guide_expansions=guide)
+    srch = float(np.mean([r.search_ms for r in res]))
+    a_exp = np.mean([r.expansions for r in ref])
+    p_exp = np.mean([r.expansions for r in res])
+    print(f"| x{f} | {grid.shape[0]}x{grid.shape[1]} | {rep} | {a_exp:,.0f} | {a_ms:.1f} | "
+          f"{p_exp:,.0f} ({100 * p_exp / a_exp:.1f}%) | {net_ms:.1f} | {srch:.2f} | "
+          f"{(net_ms + srch) / a_ms:.2f}x |", flush=True)
 
 
 if __name__ == "__main__":

@@ -151,7 +151,12 @@ def _check_map(arr: np.ndarray | None, shape: tuple[int, int], kind: str | None)
     if arr is None:
         raise TranspathError(f"{kind}: a per-cell map of shape {shape} is required")
     low = None if kind == "score" else 0.0
-    return validate_cell_map(arr, shape, kind, low=low).ravel()
+    a = np.asarray(arr)
+    if a.shape == tuple(shape) and (a.dtype != np.float64 or not a.flags.c_contiguous):
+        buf = _WORKSPACE.scratch("map", a.size, np.float64).reshape(a.shape)
+        np.copyto(buf, a)  # converted into a reused buffer, not fresh memory
+        a = buf
+    return validate_cell_map(a, shape, kind, low=low).ravel()
 
 
 def _result(found: bool, cost: float, exps: int, flat_path: np.ndarray, width: int,
@@ -222,7 +227,7 @@ class _Workspace(threading.local):
     ``MAX_CELLS`` cells; larger grids get fresh buffers each call). Only the pages a
     search touches become resident; :func:`release_buffers` drops them all."""
 
-    MAX_CELLS = 1 << 24
+    MAX_CELLS = 1 << 26
 
     def __init__(self) -> None:
         self.cells = 0
@@ -289,7 +294,7 @@ _WORKSPACE = _Workspace()
 
 def release_buffers() -> None:
     """Drop the work buffers this thread's searches keep for reuse (they grow to the
-    largest grid searched, up to 2**24 cells)."""
+    largest grid searched, up to 2**26 cells)."""
     _WORKSPACE.__init__()
 
 
