@@ -154,6 +154,22 @@ def ppm_planners():
     return {n: Planner.from_pretrained(n, corner_cutting=False) for n in ("gbfs-ppm", "focal-ppm")}
 
 
+def test_planner_keeps_its_pyramid_cache_until_cleared(ppm_planners):
+    import transpath.search as S
+
+    p = ppm_planners["gbfs-ppm"]
+    grid = random_grid(150, 140, seed=8)
+    first = p.plan(grid, (0, 0), (149, 139))
+    cache = p._pyramid_cache
+    assert cache is not None and len(cache._per_map) == 1
+    again = p.plan(grid.copy(), (0, 0), (149, 139))  # another array, same map: reused
+    assert p._pyramid_cache is cache and len(cache._per_map) == 1
+    assert (again.cost, again.expansions) == (first.cost, first.expansions)
+    p.clear_cache()
+    assert p._pyramid_cache is None and S._WORKSPACE.cells == 0
+    assert p.plan(grid, (0, 0), (149, 139)).expansions == first.expansions
+
+
 def test_planners_use_the_pyramid_on_large_grids(ppm_planners):
     from transpath.grid import path_cost
     from transpath.planners import Planner

@@ -547,6 +547,14 @@ class Planner:
             out[lo:hi] = y
         return out, seconds
 
+    def clear_cache(self) -> None:
+        """Drop what this planner keeps for planning on a map again (the pyramid's block
+        graphs, pooled levels and level arrays) and this thread's search buffers."""
+        from transpath.search import release_buffers
+
+        self._pyramid_cache = None
+        release_buffers()
+
     def uses_pyramid(self, shape: tuple[int, int]) -> bool:
         """Whether this planner guides a grid of ``shape`` with :mod:`transpath.pyramid`."""
         from transpath.pyramid import needs_pyramid
