@@ -145,6 +145,15 @@ def test_pyramid_cache_and_groups_change_nothing(monkeypatch):
     assert cache.pool.free and len(cache._per_map) == 1  # one map, found by its content
     for arrays in cache.pool.free.values():
         assert all(not a.any() for a in arrays)  # handed back zeroed
+    # the same array edited in place is another map: nothing stale is reused
+    pyramid_ppm([grid] * 6, starts, goals, predict, cache=cache)
+    grid[60:140, 85] = True
+    grid[tuple(starts.T)] = False
+    grid[tuple(goals.T)] = False
+    edited, _ = pyramid_ppm([grid] * 6, starts, goals, predict, cache=cache)
+    for a, b in zip(pyramid_ppm([grid] * 6, starts, goals, predict)[0], edited, strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert len(cache._per_map) == 2
 
 
 @pytest.fixture(scope="module")

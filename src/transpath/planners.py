@@ -718,8 +718,6 @@ class Planner:
 SEARCH_CHUNK_CELLS = 1 << 22
 
 
-
-
 def resolve_planner(name: str, weights: str | Path | None = None, *,
                     corner_cutting: bool = True, device: str | None = None,
                     **kwargs: Any) -> Planner:

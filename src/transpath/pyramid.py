@@ -139,8 +139,10 @@ class _Task:
     next_route: list[tuple[int, int]] | None = None  # the route already on the next level
     guide_expansions: int = 0
     windows: int = 0
-    boxes: list[tuple[int, int]] | None = None  # the full-resolution level's window corners
-    ppm_boxes: list[tuple[int, int]] | None = None  # where ppm was written (None: not pooled)
+    # the corners of the windows written in ppm (None: a top-level array, not pooled); at
+    # the end, those of the full-resolution level
+    boxes: list[tuple[int, int]] | None = None
+    map_key: bytes = b""  # the grid's content key in the PyramidCache
     route_cost: float = math.inf  # the top level's route cost (on the pooled grid)
     dropped: bool = False  # an A* descent not needed (its route agreed with the network's)
 
@@ -573,10 +575,10 @@ def _advance(task: _Task, g: np.ndarray, ppm: np.ndarray, corner_cutting: bool,
         if top_astar:  # the route is the guidance
             rc = np.array(route)
             ppm[rc[:, 0], rc[:, 1]] = 1.0
-    if pool is not None and task.ppm is not None and task.ppm_boxes is not None:
-        pool.give(task.ppm, task.ppm_boxes)  # the coarser level is no longer needed
+    if pool is not None and task.ppm is not None and task.boxes is not None:
+        pool.give(task.ppm, task.boxes)  # the coarser level is no longer needed
     task.ppm = ppm
-    task.ppm_boxes = boxes
+    task.boxes = boxes
     task.level += 1
 
 
@@ -629,17 +631,22 @@ def pyramid_ppm(grids: Sequence[np.ndarray], starts: np.ndarray, goals: np.ndarr
     if len(st) != len(glist) or len(gl) != len(glist):
         raise TranspathError(f"pyramid: {len(glist)} grids but {len(st)} starts and "
                              f"{len(gl)} goals")
+    keys: dict[int, bytes] = {}  # id(grid) -> content key, computed once per call
+    for g in glist:
+        if id(g) not in keys:
+            keys[id(g)] = map_key(g)
     maps: list[np.ndarray] = []
     guide = np.zeros(len(glist), dtype=np.int64)
     for lo, hi in chunk_ranges([g.size for g in glist], GROUP_CELLS):
         tasks = [_Task(glist[i], (int(st[i][0]), int(st[i][1])), (int(gl[i][0]), int(gl[i][1])),
-                       pyramid_levels(glist[i].shape, cfg.tile), top, i - lo)
+                       pyramid_levels(glist[i].shape, cfg.tile), top, i - lo,
+                       map_key=keys[id(glist[i])])
                  for i in range(lo, hi) for top in cfg.top_routes]
         _descend(tasks, predict, cfg, cache, corner_cutting, rule)
         m, exps = _merge(tasks, cfg)
         for task in tasks:  # the full-resolution PPMs are in the score maps now
-            if task.ppm is not None and task.ppm_boxes is not None:
-                cache.pool.give(task.ppm, task.ppm_boxes)
+            if task.ppm is not None and task.boxes is not None:
+                cache.pool.give(task.ppm, task.boxes)
             task.ppm = None
         maps.extend(m)
         guide[lo:hi] = exps
@@ -659,7 +666,7 @@ def _descend(tasks: list[_Task], predict: Predict, cfg: PyramidConfig, cache: Py
         plans = []
         for task in todo:
             k = task.levels[task.level]
-            frac = cache.fraction(task.grid, k) if k > 1 else None
+            frac = cache.fraction(task.map_key, task.grid, k) if k > 1 else None
             g = level_grid(task.grid, k, task.start, task.goal, cfg.pool_threshold, frac)
             plans.append((g, *_plan_level(task, g, cfg, inputs, shared)))
         out = np.zeros((0, cfg.tile, cfg.tile), np.float32)
@@ -671,12 +678,10 @@ def _descend(tasks: list[_Task], predict: Predict, cfg: PyramidConfig, cache: Py
         for task, (g, placed, bg) in zip(todo, plans, strict=True):
             task.windows += len(placed)
             boxes = [(r0, c0) for _, r0, c0 in placed] if bg is not None else None
-            if task.levels[task.level] == 1 and bg is not None:
-                task.boxes = boxes
             graph = None
             k = task.levels[task.level]
             if task.level == 0 and k > 1 and cfg.top_graph == "blocks":
-                graph = cache.graph(task.grid, k, rule)
+                graph = cache.graph(task.map_key, task.grid, k, rule)
             _advance(task, g, _stitch(g, placed, bg, out, cfg.tile, cache.pool), corner_cutting,
                      graph, cache.pool, boxes)
         _drop_agreeing_descents(todo, cfg.astar_margin)
@@ -716,9 +721,18 @@ class _Pool:
         self.kept += arr.nbytes
 
 
+def map_key(grid: np.ndarray) -> bytes:
+    """A key of a grid's content (shape and blake2b of its packed cells): the same map in
+    another array, or the same array edited, is told apart from others by it."""
+    import hashlib
+
+    digest = hashlib.blake2b(np.packbits(grid, axis=None).tobytes(), digest_size=16).digest()
+    return str(grid.shape).encode() + digest
+
+
 class PyramidCache:
-    """What :func:`pyramid_ppm` reuses across calls: per map (by content) the pooled
-    fractions and the block graphs, and zeroed level arrays. A
+    """What :func:`pyramid_ppm` reuses across calls: per map (by :func:`map_key`) the
+    pooled fractions and the block graphs, and zeroed level arrays. A
     :class:`~transpath.planners.Planner` keeps one, so that planning again on the same map
     builds nothing twice; ``maps``: how many maps' structures are kept (least recently
     used dropped first)."""
@@ -729,18 +743,8 @@ class PyramidCache:
         self.maps = maps
         self.pool = _Pool(tile)
         self._per_map: OrderedDict[bytes, dict[tuple, object]] = OrderedDict()
-        self._keys: dict[int, tuple[np.ndarray, bytes]] = {}  # id(grid) -> (grid, key)
 
-    def _entry(self, grid: np.ndarray) -> dict[tuple, object]:
-        import hashlib
-
-        seen = self._keys.get(id(grid))
-        if seen is not None and seen[0] is grid:
-            key = seen[1]
-        else:  # a content key: the same map in another array shares its structures
-            key = (str(grid.shape).encode() + hashlib.blake2b(
-                np.packbits(grid, axis=None).tobytes(), digest_size=16).digest())
-            self._keys = {id(grid): (grid, key)}  # only the last grid's identity
+    def _entry(self, key: bytes) -> dict[tuple, object]:
         entry = self._per_map.pop(key, None)
         if entry is None:
             entry = {}
@@ -749,17 +753,18 @@ class PyramidCache:
         self._per_map[key] = entry
         return entry
 
-    def fraction(self, grid: np.ndarray, k: int) -> np.ndarray:
-        """:func:`pool_fraction` of ``grid`` at ``k``, computed once per map."""
-        entry = self._entry(grid)
+    def fraction(self, key: bytes, grid: np.ndarray, k: int) -> np.ndarray:
+        """:func:`pool_fraction` of ``grid`` (content key ``key``) at ``k``, once per map."""
+        entry = self._entry(key)
         if ("fraction", k) not in entry:
             entry[("fraction", k)] = pool_fraction(grid, k)
         return entry[("fraction", k)]  # type: ignore[return-value]
 
-    def graph(self, grid: np.ndarray, k: int, corner_cutting: bool) -> BlockGraph:
-        """:func:`block_graph` of ``grid``, computed once per map, ``k`` and rule."""
-        entry = self._entry(grid)
-        key = ("graph", k, bool(corner_cutting))
-        if key not in entry:
-            entry[key] = block_graph(grid, k, corner_cutting)
-        return entry[key]  # type: ignore[return-value]
+    def graph(self, key: bytes, grid: np.ndarray, k: int, corner_cutting: bool) -> BlockGraph:
+        """:func:`block_graph` of ``grid`` (content key ``key``), once per map, ``k`` and
+        rule."""
+        entry = self._entry(key)
+        gk = ("graph", k, bool(corner_cutting))
+        if gk not in entry:
+            entry[gk] = block_graph(grid, k, corner_cutting)
+        return entry[gk]  # type: ignore[return-value]

@@ -151,12 +151,7 @@ def _check_map(arr: np.ndarray | None, shape: tuple[int, int], kind: str | None)
     if arr is None:
         raise TranspathError(f"{kind}: a per-cell map of shape {shape} is required")
     low = None if kind == "score" else 0.0
-    a = np.asarray(arr)
-    if a.shape == tuple(shape) and (a.dtype != np.float64 or not a.flags.c_contiguous):
-        buf = _WORKSPACE.scratch("map", a.size, np.float64).reshape(a.shape)
-        np.copyto(buf, a)  # converted into a reused buffer, not fresh memory
-        a = buf
-    return validate_cell_map(a, shape, kind, low=low).ravel()
+    return validate_cell_map(_WORKSPACE.as_float64("map", arr), shape, kind, low=low).ravel()
 
 
 def _result(found: bool, cost: float, exps: int, flat_path: np.ndarray, width: int,
@@ -272,6 +267,16 @@ class _Workspace(threading.local):
         if arr.nbytes <= 8 * self.MAX_CELLS:
             self.scratches[name] = arr
         return arr
+
+    def as_float64(self, name: str, arr: np.ndarray) -> np.ndarray:
+        """``arr`` as a C-contiguous float64 array: itself when it is one, else converted
+        into the reused scratch ``name`` (not fresh memory, which large maps pay for)."""
+        a = np.asarray(arr)
+        if a.dtype == np.float64 and a.flags.c_contiguous:
+            return a
+        buf = self.scratch(name, a.size, np.float64).reshape(a.shape)
+        np.copyto(buf, a)
+        return buf
 
     def heap(self, cells: int, words: int, slot: int = 0) -> np.ndarray:
         """A heap of ``words``-word entries (uint64 rows) for ``cells`` cells; ``slot``
@@ -611,10 +616,7 @@ def _check_maps_3d(maps: np.ndarray | None, shape: tuple[int, int, int],
     m = np.asarray(maps)
     if m.shape != shape:
         raise TranspathError(f"maps: expected shape {shape} ({kind}), got {m.shape}")
-    if m.dtype != np.float64 or not m.flags.c_contiguous:  # converted into a reused buffer
-        buf = _WORKSPACE.scratch("maps", m.size, np.float64).reshape(m.shape)
-        np.copyto(buf, m)
-        m = buf
+    m = _WORKSPACE.as_float64("maps", m)
     if not np.all(np.isfinite(m)):
         raise TranspathError(f"maps: {kind} contains NaN or infinite values")
     if kind != "score" and m.min() < 0:
