@@ -23,12 +23,8 @@ from transpath.evaluate import (
     run_evaluation,
     select_tasks,
 )
-from transpath.evaluate_ood import (
-    blocked_fraction,
-    ood_tasks,
-    rescale_grid,
-    run_evaluation_ood,
-)
+from transpath.evaluate_ood import ood_tasks, run_evaluation_ood
+from transpath.grid import blocked_fraction, rescale_grid
 from transpath.model import ModelConfig, TransPathNet
 from transpath.planners import PLANNER_NAMES, Planner, planner_spec
 from transpath.weights import save_weights

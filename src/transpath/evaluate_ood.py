@@ -53,11 +53,11 @@ from transpath.evaluate import (
     format_table,
     write_report,
 )
+from transpath.grid import rescale_grid
 
 #: The paper's out-of-distribution maps.
 DEFAULT_OOD_MAPS: tuple[str, ...] = ("Berlin_1_256", "maze512-32-0", "BigGameHunters")
 DEFAULT_SIZES: tuple[int, ...] = (64, 128)
-RESAMPLE_METHODS: tuple[str, ...] = ("max", "fraction")
 
 
 def movingai_dirs() -> list[Path]:
@@ -87,49 +87,6 @@ def resolve_map(arg: str | Path) -> Path:
             return cand
     raise TranspathError(f"--maps: no such map file {str(arg)!r}; get it with `transpath data "
                          f"fetch-movingai {p.stem}`, or give the path of a .map file")
-
-
-def _overlap(n_src: int, n_dst: int) -> np.ndarray:
-    """(n_dst, n_src) matrix: share of source cell j inside output cell i (rows sum to n_src/n_dst)."""
-    edges = np.arange(n_dst + 1) * (n_src / n_dst)
-    lo = np.maximum(edges[:-1, None], np.arange(n_src)[None, :])
-    hi = np.minimum(edges[1:, None], np.arange(1, n_src + 1)[None, :])
-    return np.clip(hi - lo, 0.0, None)
-
-
-def blocked_fraction(grid: np.ndarray, size: int | tuple[int, int]) -> np.ndarray:
-    """Area share of blocked cells under each cell of a ``size`` grid laid over ``grid``.
-
-    ``grid``: (H, W) bool, True = blocked. Returns float64 (h, w) in [0, 1].
-    """
-    from transpath.grid import validate_grid
-
-    g = validate_grid(grid).astype(np.float64)
-    h, w = (size, size) if isinstance(size, int) else size
-    if h < 1 or w < 1:
-        raise TranspathError(f"size: must be positive, got {size}")
-    mr, mc = _overlap(g.shape[0], h), _overlap(g.shape[1], w)
-    area = (g.shape[0] / h) * (g.shape[1] / w)
-    return np.clip((mr @ g @ mc.T) / area, 0.0, 1.0)
-
-
-def rescale_grid(grid: np.ndarray, size: int | tuple[int, int], *, method: str = "max",
-                 threshold: float = 0.5) -> np.ndarray:
-    """Resample ``grid`` ((H, W) bool, True = blocked) to ``size`` (see the module docstring).
-
-    ``method='max'``: blocked where any of the cell's block is blocked;
-    ``'fraction'``: blocked where the blocked area share is >= ``threshold``.
-    Returns (h, w) bool.
-    """
-    if method not in RESAMPLE_METHODS:
-        raise TranspathError(f"--resample: expected one of {', '.join(RESAMPLE_METHODS)}, "
-                             f"got {method!r}")
-    if not 0.0 < threshold <= 1.0:
-        raise TranspathError(f"--threshold: must be in (0, 1], got {threshold}")
-    frac = blocked_fraction(grid, size)
-    if method == "max":
-        return frac > 1e-9
-    return frac >= threshold - 1e-9
 
 
 @dataclass(eq=False)

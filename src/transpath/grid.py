@@ -21,6 +21,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from transpath.errors import TranspathError
+
 SQRT2 = math.sqrt(2.0)
 
 #: The 8 moves as (d_row, d_col), cardinal first; index order is used by kernels.
@@ -193,3 +195,49 @@ def residual_scale(height: int, width: int) -> float:
     L2 loss; larger residuals (long detours in mazes) saturate at 1.
     """
     return float(max(int(height), int(width))) / 2.0
+
+
+# --------------------------------------------------------------------------- resampling
+#: :func:`rescale_grid` methods
+RESAMPLE_METHODS: tuple[str, ...] = ("max", "fraction")
+
+
+def _overlap(n_src: int, n_dst: int) -> np.ndarray:
+    """(n_dst, n_src) matrix: share of source cell j inside output cell i (rows sum to n_src/n_dst)."""
+    edges = np.arange(n_dst + 1) * (n_src / n_dst)
+    lo = np.maximum(edges[:-1, None], np.arange(n_src)[None, :])
+    hi = np.minimum(edges[1:, None], np.arange(1, n_src + 1)[None, :])
+    return np.clip(hi - lo, 0.0, None)
+
+
+def blocked_fraction(grid: np.ndarray, size: int | tuple[int, int]) -> np.ndarray:
+    """Area share of blocked cells under each cell of a ``size`` grid laid over ``grid``.
+
+    ``grid``: (H, W) bool, True = blocked. Returns float64 (h, w) in [0, 1].
+    """
+    g = validate_grid(grid).astype(np.float64)
+    h, w = (size, size) if isinstance(size, int) else size
+    if h < 1 or w < 1:
+        raise TranspathError(f"size: must be positive, got {size}")
+    mr, mc = _overlap(g.shape[0], h), _overlap(g.shape[1], w)
+    area = (g.shape[0] / h) * (g.shape[1] / w)
+    return np.clip((mr @ g @ mc.T) / area, 0.0, 1.0)
+
+
+def rescale_grid(grid: np.ndarray, size: int | tuple[int, int], *, method: str = "max",
+                 threshold: float = 0.5) -> np.ndarray:
+    """Resample ``grid`` ((H, W) bool, True = blocked) to ``size`` (see the module docstring).
+
+    ``method='max'``: blocked where any of the cell's block is blocked;
+    ``'fraction'``: blocked where the blocked area share is >= ``threshold``.
+    Returns (h, w) bool.
+    """
+    if method not in RESAMPLE_METHODS:
+        raise TranspathError(f"--resample: expected one of {', '.join(RESAMPLE_METHODS)}, "
+                             f"got {method!r}")
+    if not 0.0 < threshold <= 1.0:
+        raise TranspathError(f"--threshold: must be in (0, 1], got {threshold}")
+    frac = blocked_fraction(grid, size)
+    if method == "max":
+        return frac > 1e-9
+    return frac >= threshold - 1e-9

@@ -45,7 +45,9 @@ def fetch_movingai_cmd(
 @data_app.command("build")
 def build_cmd(
     out: Path = typer.Option(..., "--out", help="Dataset folder to create (or resume)."),
-    source: str = typer.Option("mp", "--source", help="mp (the MP maps), procedural (MP-like, no download) or diverse (rooms, mazes, caves, cities, noise, shapes; no download)."),
+    source: str = typer.Option("mp", "--source", help="mp (the MP maps), procedural (MP-like, no download), diverse (32x32 rooms, mazes, caves, cities, noise, shapes, tiled; no download), families (whole 64x64 maps of the procedural families: random, caves, maze, rooms, city, shapes; no download) or maps (your own .map files: --maps)."),
+    maps: list[str] = typer.Option(None, "--maps", help="--source maps only: .map files or folders of them (64x64 tiles and rescaled windows are cut from them; see --map-mode)."),
+    map_mode: str = typer.Option("both", "--map-mode", help="--source maps only: tiles (64x64 windows at the map's scale), rescale (square windows of any side resampled to 64) or both."),
     mp_dir: Path = typer.Option(None, "--mp-dir", help="Folder of the MP .npz files (default: fetch-mp's folder)."),
     base_maps: int = typer.Option(4000, "--base-maps", help="Total 64x64 base maps, split 8:1:1 (x16 variants each)."),
     tasks_per_map: int = typer.Option(10, "--tasks-per-map", help="Tasks drawn on each map."),
@@ -54,20 +56,26 @@ def build_cmd(
     corner_cutting: bool = typer.Option(True, "--corner-cutting/--no-corner-cutting",
                                         help="Diagonal moves may pass between two blocked cells (paper rule)."),
     ppm_costs: str = typer.Option(None, "--ppm-costs", help="PPM definition (see docs/dataset.md)."),
-    classes: str = typer.Option(None, "--classes", help="--source diverse only: comma-separated "
-                                "classes (default: caves, city, maze, noise, rooms, shapes; "
-                                "'lines' adds walls at any angle)."),
+    classes: str = typer.Option(None, "--classes", help="--source diverse or families only: "
+                                "comma-separated classes (diverse default: caves, city, maze, "
+                                "noise, rooms, shapes; 'lines' adds walls at any angle; families "
+                                "default: random, caves, maze, rooms, city, shapes)."),
     progress: bool = typer.Option(True, "--progress/--no-progress", help="Show a progress bar."),
 ) -> None:
     """Build a TMP dataset (64x64 maps x16 augmentation, tasks, PPM targets); resumable."""
     from transpath.data.build import BuildConfig, build_dataset
     from transpath.data.groundtruth import DEFAULT_PPM_COSTS
+    from transpath.data.usermaps import expand_map_args
 
+    map_files = None
+    if maps:
+        map_files = tuple(str(p) for p in expand_map_args(list(maps)))
     config = BuildConfig(source=source, base_maps=base_maps, tasks_per_map=tasks_per_map,
                          seed=seed, corner_cutting=corner_cutting,
                          ppm_costs=ppm_costs or DEFAULT_PPM_COSTS,
                          classes=None if classes is None else tuple(
-                             c.strip() for c in classes.split(",") if c.strip()))
+                             c.strip() for c in classes.split(",") if c.strip()),
+                         map_files=map_files, map_mode=map_mode)
     manifest = build_dataset(out, config, mp_dir=mp_dir, workers=workers, progress=progress)
     import json
 

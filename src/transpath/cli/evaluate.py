@@ -237,6 +237,60 @@ def evaluate_movingai(
     _report(files)
 
 
+def evaluate_suite(
+    out: Path = typer.Option(..., "--out", metavar="OUT_DIR", help="Folder for the report."),
+    families: str | None = typer.Option(
+        None, "--families",
+        help="Procedural families, comma-separated (random, caves, maze, rooms, city, shapes; "
+             "held out of training: warehouse, traps, rings), 'all' (default) or 'none'."),
+    movingai: str | None = typer.Option(
+        None, "--movingai",
+        help="MovingAI classes, comma-separated (city, maze, game, random, room), 'all' "
+             "(default) or 'none'; their maps come from `transpath data fetch-movingai all`."),
+    sizes: list[int] = typer.Option([64, 128], "--sizes", help="Map sizes (repeat the option)."),
+    maps_per_family: int = typer.Option(8, "--maps-per-family", min=1,
+                                        help="Benchmark maps per family and size."),
+    tasks_per_map: int = typer.Option(8, "--tasks-per-map", min=1,
+                                      help="Tasks per procedural map."),
+    movingai_tasks: int = typer.Option(64, "--movingai-tasks", min=1,
+                                       help="Tasks per MovingAI class and size."),
+    planners: list[str] | None = typer.Option(
+        None, "--planners", help="Planner labels (default: astar wastar wastar-cf focal-ppm "
+                                 "gbfs-ppm astar-hl)."),
+    weights_dir: Path | None = typer.Option(None, "--weights-dir", metavar="DIR",
+                                            help="Folder with ppm.safetensors and "
+                                                 "field.safetensors (default: shipped)."),
+    corner_cutting: bool = typer.Option(True, "--corner-cutting/--no-corner-cutting",
+                                        help="Move rule (default: the paper's)."),
+    safeguard: bool = typer.Option(True, "--safeguard/--no-safeguard",
+                                   help="The learned planners' A* safeguard (default on)."),
+    precision: str = typer.Option("fp32", "--precision", help="fp32, bf16 or auto."),
+    batch_size: int = typer.Option(64, "--batch-size", min=1, help="Tasks per network call."),
+    seed: int = typer.Option(0, "--seed", help="Benchmark seed (same seed: same tasks)."),
+    threads: int | None = typer.Option(None, "--threads", help="torch CPU threads."),
+    progress: bool = typer.Option(True, "--progress/--no-progress", help="Progress bars."),
+) -> None:
+    """The generalisation benchmark: map families and MovingAI classes at 64 and 128.
+
+    One table per family and size with A* and WA* rows and the tasks worse than A*,
+    plus totals over the training families, the held-out families and MovingAI.
+    """
+    _set_threads(threads)
+    from transpath.data.families import FAMILIES
+    from transpath.evaluate_suite import MOVINGAI_CLASSES, parse_list, run_evaluation_suite
+
+    fams = parse_list(families, tuple(FAMILIES), tuple(FAMILIES), "--families")
+    classes = parse_list(movingai, tuple(MOVINGAI_CLASSES), tuple(MOVINGAI_CLASSES),
+                         "--movingai")
+    _, files = run_evaluation_suite(
+        out, families=fams, movingai=classes, sizes=sizes, maps_per_family=maps_per_family,
+        tasks_per_map=tasks_per_map, movingai_tasks_per_class=movingai_tasks,
+        planners=_split_list(planners), weights_dir=weights_dir, corner_cutting=corner_cutting,
+        safeguard=safeguard, precision=precision, batch_size=batch_size, seed=seed,
+        progress=progress, log=lambda s: typer.echo(s, err=True))
+    _report(files)
+
+
 def demo(
     out: Path = typer.Option(Path("out/demo"), "--out", metavar="DIR",
                              help="Folder for the dataset and the report."),
@@ -270,4 +324,5 @@ def register(app: typer.Typer) -> None:
     app.command("evaluate", context_settings=EXTRA_ARGS)(evaluate)
     app.command("evaluate-ood", context_settings=EXTRA_ARGS)(evaluate_ood)
     app.command("evaluate-movingai", context_settings=EXTRA_ARGS)(evaluate_movingai)
+    app.command("evaluate-suite")(evaluate_suite)
     app.command("demo")(demo)

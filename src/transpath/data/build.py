@@ -12,7 +12,9 @@ Layout of a dataset folder (every array a memory-mappable ``.npy``)::
     <split>/ppm_value.npy       (P,) float16 their values (>= 0.95; 1 on the path)
     <split>/base_sources.npy    (B, 4, 2) int32 (class index, map index) of each
                                 base map's quadrants in the source split
-    <split>/variants.npy        (B, 16, 4) int8 quadrant transforms of each variant
+    <split>/variants.npy        (B, 16, 4) int8 quadrant transforms of each variant;
+                                for the whole-map sources (families, maps) variants
+                                1-7 are whole-map symmetries, stored as -t (t = 1..7)
 
 Work is cut into chunks of :data:`CHUNK_BASE_MAPS` base maps; each chunk's
 result is written atomically to ``.parts/`` so a killed build resumes where it
@@ -36,7 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from transpath.data import groundtruth as G
-from transpath.data.tmp import N_VARIANTS, make_variant, tile, variant_transforms
+from transpath.data.tmp import N_VARIANTS, make_variant, tile, transform, variant_transforms
 from transpath.errors import TranspathError
 from transpath.io.atomic import atomic_path, atomic_write_bytes
 from transpath.io.download import sha256_file
@@ -45,7 +47,9 @@ from transpath.search import _kernels as K
 FORMAT_VERSION = 2  # 2: PPM normalised by min(Theta*, best field route)
 SPLITS = ("train", "val", "test")
 _SPLIT_ID = {"train": 0, "val": 1, "test": 2}
-SOURCES = ("mp", "procedural", "diverse")
+SOURCES = ("mp", "procedural", "diverse", "families", "maps")
+#: sources whose base maps are whole 64x64 maps (not four independently drawn quadrants)
+WHOLE_MAP_SOURCES = ("families", "maps")
 CHUNK_BASE_MAPS = 8
 MAP_SIZE = 64
 QUAD = 32
@@ -80,12 +84,19 @@ class BuildConfig:
     corner_cutting: bool = True
     ppm_costs: str = G.DEFAULT_PPM_COSTS
     min_component: int = G.MIN_COMPONENT
-    #: diverse source only: the classes to draw (None: the default set)
+    #: diverse / families sources only: the classes to draw (None: the default set)
     classes: tuple[str, ...] | None = None
+    #: maps source only: the user's .map files (sorted paths) and how they become 64x64
+    #: maps ("tiles": every 64x64 window at stride 64 holding free space; "rescale": the
+    #: whole map resampled; "both")
+    map_files: tuple[str, ...] | None = None
+    map_mode: str = "both"
 
     def __post_init__(self) -> None:
         if self.classes is not None and not isinstance(self.classes, tuple):
             object.__setattr__(self, "classes", tuple(self.classes))
+        if self.map_files is not None and not isinstance(self.map_files, tuple):
+            object.__setattr__(self, "map_files", tuple(str(f) for f in self.map_files))
 
     def split_sizes(self) -> dict[str, int]:
         """Base maps per split, 8:1:1 (val and test get floor(N/10), at least 1)."""
@@ -114,13 +125,25 @@ class BuildConfig:
         G.check_ppm_costs(self.ppm_costs)
         if self.classes is not None:
             from transpath.data.diverse import ALL_DIVERSE_CLASSES
+            from transpath.data.families import TRAIN_FAMILIES
 
-            if self.source != "diverse":
-                raise TranspathError("--classes: only for --source diverse")
-            bad = [c for c in self.classes if c not in ALL_DIVERSE_CLASSES]
+            if self.source not in ("diverse", "families"):
+                raise TranspathError("--classes: only for --source diverse or families")
+            known = ALL_DIVERSE_CLASSES if self.source == "diverse" else TRAIN_FAMILIES
+            bad = [c for c in self.classes if c not in known]
             if bad or not self.classes or len(set(self.classes)) != len(self.classes):
                 raise TranspathError(f"--classes: expected distinct names from "
-                                     f"{', '.join(ALL_DIVERSE_CLASSES)}, got {list(self.classes)}")
+                                     f"{', '.join(known)}, got {list(self.classes)}")
+        if (self.source == "maps") != (self.map_files is not None):
+            raise TranspathError("--maps: needed with --source maps, and only there")
+        if self.source == "maps":
+            from transpath.data.usermaps import MAP_MODES
+
+            if not self.map_files:
+                raise TranspathError("--maps: no .map files given")
+            if self.map_mode not in MAP_MODES:
+                raise TranspathError(f"--map-mode: expected one of {', '.join(MAP_MODES)}, "
+                                     f"got {self.map_mode!r}")
 
     def manifest_config(self) -> dict:
         """The config as the manifest stores it (``classes`` only when set, so that the
@@ -130,6 +153,10 @@ class BuildConfig:
             del cfg["classes"]
         else:
             cfg["classes"] = list(cfg["classes"])
+        if cfg["map_files"] is None:  # default builds' manifests stay as they were
+            del cfg["map_files"], cfg["map_mode"]
+        else:
+            cfg["map_files"] = list(cfg["map_files"])
         return cfg
 
 
@@ -142,6 +169,8 @@ def load_source_pool(config: BuildConfig, split: str, mp_dir: Path | None
 
     Returns ``(maps (P, 32, 32) bool, ids (P, 2) int32 (class index, index), checksums)``.
     """
+    if config.source in WHOLE_MAP_SOURCES:
+        return _whole_map_pool(config, split)
     if config.source == "mp":
         from transpath.data.mp import MP_CLASSES, load_mp, mp_source_checksums
 
@@ -176,6 +205,31 @@ def load_source_pool(config: BuildConfig, split: str, mp_dir: Path | None
     if config.source in ("procedural", "diverse"):
         checks = {f"{config.source}-{split}": hashlib.sha256(pool.tobytes()).hexdigest()}
     return pool, np.concatenate(ids).astype(np.int32), checks
+
+
+def _whole_map_pool(config: BuildConfig, split: str
+                    ) -> tuple[np.ndarray, np.ndarray, dict[str, str]]:
+    """The quadrants of the split's whole 64x64 maps, four per map in order (see
+    :func:`load_source_pool`); ``ids`` hold (class index, map index) of each quadrant."""
+    n_base = config.split_sizes()[split]
+    if config.source == "families":
+        from transpath.data.families import TRAIN_FAMILIES, family_map
+
+        classes = list(TRAIN_FAMILIES if config.classes is None else config.classes)
+        cls = np.arange(n_base) % len(classes)
+        whole = np.stack([family_map(classes[c], MAP_SIZE, config.seed, i, split)
+                          for i, c in enumerate(cls)]) if n_base else np.zeros((0, 64, 64), bool)
+    else:
+        from transpath.data.usermaps import user_map_split
+
+        whole, cls = user_map_split([Path(f) for f in config.map_files or ()],
+                                    split, n_base, config.seed, config.map_mode)
+    quads = np.stack([whole[:, :QUAD, :QUAD], whole[:, :QUAD, QUAD:],
+                      whole[:, QUAD:, :QUAD], whole[:, QUAD:, QUAD:]], axis=1)
+    pool = np.ascontiguousarray(quads.reshape(-1, QUAD, QUAD))
+    ids = np.stack([np.repeat(cls, 4), np.repeat(np.arange(len(whole)), 4)], axis=1)
+    checks = {f"{config.source}-{split}": hashlib.sha256(pool.tobytes()).hexdigest()}
+    return pool, ids.astype(np.int32), checks
 
 
 def assign_quadrants(n_base: int, pool_size: int, seed: int, split: str) -> np.ndarray:
@@ -213,9 +267,15 @@ def build_chunk(config: BuildConfig, split: str, first_base: int,
         rng = np.random.default_rng([config.seed, _SPLIT_ID[split], 1, first_base + j])
         q = quadrants[j]
         variants[j] = variant_transforms(q, rng)
+        whole = config.source in WHOLE_MAP_SOURCES
+        if whole:  # variants 1-7: the whole map's symmetries; 8-15 mix quadrants as TMP
+            variants[j, 1:8] = -np.arange(1, 8, dtype=np.int8)[:, None]
         for v in range(N_VARIANTS):
             m = j * N_VARIANTS + v
-            grid = make_variant(q, variants[j, v]) if v else tile(q)
+            if whole and 0 < v < 8:
+                grid = transform(tile(q), v)
+            else:
+                grid = make_variant(q, variants[j, v]) if v else tile(q)
             maps[m] = grid
             flat = G._flat(grid)
             for (sr, sc), (gr, gc), dist in G.sample_tasks(
@@ -340,7 +400,10 @@ def build_dataset(out: Path | str, config: BuildConfig | None = None, *,
     n_chunks: dict[str, int] = {}
     for split in SPLITS:
         pool, ids, _ = pools[split]
-        assign = assign_quadrants(sizes[split], len(pool), config.seed, split)
+        if config.source in WHOLE_MAP_SOURCES:  # each base map is one whole map, in order
+            assign = np.arange(4 * sizes[split]).reshape(-1, 4)
+        else:
+            assign = assign_quadrants(sizes[split], len(pool), config.seed, split)
         bases[split] = ids[assign]
         n_chunks[split] = math.ceil(sizes[split] / CHUNK_BASE_MAPS)
         for c in range(n_chunks[split]):

@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Session 9, generalisation fine-tune (issue "any map"): warm restarts of the shipped
+# networks on TMP + diverse2 + whole-map procedural families (data: scripts/gen_data.sh).
+# Resumable: rerun after an interruption (each stage resumes its run folder).
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+T=${THREADS:-1}
+stage() {  # name, then train args
+    local name=$1; shift
+    if [ -f "runs/$name/last.ckpt" ] || [ -d "runs/$name/checkpoints" ]; then
+        .venv/bin/transpath train --resume --out "runs/$name" --threads "$T" --workers 0 || true
+    else
+        .venv/bin/transpath train --out "runs/$name" --threads "$T" --workers 0 "$@"
+    fi
+    .venv/bin/transpath export "runs/$name" --out "out/general/$name.safetensors" --dtype fp16
+}
+mkdir -p out/general
+stage ppm_g1 --mode ppm --preset compact --data data/tmp --extra-data data/diverse2 \
+    --extra-data data/families --init src/transpath/pretrained/ppm.safetensors --ppm-floor 0.95 \
+    --epochs 2 --samples-per-epoch 24000 --lr 5e-4 --grad-clip 1.0 --mask-blocked \
+    --train-min-hardness 1.02 --no-channels-last --checkpoint-minutes 5 --no-progress
+[ "${PPM_ONLY:-1}" = 1 ] && exit 0
+stage field_g1 --mode field --preset compact --data data/tmp --extra-data data/diverse2 \
+    --extra-data data/families --init src/transpath/pretrained/field.safetensors \
+    --epochs 5 --samples-per-epoch 32000 --lr 5e-4 --grad-clip 1.0 --mask-blocked \
+    --train-min-hardness 1.02 --no-channels-last --checkpoint-minutes 6 --no-progress
