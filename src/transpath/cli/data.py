@@ -46,7 +46,7 @@ def fetch_movingai_cmd(
 def build_cmd(
     out: Path = typer.Option(..., "--out", help="Dataset folder to create (or resume)."),
     source: str = typer.Option("mp", "--source", help="mp (the MP maps), procedural (MP-like, no download), diverse (32x32 rooms, mazes, caves, cities, noise, shapes, tiled; no download), families (whole 64x64 maps of the procedural families: random, caves, maze, rooms, city, shapes; no download) or maps (your own .map files: --maps)."),
-    maps: list[str] = typer.Option(None, "--maps", help="--source maps only: .map files or folders of them (64x64 tiles and rescaled windows are cut from them; see --map-mode)."),
+    maps: list[str] = typer.Option(None, "--maps", help="--source maps only: .map files or folders of them, comma-separated or repeated (64x64 tiles and rescaled windows are cut from them; see --map-mode)."),
     map_mode: str = typer.Option("both", "--map-mode", help="--source maps only: tiles (64x64 windows at the map's scale), rescale (square windows of any side resampled to 64) or both."),
     mp_dir: Path = typer.Option(None, "--mp-dir", help="Folder of the MP .npz files (default: fetch-mp's folder)."),
     base_maps: int = typer.Option(4000, "--base-maps", help="Total 64x64 base maps, split 8:1:1 (x16 variants each)."),
@@ -69,7 +69,8 @@ def build_cmd(
 
     map_files = None
     if maps:
-        map_files = tuple(str(p) for p in expand_map_args(list(maps)))
+        items = [x.strip() for v in maps for x in v.split(",") if x.strip()]
+        map_files = tuple(str(p) for p in expand_map_args(items))
     config = BuildConfig(source=source, base_maps=base_maps, tasks_per_map=tasks_per_map,
                          seed=seed, corner_cutting=corner_cutting,
                          ppm_costs=ppm_costs or DEFAULT_PPM_COSTS,
