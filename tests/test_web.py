@@ -33,7 +33,8 @@ def playground() -> Playground:
 
 @pytest.fixture(scope="module")
 def client(playground: Playground) -> TestClient:
-    return TestClient(create_app(playground=playground), raise_server_exceptions=False)
+    return TestClient(create_app(playground=playground), raise_server_exceptions=False,
+                      base_url="http://localhost")
 
 
 def _wall_grid() -> list[str]:
@@ -127,7 +128,10 @@ def test_plan_matches_the_library(client: TestClient) -> None:
     ov = by["gbfs-ppm"]["overlay"]
     assert ov["kind"] == "ppm" and 0.0 <= ov["lo"] <= ov["hi"] <= 1.0
     assert decode_map(ov, g.shape).shape == g.shape
-    assert by["gbfs-ppm"]["network_ms"] > 0 and by["astar"]["network_ms"] == 0
+    assert by["gbfs-ppm"]["network_ms"] > 0
+    # no network: no network time (the page shows "-"), for A* and for an oracle alike
+    assert by["astar"]["network_ms"] is None and by["oracle-focal-ppm"]["network_ms"] is None
+    assert all(r["error"] is None for r in out["results"])
     # the corner-cutting rule reaches the search
     cc = client.post("/plan", json={**req, "planners": ["astar"], "corner_cutting": False})
     assert cc.json()["astar"]["cost"] == pytest.approx(
@@ -186,7 +190,8 @@ def test_size_limits(client: TestClient) -> None:
 
 def test_unexpected_error_is_a_500_and_the_server_survives(
         playground: Playground, monkeypatch: pytest.MonkeyPatch) -> None:
-    c = TestClient(create_app(playground=playground), raise_server_exceptions=False)
+    c = TestClient(create_app(playground=playground), raise_server_exceptions=False,
+                      base_url="http://localhost")
 
     def boom(*a: object, **k: object) -> None:
         raise RuntimeError("kaboom")
@@ -285,6 +290,243 @@ def test_serve_cli_serves_and_ctrl_c_exits_130() -> None:
         p.send_signal(signal.SIGINT)
         assert p.wait(30) == 130
         assert "Traceback" not in p.stderr.read()
+    finally:
+        if p.poll() is None:
+            p.kill()
+
+
+# --------------------------------------------------------------------------- issue 25
+def test_over_budget_requests_are_refused_quickly_with_413(client: TestClient,
+                                                           playground: Playground) -> None:
+    import time
+
+    # WA*+CF's network on a whole 1024 x 1024 grid: 16,384 attention tokens (it took 213 s
+    # and 9.3 GB); refused before any work, with the budget named
+    rows = ["0" * 1024] * 1024
+    t0 = time.perf_counter()
+    r = client.post("/plan", json={"grid": rows, "start": [0, 0], "goal": [1023, 1023],
+                                   "planners": ["astar", "wastar-cf"]})
+    elapsed = time.perf_counter() - t0
+    assert r.status_code == 413, r.text
+    err = r.json()["error"]
+    assert "wastar-cf" in err and "16,384" in err and "budget is 1,024 tokens" in err
+    assert elapsed < 30, elapsed  # a bound on the refusal (the work itself takes minutes)
+    r = client.post("/export/png", json={"grid": rows, "start": [0, 0], "goal": [1023, 1023],
+                                         "planners": ["neural-astar"]})
+    assert r.status_code == 413 and "neural-astar" in r.json()["error"]
+    # the estimates behind it: whole-grid networks by tokens, PPM through the pyramid
+    est = playground.estimate("wastar-cf", (1024, 1024))
+    assert est["method"] == "network" and est["tokens"] == 128 * 128
+    assert est["attention_bytes"] == 128 ** 4 * 4 * 4
+    assert playground.estimate("wastar-cf", (250, 256))["tokens"] == 32 * 32  # padded to 256
+    assert playground.estimate("gbfs-ppm", (1024, 1024))["method"] == "pyramid"
+    assert playground.estimate("gbfs-ppm", (64, 64))["method"] == "network"
+    assert playground.estimate("oracle-wastar-cf", (1024, 1024))["method"] == "search"
+    playground.check_budget("wastar-cf", (256, 256))  # at the budget: accepted
+    playground.check_budget("focal-ppm", (1024, 1024))
+    from transpath.web.service import OverBudget
+
+    with pytest.raises(OverBudget, match="budget"):
+        playground.check_budget("astar-hl", (264, 256))
+    # .scen exports: the searches are bounded too
+    tasks = [{"start": [0, 0], "goal": [1023, 1023]}] * 17
+    r = client.post("/export/scen", json={"grid": rows, "tasks": tasks})
+    assert r.status_code == 413 and "fewer tasks" in r.json()["error"]
+
+
+def test_time_limit_skips_the_remaining_planners_and_a_busy_server_answers_503() -> None:
+    import time
+
+    pg = Playground(PlaygroundConfig(precision="fp32", time_limit_s=0.0))
+    c = TestClient(create_app(playground=pg), raise_server_exceptions=False,
+                   base_url="http://localhost")
+    req = {"grid": _wall_grid(), "start": [12, 5], "goal": [12, 35],
+           "planners": ["astar", "wastar"]}
+    out = c.post("/plan", json=req).json()
+    assert out["astar"]["found"]  # the baseline ran
+    for r in out["results"]:
+        assert not r["found"] and "time limit (0 s)" in r["error"]
+    pg.config.time_limit_s = 0.5
+    with pg._lock:  # another request holds the planners for longer than the limit
+        t0 = time.perf_counter()
+        r = c.post("/plan", json=req)
+        assert r.status_code == 503 and "busy" in r.json()["error"]
+        assert r.headers["retry-after"] == "5" and time.perf_counter() - t0 < 10
+    assert c.post("/plan", json=req).status_code == 200
+
+
+def test_an_oracle_on_an_unreachable_goal_does_not_fail_the_request(
+        client: TestClient, playground: Playground, monkeypatch: pytest.MonkeyPatch) -> None:
+    g = np.zeros((8, 8), dtype=bool)
+    g[:, 4] = True
+    req = {"grid": grid_to_rows(g), "start": [0, 0], "goal": [0, 7],
+           "planners": ["astar", "oracle-gbfs-ppm", "wastar", "oracle-astar-hl"]}
+    r = client.post("/plan", json=req)
+    assert r.status_code == 200, r.text
+    by = {x["planner"]: x for x in r.json()["results"]}
+    assert list(by) == req["planners"]
+    for name in ("oracle-gbfs-ppm", "oracle-astar-hl"):
+        assert not by[name]["found"] and "cannot be reached" in by[name]["error"]
+    assert by["astar"]["error"] is None and by["wastar"]["error"] is None
+    assert by["astar"]["expansions"] > 0  # the others ran
+    # any planner's own failure stays in its result
+    from transpath.errors import TranspathError
+
+    def boom(*a: object, **k: object) -> None:
+        raise TranspathError("wastar went wrong")
+
+    monkeypatch.setattr(playground._planner("wastar", True), "plan", boom)
+    r = client.post("/plan", json={"grid": _wall_grid(), "start": [12, 5], "goal": [12, 35],
+                                   "planners": ["wastar", "astar"]})
+    assert r.status_code == 200
+    res = r.json()["results"]
+    assert res[0]["error"] == "wastar went wrong" and not res[0]["found"]
+    assert res[1]["found"] and res[1]["error"] is None
+    # the PNG export draws the failed panel too
+    monkeypatch.undo()
+    r = client.post("/export/png", json=req)
+    assert r.status_code == 200 and r.content[:4] == b"\x89PNG"
+
+
+def test_every_error_body_is_error_json(client: TestClient) -> None:
+    cases = [
+        (client.get("/no-such-route"), 404, "no such route: GET /no-such-route"),
+        (client.get("/static/missing.js"), 404, "no such route"),
+        (client.get("/plan"), 405, "method GET not allowed on /plan"),
+        (client.delete("/health"), 405, "not allowed"),
+        (client.post("/plan", content=b"\xff\xfe{", headers={"content-type": "application/json"}),
+         400, "not valid JSON in UTF-8"),
+        (client.post("/plan", content=b'{"grid": "\xff"}',
+                     headers={"content-type": "application/json"}), 400, "not valid JSON"),
+        (client.post("/plan", content=b"{", headers={"content-type": "application/json"}),
+         422, "not valid JSON"),
+        (client.get("/maps/tmp-task?index=abc"), 422, "index"),
+        (client.post("/plan"), 422, "Field required"),
+    ]
+    for r, status, needle in cases:
+        assert r.status_code == status, (r.request.url, r.text)
+        body = r.json()
+        assert list(body) == ["error"] and needle in body["error"], body
+    assert client.get("/plan").headers["allow"] == "POST"  # 405 keeps its Allow header
+
+
+def test_exports_with_any_map_name(client: TestClient) -> None:
+    import re
+    from urllib.parse import unquote
+
+    rows = _wall_grid()
+    tasks = [{"start": [12, 5], "goal": [12, 35]}]
+    for name, stem in (("карта-1.map", "карта-1"), ('a"; filename="x.exe.map', 'a"; filename="x.exe'),
+                       ("naïve\\map.map", "naïve\\map"), ("地图.map", "地图")):
+        r = client.post("/export/scen", json={"grid": rows, "tasks": tasks, "map_name": name})
+        assert r.status_code == 200, r.text
+        m = re.fullmatch(r"attachment; filename=\"([A-Za-z0-9._ -]+)\"; "
+                         r"filename\*=UTF-8''([A-Za-z0-9%._~-]+)", r.headers["content-disposition"])
+        assert m, r.headers["content-disposition"]
+        assert m.group(1).endswith(".scen") and unquote(m.group(2)) == stem + ".scen"
+        assert parse_scen(r.text)[0].map == name  # the body names the map as given
+
+
+def test_host_header_is_checked(playground: Playground) -> None:
+    from transpath.web.app import allowed_hosts_for, host_allowed
+
+    local = TestClient(create_app(playground=playground), base_url="http://localhost:8000")
+    assert local.get("/health").status_code == 200
+    for host in ("127.0.0.1:8000", "[::1]:8000", "LOCALHOST"):
+        assert local.get("/health", headers={"host": host}).status_code == 200, host
+    r = local.get("/health", headers={"host": "rebind.attacker.example:8000"})
+    assert r.status_code == 400 and "DNS-rebinding" in r.json()["error"]
+    assert local.post("/plan", json={}, headers={"host": "evil.example"}).status_code == 400
+    # told otherwise: an extra name, or any name
+    extra = TestClient(create_app(playground=playground,
+                                  allowed_hosts=allowed_hosts_for("127.0.0.1", ["pg.example"])),
+                       base_url="http://pg.example")
+    assert extra.get("/health").status_code == 200
+    assert extra.get("/health", headers={"host": "evil.example"}).status_code == 400
+    anyhost = TestClient(create_app(playground=playground, allowed_hosts=None),
+                         base_url="http://evil.example")
+    assert anyhost.get("/health").status_code == 200
+    # a wildcard bind answers IP literals and this machine's names, not other names
+    wild = allowed_hosts_for("0.0.0.0")
+    assert host_allowed("192.168.1.20:8000", wild) and host_allowed("[fe80::1]:80", wild)
+    assert host_allowed("localhost", wild) and not host_allowed("evil.example", wild)
+    assert host_allowed("a.b.example", ["*.b.example"]) and not host_allowed("b.example.com",
+                                                                             ["*.b.example"])
+    assert not host_allowed(None, wild) and not host_allowed("", wild)
+
+
+def test_tasks_carry_the_length_under_each_move_rule(client: TestClient) -> None:
+    ex = client.get("/maps/examples/example").json()
+    g = grid_from_rows(ex["grid"])
+    differ = 0
+    for t in ex["tasks"]:
+        cc = astar(g, t["start"], t["goal"]).cost
+        nocc = astar(g, t["start"], t["goal"], corner_cutting=False).cost
+        assert t["lengths"]["corner_cutting"] == pytest.approx(cc)
+        assert t["lengths"]["no_corner_cutting"] == pytest.approx(nocc)
+        assert t["optimal_length"] == pytest.approx(nocc, abs=1e-6)  # the .scen's rule
+        differ += abs(cc - nocc) > 1e-6
+    assert differ > 0  # the example's tasks show the difference
+    text = "type octile\nheight 3\nwidth 4\nmap\n....\n.@@.\n....\n"
+    scen = "version 1\n0\tm.map\t4\t3\t0\t0\t3\t2\t3.82842712\n"
+    up = client.post("/maps/upload", json={"map_text": text, "scen_text": scen}).json()
+    small = grid_from_rows(up["grid"])
+    lengths = up["tasks"][0]["lengths"]
+    assert lengths["no_corner_cutting"] == pytest.approx(5.0)  # round the wall's end
+    assert lengths["corner_cutting"] == pytest.approx(astar(small, (0, 0), (2, 3)).cost)
+    assert lengths["corner_cutting"] < 5
+    # a .scen too large to re-check keeps only its own length (the page names its rule)
+    pg = Playground(PlaygroundConfig(precision="fp32", max_search_cells=10))
+    assert pg.parse_upload(text, scen)["tasks"][0]["lengths"] is None
+
+
+def test_palette_is_one_source(client: TestClient) -> None:
+    import re
+    from importlib import resources
+
+    from transpath import palette, plot
+
+    assert client.get("/palette").json() == palette.palette()
+    assert plot.PATH == palette.rgb01(palette.PATH) and plot.START == palette.rgb01(palette.START)
+    # the page draws grids only with the served palette: no colour literals of its own
+    js = resources.files("transpath.web").joinpath("static/app.js").read_text()
+    assert "/palette" in js
+    assert not re.search(r"#[0-9a-fA-F]{3,6}\b|rgb\(\d|\[\s*\d+\s*,\s*\d+\s*,\s*\d+\s*\]", js)
+
+
+def test_serve_on_all_interfaces_warns_and_checks_the_host_header() -> None:
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    import httpx2
+
+    p = subprocess.Popen([sys.executable, "-m", "transpath.cli", "serve", "--host", "0.0.0.0",
+                          "--port", "0", "--threads", "1", "--allowed-host", "pg.example"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        line = p.stdout.readline()
+        assert line.startswith("transpath playground on http://0.0.0.0:"), line
+        port = int(line.split()[3].rstrip("/").rsplit(":", 1)[1])
+        url = f"http://127.0.0.1:{port}/health"
+        deadline = time.time() + 60
+        while True:
+            try:
+                r = httpx2.get(url, timeout=2)
+                break
+            except httpx2.HTTPError:
+                assert time.time() < deadline and p.poll() is None, p.stderr.read()
+                time.sleep(0.1)
+        assert r.status_code == 200
+        assert httpx2.get(url, headers={"host": "pg.example"}, timeout=5).status_code == 200
+        r = httpx2.get(url, headers={"host": "rebound.example"}, timeout=5)
+        assert r.status_code == 400 and "DNS-rebinding" in r.json()["error"]
+        p.send_signal(signal.SIGINT)
+        assert p.wait(30) == 130
+        err = p.stderr.read()
+        assert "warning: --host 0.0.0.0" in err and "no authentication" in err, err
+        assert "Traceback" not in err
     finally:
         if p.poll() is None:
             p.kill()

@@ -4,11 +4,16 @@ draw a wall, place start and goal, run two planners, check what the page rendere
 ``scripts/setup.sh`` installs chromium where it can (root + apt). Without a browser the
 test is skipped, unless ``TRANSPATH_REQUIRE_BROWSER=1`` (then it fails).
 ``TRANSPATH_SCREENSHOT=FILE`` saves the page as a PNG (the README's picture).
+
+The window is 1400 x 1000: the Run button must be visible without scrolling. The result
+cards' pixels are checked against :func:`transpath.palette.cell_colours` (the figures'
+rule), so the page and the figures draw a grid the same way.
 """
 
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import socket
 import threading
@@ -68,7 +73,7 @@ def browser():
     opts.binary_location = CHROMIUM
     for a in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
               "--disable-quic", "--no-first-run", "--disable-background-networking",
-              "--disable-component-update", "--disable-sync", "--window-size=1500,1300"):
+              "--disable-component-update", "--disable-sync", "--window-size=1400,1000"):
         opts.add_argument(a)
     driver = webdriver.Chrome(service=Service(DRIVER), options=opts)
     driver.set_page_load_timeout(60)
@@ -85,6 +90,70 @@ def _click_cell(driver, canvas, row: int, col: int, rows: int, cols: int) -> Non
     ActionChains(driver).move_to_element_with_offset(canvas, int(x), int(y)).click().perform()
 
 
+# The canvas of each result card: the colour at every cell's centre ((H, W, 3) ints),
+# the pixels exactly of a colour, and the layout of the card.
+CARD_SCRIPT = """
+    const [pr, pg, pb] = arguments[0];
+    const out = {};
+    for (const card of document.querySelectorAll('.result-card')) {
+      const c = card.querySelector('canvas.view');
+      const px = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+      const cs = c.width / state.cols;
+      const centres = [];
+      for (let r = 0; r < state.rows; r++) {
+        for (let q = 0; q < state.cols; q++) {
+          const i = 4 * ((Math.floor(r * cs + cs / 2)) * c.width + Math.floor(q * cs + cs / 2));
+          centres.push([px[i], px[i + 1], px[i + 2]]);
+        }
+      }
+      let path = 0;
+      for (let i = 0; i < px.length; i += 4) {
+        if (px[i] === pr && px[i + 1] === pg && px[i + 2] === pb) path++;
+      }
+      const cr = card.getBoundingClientRect(), vr = c.getBoundingClientRect();
+      out[card.dataset.planner] = {centres, path, text: card.innerText,
+        fits: vr.left >= cr.left && vr.right <= cr.right && vr.bottom <= cr.bottom
+              && card.scrollWidth <= card.clientWidth};
+    }
+    return out;"""
+
+
+def _near(cells, shape, radius: int = 1):
+    """A mask of the cells within ``radius`` (Chebyshev) of any of ``cells``."""
+    import numpy as np
+
+    m = np.zeros(shape, bool)
+    for r, c in cells:
+        m[max(0, r - radius):r + radius + 1, max(0, c - radius):c + radius + 1] = True
+    return m
+
+
+def _check_cards_match_the_palette(d, grid, start, goal, overlays: bool) -> dict:
+    """Every card's cells (away from the path and the markers) have the colour that
+    transpath.palette.cell_colours gives for its expanded mask and overlay."""
+    import numpy as np
+
+    from transpath import palette
+    from transpath.web.service import decode_map, unpack_mask
+
+    cards = d.execute_script(CARD_SCRIPT, list(palette.PATH))
+    res = d.execute_script("return state.lastResult;")
+    for r in res["results"]:
+        got = np.asarray(cards[r["planner"]]["centres"], float).reshape(grid.shape + (3,))
+        exp = unpack_mask(r["expanded"], grid.shape) if r["expanded"] else None
+        ov = None
+        if overlays and r["overlay"]:
+            o = r["overlay"]
+            ov = (decode_map(o, grid.shape) - o["lo"]) / ((o["hi"] - o["lo"]) or 1.0)
+        want = palette.cell_colours(grid, exp, ov)
+        keep = ~_near([tuple(p) for p in r["path"]] + [tuple(start), tuple(goal)], grid.shape)
+        diff = np.abs(got - want).max(axis=2)[keep]
+        assert diff.max() <= 1.5, f"{r['planner']}: {int((diff > 1.5).sum())} cells off"
+        if exp is not None:
+            assert (exp & keep).sum() > 0  # the comparison saw expanded cells
+    return cards
+
+
 def test_draw_plan_and_render(server_url: str, browser, tmp_path: Path) -> None:
     import numpy as np
     from selenium.webdriver.common.action_chains import ActionChains
@@ -98,6 +167,36 @@ def test_draw_plan_and_render(server_url: str, browser, tmp_path: Path) -> None:
     wait = WebDriverWait(d, 60)
     d.get(server_url + "/")
     wait.until(EC.text_to_be_present_in_element((By.ID, "status"), "ready"))
+    # the Run button is on screen at 1400 x 1000, without scrolling
+    view = d.execute_script("const r = document.getElementById('run').getBoundingClientRect();"
+                            "return [r.top, r.bottom, r.right, innerWidth, innerHeight, "
+                            "scrollY];")
+    top, bottom, right, vw, vh, scroll = view
+    assert vw >= 1300 and vh >= 850, f"window {vw} x {vh}: not the size this test needs"
+    assert scroll == 0 and 0 <= top and bottom <= vh and right <= vw, view
+    # the page explains the planners (from the server's descriptions)
+    help_text = d.execute_script("return document.getElementById('planner-help').textContent;")
+    assert "Greedy best-first" in help_text and "oracle" in help_text
+
+    # the example's tasks: the length shown follows the move rule
+    from selenium.webdriver.support.ui import Select
+
+    from transpath.assets import example_map
+    from transpath.io import read_map
+
+    ex = read_map(example_map())
+    tasks = d.execute_script("return state.tasks;")
+    k = next(i for i, t in enumerate(tasks)
+             if abs(t["lengths"]["corner_cutting"] - t["lengths"]["no_corner_cutting"]) > 1e-6)
+    option = lambda: Select(d.find_element(By.ID, "task-select")).options[k + 1].text  # noqa: E731
+    for cc in (True, False):
+        if d.find_element(By.ID, "corner-cutting").is_selected() != cc:
+            d.find_element(By.ID, "corner-cutting").click()
+        want = astar(ex, tuple(tasks[k]["start"]), tuple(tasks[k]["goal"]),
+                     corner_cutting=cc).cost
+        assert f"optimal {want:.2f}" in option(), (cc, option())
+    d.find_element(By.ID, "corner-cutting").click()  # back to the default: allowed
+    assert d.find_element(By.ID, "corner-cutting").is_selected()
 
     # an empty 32 x 32 map
     for field, value in (("new-rows", "32"), ("new-cols", "32")):
@@ -128,17 +227,18 @@ def test_draw_plan_and_render(server_url: str, browser, tmp_path: Path) -> None:
     _click_cell(d, canvas, 16, 28, rows, cols)
     assert d.execute_script("return [state.start, state.goal];") == [[16, 4], [16, 28]]
 
-    # exactly two planners: A* and GBFS+PPM
+    # exactly three planners: A*, GBFS+PPM and WA*+CF
+    chosen = ("astar", "gbfs-ppm", "wastar-cf")
     for box in d.find_elements(By.CSS_SELECTOR, "#planner-list input"):
-        if box.is_selected() != (box.get_attribute("value") in ("astar", "gbfs-ppm")):
+        if box.is_selected() != (box.get_attribute("value") in chosen):
             box.click()
     d.find_element(By.ID, "run").click()
-    wait.until(lambda drv: len(drv.find_elements(By.CSS_SELECTOR, ".result-card")) == 2)
+    wait.until(lambda drv: len(drv.find_elements(By.CSS_SELECTOR, ".result-card")) == 3)
     wait.until(EC.text_to_be_present_in_element((By.ID, "status"), "done"))
 
     cards = {c.get_attribute("data-planner"): c
              for c in d.find_elements(By.CSS_SELECTOR, ".result-card")}
-    assert set(cards) == {"astar", "gbfs-ppm"}
+    assert set(cards) == set(chosen)
     ref = astar(grid, (16, 4), (16, 28))
     assert float(cards["astar"].get_attribute("data-cost")) == pytest.approx(ref.cost)
     assert int(cards["astar"].get_attribute("data-expansions")) == ref.expansions
@@ -148,31 +248,56 @@ def test_draw_plan_and_render(server_url: str, browser, tmp_path: Path) -> None:
     # the GBFS card has the PPM colour bar, A* none
     assert cards["gbfs-ppm"].find_elements(By.CSS_SELECTOR, ".colorbar canvas")
     assert not cards["astar"].find_elements(By.CSS_SELECTOR, ".colorbar canvas")
-    # the rendered result: the predicted map (blue) on the learned planner's canvas; then,
-    # with the map hidden, path pixels (red) and expanded pixels (orange) on every canvas
-    script = """
-        const out = {};
-        for (const card of document.querySelectorAll('.result-card')) {
-          const c = card.querySelector('canvas.view');
-          const px = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
-          let red = 0, orange = 0, blue = 0;
-          for (let i = 0; i < px.length; i += 4) {
-            if (px[i] > 200 && px[i + 1] < 60 && px[i + 2] < 60) red++;
-            if (px[i] > 240 && px[i + 1] > 180 && px[i + 1] < 215 && px[i + 2] < 140) orange++;
-            if (px[i + 2] > 200 && px[i] < 150) blue++;
-          }
-          out[card.dataset.planner] = [red, orange, blue];
-        }
-        return out;"""
-    counts = d.execute_script(script)
-    assert counts["gbfs-ppm"][2] > 20 and counts["astar"][2] == 0
-    d.find_element(By.ID, "show-overlay").click()
-    counts = d.execute_script(script)
-    for name, (red, orange, _) in counts.items():
-        assert red > 50, f"{name}: no path drawn"
-        assert orange > 0, f"{name}: no expanded cells drawn"
+    # the rendered result, cell by cell, is the figures' palette (expanded cells on top of
+    # the PPM / cf map), with the guidance map shown and hidden; the path is drawn in the
+    # palette's path colour
+    from transpath import palette
 
+    cards = _check_cards_match_the_palette(d, grid, (16, 4), (16, 28), overlays=True)
+    for name, info in cards.items():
+        assert info["path"] > 50, f"{name}: no path drawn"
+        assert info["fits"], f"{name}: the canvas overflows its card"
+    assert re.search(r"network ms\s+-(\s|$)", cards["astar"]["text"]), cards["astar"]["text"]
+    assert re.search(r"network ms\s+\d+\.\d", cards["gbfs-ppm"]["text"])
+    d.find_element(By.ID, "show-overlay").click()
+    _check_cards_match_the_palette(d, grid, (16, 4), (16, 28), overlays=False)
     d.find_element(By.ID, "show-overlay").click()  # the map back on, for the screenshot
-    shot = os.environ.get("TRANSPATH_SCREENSHOT")
-    d.save_screenshot(shot or str(tmp_path / "playground.png"))
-    assert Path(shot or tmp_path / "playground.png").stat().st_size > 10_000
+
+    # the screenshot shows what the cards drew: path-coloured and expanded-coloured pixels
+    shot = Path(os.environ.get("TRANSPATH_SCREENSHOT") or tmp_path / "playground.png")
+    d.save_screenshot(str(shot))
+    from PIL import Image
+
+    img = np.asarray(Image.open(shot).convert("RGB")).astype(int)
+    path_px = (np.abs(img - np.asarray(palette.PATH)).max(axis=2) <= 2).sum()
+    exp_px = (np.abs(img - np.asarray(palette.expanded_on_free())).max(axis=2) <= 2).sum()
+    assert path_px > 100 and exp_px > 100, (path_px, exp_px)
+
+
+def test_cards_fit_on_a_256_map_and_failures_show(server_url: str, browser) -> None:
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.support import expected_conditions as EC
+    from selenium.webdriver.support.ui import WebDriverWait
+
+    d = browser
+    wait = WebDriverWait(d, 60)
+    d.get(server_url + "/")
+    wait.until(EC.text_to_be_present_in_element((By.ID, "status"), "ready"))
+    for field, value in (("new-rows", "256"), ("new-cols", "256")):
+        el = d.find_element(By.ID, field)
+        el.clear()
+        el.send_keys(value)
+    d.find_element(By.ID, "new-map").click()
+    # a wall with no gap: the goal is unreachable; the oracle reports it on its card
+    d.execute_script("for (let r = 0; r < 256; r++) state.grid[r * 256 + 128] = 1;"
+                     "state.start = [20, 10]; state.goal = [230, 240]; drawEditor();")
+    for box in d.find_elements(By.CSS_SELECTOR, "#planner-list input"):
+        if box.is_selected() != (box.get_attribute("value") in ("astar", "oracle-gbfs-ppm")):
+            box.click()
+    d.find_element(By.ID, "run").click()
+    wait.until(lambda drv: len(drv.find_elements(By.CSS_SELECTOR, ".result-card")) == 2)
+    cards = d.execute_script(CARD_SCRIPT, [0, 0, 0])
+    for name, info in cards.items():
+        assert info["fits"], f"{name}: the canvas overflows its card on a 256 x 256 map"
+    assert "cannot be reached" in cards["oracle-gbfs-ppm"]["text"]
+    assert d.find_elements(By.CSS_SELECTOR, ".result-card.failed")

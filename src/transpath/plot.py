@@ -20,56 +20,116 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
+from transpath import palette as pal
 from transpath.errors import TranspathError
 from transpath.grid import validate_cell_map, validate_grid
 from transpath.io.atomic import atomic_path
 
-FREE = (1.0, 1.0, 1.0)
-BLOCKED = (0.15, 0.15, 0.18)
-EXPANDED = (1.0, 0.78, 0.45)
-OVERLAY = (0.15, 0.35, 0.95)
-PATH = (0.85, 0.1, 0.1)
-START = (0.1, 0.65, 0.2)
-GOAL = (0.85, 0.1, 0.1)
+FREE = pal.rgb01(pal.FREE)
+BLOCKED = pal.rgb01(pal.BLOCKED)
+EXPANDED = pal.rgb01(pal.expanded_on_free())  # an expanded cell as drawn (no overlay)
+OVERLAY = pal.rgb01(pal.OVERLAY)
+PATH = pal.rgb01(pal.PATH)
+START = pal.rgb01(pal.START)
+GOAL = pal.rgb01(pal.GOAL)
+EDGE = pal.rgb01(pal.MARKER_EDGE)
 
 
 def grid_image(grid: np.ndarray, expanded: np.ndarray | None = None,
                overlay: np.ndarray | None = None) -> np.ndarray:
-    """RGB float image (H, W, 3) of ``grid`` ((H, W) bool, True = blocked).
+    """RGB float image (H, W, 3) in [0, 1] of ``grid`` ((H, W) bool, True = blocked).
 
-    ``expanded`` (bool (H, W)) tints the search's expanded cells orange;
-    ``overlay`` (float (H, W) in [0, 1], e.g. a predicted PPM or cf map) blends free
-    cells towards blue in proportion to its value.
+    ``overlay`` (float (H, W) in [0, 1], e.g. a predicted PPM or cf map) tints free
+    cells towards blue in proportion to its value; ``expanded`` (bool (H, W)) paints the
+    search's expanded cells orange on top, so that the overlay never hides them. The
+    colours and the rule are :mod:`transpath.palette`'s (the playground page uses the same).
     """
     g = validate_grid(grid)
-    img = np.empty(g.shape + (3,), dtype=np.float64)
-    img[:] = FREE
+    e = None
     if expanded is not None:
         e = np.asarray(expanded, dtype=bool)
         if e.shape != g.shape:
             raise ValueError(f"expanded: expected shape {g.shape}, got {e.shape}")
-        img[e & ~g] = EXPANDED
+    a = None
     if overlay is not None:
         a = validate_cell_map(overlay, g.shape, "overlay", low=0.0, high=1.0)
-        a = (0.85 * a)[..., None]
-        img = (1.0 - a) * img + a * np.asarray(OVERLAY)
-    img[g] = BLOCKED
-    return img
+    return pal.cell_colours(g, e, a) / 255.0
+
+
+def overlay_cmap() -> Any:
+    """The colour map of an overlay's colour bar: 0 = free white, 1 = the deepest tint."""
+    from matplotlib.colors import LinearSegmentedColormap
+
+    top = (1 - pal.OVERLAY_ALPHA) * np.asarray(FREE) + pal.OVERLAY_ALPHA * np.asarray(OVERLAY)
+    return LinearSegmentedColormap.from_list("transpath_overlay", [FREE, tuple(top)])
+
+
+def overlay_colorbar(fig: Figure, ax: Any, lo: float, hi: float, label: str, **kw: Any) -> Any:
+    """A colour bar of the overlay tint from ``lo`` (white) to ``hi`` (deepest blue)."""
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.colors import Normalize
+
+    sm = ScalarMappable(norm=Normalize(lo, hi if hi > lo else lo + 1.0), cmap=overlay_cmap())
+    cb = fig.colorbar(sm, ax=ax, **kw)
+    cb.set_label(label, fontsize="small")
+    cb.ax.tick_params(labelsize="small")
+    return cb
+
+
+def legend_handles(*, expanded: str | None = "expanded", overlay: str | None = None,
+                   path: bool = True, lw: float = 2.0) -> list:
+    """Legend entries of a grid picture, in the palette's colours."""
+    handles: list = [Patch(facecolor=BLOCKED, edgecolor="grey", label="blocked")]
+    if expanded:
+        handles.append(Patch(facecolor=EXPANDED, edgecolor="grey", label=expanded))
+    if overlay:
+        handles.append(Patch(facecolor=overlay_cmap()(1.0), edgecolor="grey", label=overlay))
+    if path:
+        handles.append(Line2D([], [], color=PATH, linewidth=lw, label="path"))
+    handles.append(Line2D([], [], marker="o", color=START, markeredgecolor=EDGE,
+                          linestyle="", label="start"))
+    handles.append(Line2D([], [], marker="*", color=GOAL, markeredgecolor=EDGE, markersize=10,
+                          linestyle="", label="goal"))
+    return handles
+
+
+def draw_task(ax: Axes, shape: tuple[int, int], path: np.ndarray | None,
+              start: Sequence[int] | None, goal: Sequence[int] | None, *,
+              scale: float = 1.0) -> None:
+    """The path line and the start/goal markers on ``ax``. Widths and marker sizes are
+    in points (readable on a 1024 x 1024 map as on a 64 x 64 one), times ``scale``;
+    markers are outlined and drawn on top so that they never vanish in the cells."""
+    side = max(shape)
+    lw = scale * max(1.0, min(3.0, 200.0 / side))
+    ms = scale * max(9.0, min(12.0, 600.0 / side))
+    p = np.zeros((0, 2), np.int64) if path is None else np.asarray(path).reshape(-1, 2)
+    if len(p):
+        ax.plot(p[:, 1], p[:, 0], color=PATH, linewidth=lw, solid_capstyle="round",
+                solid_joinstyle="round", zorder=4)
+    if start is not None:
+        ax.plot([start[1]], [start[0]], "o", color=START, markersize=ms,
+                markeredgecolor=EDGE, markeredgewidth=1.2 * scale, zorder=5)
+    if goal is not None:
+        ax.plot([goal[1]], [goal[0]], "*", color=GOAL, markersize=ms * 1.5,
+                markeredgecolor=EDGE, markeredgewidth=1.0 * scale, zorder=5)
 
 
 def plot_search(grid: np.ndarray, result: object | None = None, ax: Axes | None = None,
                 overlay: np.ndarray | None = None, title: str | None = None, *,
                 start: Sequence[int] | None = None, goal: Sequence[int] | None = None,
-                overlay_label: str = "overlay") -> Figure:
+                overlay_label: str = "overlay",
+                overlay_range: tuple[float, float] | None = None) -> Figure:
     """Draw a grid, a search's expanded cells, its path and the start/goal markers.
 
     ``grid``: (H, W) bool, True = blocked. ``result``: a
     :class:`transpath.search.SearchResult` (or anything with ``path`` (K, 2) int
     (row, col) and optional ``expanded`` (H, W) bool / ``found`` / ``cost`` /
     ``expansions``), or None for the bare map. ``overlay``: optional (H, W) map in
-    [0, 1] drawn in blue, named ``overlay_label`` in the legend (e.g. "predicted
-    PPM"). ``start``/``goal`` ((row, col)) default to the path's ends; their markers
-    keep a readable size on maps of any size. Draws on ``ax`` if given, else on a new figure; returns the figure.
+    [0, 1] drawn in blue, with a colour bar named ``overlay_label`` (e.g. "predicted
+    PPM") whose ends read ``overlay_range`` (default (0, 1): e.g. (0, max h*) for an h*
+    map drawn as h* / max). ``start``/``goal`` ((row, col)) default to the path's ends.
+    Colours: :mod:`transpath.palette`. Draws on ``ax`` if given, else on a new figure;
+    returns the figure.
     """
     g = validate_grid(grid)
     path = np.zeros((0, 2), dtype=np.int64)
@@ -82,36 +142,31 @@ def plot_search(grid: np.ndarray, result: object | None = None, ax: Axes | None 
     if goal is None and len(path):
         goal = path[-1]
 
+    own = ax is None
     if ax is None:
         h, w = g.shape
         side = 6.0
-        fig = Figure(figsize=(side * min(1.6, max(w / h, 0.6)) + 1.5, side))
+        extra = 3.2 if overlay is not None else 2.0
+        fig = Figure(figsize=(side * min(1.6, max(w / h, 0.6)) + extra, side),
+                     layout="constrained")
         FigureCanvasAgg(fig)
         ax = fig.add_subplot()
     else:
         fig = ax.figure
     ax.imshow(grid_image(g, expanded, overlay), interpolation="nearest", origin="upper")
-
-    handles: list = [Patch(facecolor=BLOCKED, label="blocked")]
-    if expanded is not None:
-        handles.append(Patch(facecolor=EXPANDED, label=f"expanded ({int(np.sum(expanded))})"))
+    draw_task(ax, g.shape, path, start, goal)
+    n_exp = None if expanded is None else int(np.sum(np.asarray(expanded) & ~g))
+    handles = legend_handles(expanded=None if n_exp is None else f"expanded ({n_exp} cells)",
+                             overlay=overlay_label if overlay is not None else None,
+                             path=bool(len(path)))
+    if start is None:
+        handles = [h for h in handles if h.get_label() != "start"]
+    if goal is None:
+        handles = [h for h in handles if h.get_label() != "goal"]
     if overlay is not None:
-        handles.append(Patch(facecolor=OVERLAY, label=overlay_label))
-    lw = max(1.0, min(3.0, 200.0 / max(g.shape)))
-    if len(path):
-        ax.plot(path[:, 1], path[:, 0], color=PATH, linewidth=lw, solid_capstyle="round")
-        handles.append(Line2D([], [], color=PATH, linewidth=lw, label="path"))
-    # markers in points, not cells: as large on a 1024 x 1024 map as on a 64 x 64 one,
-    # outlined in black and drawn on top so that they never vanish in the expanded cells
-    ms = max(9.0, min(12.0, 600.0 / max(g.shape)))
-    if start is not None:
-        ax.plot([start[1]], [start[0]], "o", color=START, markersize=ms,
-                markeredgecolor="black", markeredgewidth=1.2, zorder=5)
-        handles.append(Line2D([], [], marker="o", color=START, linestyle="", label="start"))
-    if goal is not None:
-        ax.plot([goal[1]], [goal[0]], "*", color=GOAL, markersize=ms * 1.5,
-                markeredgecolor="black", markeredgewidth=1.0, zorder=5)
-        handles.append(Line2D([], [], marker="*", color=GOAL, linestyle="", label="goal"))
+        lo, hi = overlay_range if overlay_range is not None else (0.0, 1.0)
+        overlay_colorbar(fig, ax, float(lo), float(hi), overlay_label, fraction=0.046,
+                         pad=0.02)
 
     if title is None and result is not None and hasattr(result, "found"):
         if result.found:
@@ -122,9 +177,11 @@ def plot_search(grid: np.ndarray, result: object | None = None, ax: Axes | None 
         ax.set_title(title)
     ax.set_xlabel("col")
     ax.set_ylabel("row")
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small",
-              frameon=False)
-    fig.tight_layout()
+    if own:
+        fig.legend(handles=handles, loc="outside right upper", fontsize="small", frameon=False)
+    else:
+        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0),
+                  fontsize="small", frameon=False)
     return fig
 
 
@@ -132,17 +189,16 @@ def plot_comparison(grid: np.ndarray,
                     panels: Sequence[tuple[str, np.ndarray, np.ndarray | None,
                                            np.ndarray | None, str | None]],
                     *, start: Sequence[int], goal: Sequence[int], suptitle: str | None = None,
-                    per_row: int = 4) -> Figure:
+                    per_row: int = 4,
+                    ranges: Sequence[tuple[float, float] | None] | None = None) -> Figure:
     """Several searches of one task side by side, one panel each.
 
     ``grid``: (H, W) bool, True = blocked; ``start``/``goal``: (row, col). Each panel is
     ``(title, path, expanded, overlay, overlay_label)``: ``path`` (K, 2) int (row, col),
     ``expanded`` (H, W) bool or None, ``overlay`` (H, W) float in its own units (PPM,
-    cf or h*) or None, drawn in blue with a colour bar named ``overlay_label``.
+    cf or h*) or None, drawn in blue with a colour bar named ``overlay_label`` from its
+    smallest to its largest value on free cells (or ``ranges[k]``'s ``(lo, hi)``).
     """
-    from matplotlib.cm import ScalarMappable
-    from matplotlib.colors import LinearSegmentedColormap, Normalize
-
     g = validate_grid(grid)
     if not panels:
         raise TranspathError("plot_comparison: no panels")
@@ -151,13 +207,10 @@ def plot_comparison(grid: np.ndarray,
     rows = (n + cols - 1) // cols
     h, w = g.shape
     aspect = min(1.6, max(w / h, 0.6))
-    fig = Figure(figsize=(cols * (3.6 * aspect + 1.0), rows * 3.9 + (0.5 if suptitle else 0)))
+    fig = Figure(figsize=(cols * (3.6 * aspect + 1.0), rows * 3.9 + (0.5 if suptitle else 0)
+                          + 0.4), layout="constrained")
     FigureCanvasAgg(fig)
     axes = fig.subplots(rows, cols, squeeze=False)
-    blue = np.asarray(FREE) * 0.15 + np.asarray(OVERLAY) * 0.85
-    cmap = LinearSegmentedColormap.from_list("overlay", [FREE, tuple(blue)])
-    lw = max(1.0, min(2.5, 160.0 / max(g.shape)))
-    ms = max(7.0, min(10.0, 500.0 / max(g.shape)))
     for k, (title, path, expanded, overlay, label) in enumerate(panels):
         ax = axes[k // cols, k % cols]
         norm_ov = None
@@ -167,35 +220,26 @@ def plot_comparison(grid: np.ndarray,
             free = ~g & np.isfinite(ov)
             lo = float(ov[free].min()) if free.any() else 0.0
             hi = float(ov[free].max()) if free.any() else 1.0
+            if ranges is not None and ranges[k] is not None:
+                lo, hi = ranges[k]  # type: ignore[misc]
             span = hi - lo if hi > lo else 1.0
             norm_ov = np.clip(np.where(free, (ov - lo) / span, 0.0), 0.0, 1.0)
         ax.imshow(grid_image(g, expanded, norm_ov), interpolation="nearest", origin="upper")
-        p = np.asarray(path, dtype=np.int64).reshape(-1, 2)
-        if len(p):
-            ax.plot(p[:, 1], p[:, 0], color=PATH, linewidth=lw, solid_capstyle="round")
-        ax.plot([start[1]], [start[0]], "o", color=START, markersize=ms,
-                markeredgecolor="black", markeredgewidth=1.0, zorder=5)
-        ax.plot([goal[1]], [goal[0]], "*", color=GOAL, markersize=ms * 1.5,
-                markeredgecolor="black", markeredgewidth=1.0, zorder=5)
+        draw_task(ax, g.shape, path, start, goal, scale=0.8)
         ax.set_title(title, fontsize="medium")
         ax.set_xticks([])
         ax.set_yticks([])
         if overlay is not None:
-            sm = ScalarMappable(norm=Normalize(lo, hi if hi > lo else lo + 1.0), cmap=cmap)
-            cb = fig.colorbar(sm, ax=ax, fraction=0.046, pad=0.02)
-            cb.set_label(label or "predicted map", fontsize="small")
+            overlay_colorbar(fig, ax, lo, hi, label or "predicted map", fraction=0.046,
+                             pad=0.02)
     for k in range(n, rows * cols):
         axes[k // cols, k % cols].set_axis_off()
-    handles = [Patch(facecolor=BLOCKED, label="blocked"),
-               Patch(facecolor=EXPANDED, label="expanded"),
-               Line2D([], [], color=PATH, linewidth=2, label="path"),
-               Line2D([], [], marker="o", color=START, linestyle="", label="start"),
-               Line2D([], [], marker="*", color=GOAL, linestyle="", label="goal")]
-    fig.legend(handles=handles, loc="lower center", ncol=len(handles), frameon=False,
+    handles = legend_handles(overlay="guidance map (high)" if any(
+        p[3] is not None for p in panels) else None)
+    fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), frameon=False,
                fontsize="small")
     if suptitle:
         fig.suptitle(suptitle)
-    fig.tight_layout(rect=(0, 0.05, 1, 1))
     return fig
 
 
@@ -274,73 +318,74 @@ def plot_boxplots(ev: Any, path: str | os.PathLike[str], *, buckets: Sequence[fl
     return save_figure(fig, path)
 
 
-def _example_image(grid: np.ndarray, res: Any, mode: str | None) -> np.ndarray:
-    img = np.ones(grid.shape + (3,), dtype=np.float64)
-    if res.predicted is not None and mode is not None:
-        a = np.asarray(res.predicted, dtype=np.float64)
-        if mode == "h":
-            top = np.max(a[~grid], initial=0.0)
-            a = a / top if top > 0 else a
-        a = np.clip(a, 0.0, 1.0)
-        a = (0.7 * a)[..., None]
-        img = (1.0 - a) * img + a * np.array([0.15, 0.35, 0.95])
-    if res.expanded is not None:
-        e = res.expanded & ~grid
-        img[e] = 0.55 * img[e] + 0.45 * np.array([0.1, 0.75, 0.2])
-    img[grid] = (0.15, 0.15, 0.18)
-    return img
+def _example_overlay(grid: np.ndarray, res: Any, mode: str | None) -> np.ndarray | None:
+    """A result's guidance map in [0, 1] for drawing (h* divided by its largest value)."""
+    if res.predicted is None or mode is None:
+        return None
+    a = np.asarray(res.predicted, dtype=np.float64)
+    if mode == "h":
+        top = np.max(a[~grid], initial=0.0)
+        a = a / top if top > 0 else a
+    return np.clip(np.where(np.isfinite(a), a, 0.0), 0.0, 1.0)
 
 
 def _guide_name(spec: Any) -> str | None:
     """What the blue shading of a planner's panel shows, e.g. 'predicted PPM'."""
     if spec.mode is None:
         return None
-    what = {"ppm": "PPM", "cf": "cf", "h": "h", "cost": "cost map"}[spec.mode]
+    what = {"ppm": "PPM", "cf": "cf", "h": "h* / max", "cost": "cost map"}[spec.mode]
     return f"{'ground-truth' if spec.oracle else 'predicted'} {what}"
 
 
 def plot_examples(ev: Any, path: str | os.PathLike[str]) -> Path:
-    """examples.png: one row per sample task, one column per planner: obstacles
-    (dark), the predicted or ground-truth map (blue), expanded cells (green), path (red)."""
+    """examples.png (:func:`examples_figure`) saved to ``path``."""
+    return save_figure(examples_figure(ev), path)
+
+
+def examples_figure(ev: Any) -> Figure:
+    """One row per sample task, one column per planner (named once, above the top row,
+    with the map its search uses); each panel: obstacles, the guidance map (blue, with a
+    shared 0..1 colour bar), expanded cells (orange, on top), the path (red), start and
+    goal -- the colours of :mod:`transpath.palette`. ``ev``: an ``evaluate.Evaluation``."""
     rows, cols = max(1, len(ev.examples)), len(ev.labels)
-    fig = _new_figure(1.0 + 2.0 * cols, 0.6 + 2.25 * rows)
+    fig = _new_figure(1.2 + 1.9 * cols, 1.6 + 2.0 * rows)
+    fig.set_layout_engine("constrained")
     axes = fig.subplots(rows, cols, squeeze=False)
+    any_overlay = False
     for r in range(rows):
         for c, label in enumerate(ev.labels):
             ax = axes[r, c]
             ax.set_xticks([])
             ax.set_yticks([])
+            if r == 0:
+                guide = _guide_name(ev.specs[label])
+                head = f"{label}\n({guide})" if guide else f"{label}\n"
             if r >= len(ev.examples):
+                ax.set_axis_off()
                 continue
             ex = ev.examples[r]
             res = ex.results[label]
-            ax.imshow(_example_image(ex.grid, res, ev.specs[label].mode),
-                      interpolation="nearest", origin="upper")
-            if res.found and len(res.path):
-                ax.plot(res.path[:, 1], res.path[:, 0], color=(0.85, 0.1, 0.1), linewidth=1.2)
-            ax.plot([ex.start[1]], [ex.start[0]], "o", color=(0.95, 0.6, 0.0), markersize=4)
-            ax.plot([ex.goal[1]], [ex.goal[0]], "*", color=(0.85, 0.1, 0.1), markersize=6)
-            cost = f"{res.cost:.1f}" if res.found else "none"
-            guide = _guide_name(ev.specs[label])
-            shade = f"\nblue: {guide}" if guide and r == 0 else ""
-            ax.set_title(f"{label}{shade}\n{res.expansions} exp, cost {cost}", fontsize=7)
+            ov = _example_overlay(ex.grid, res, ev.specs[label].mode)
+            any_overlay |= ov is not None
+            ax.imshow(grid_image(ex.grid, res.expanded, ov), interpolation="nearest",
+                      origin="upper")
+            draw_task(ax, ex.grid.shape, res.path if res.found else None, ex.start, ex.goal,
+                      scale=0.5)
+            cost = f"cost {res.cost:.1f}" if res.found else "no path"
+            stats = f"{res.expansions} exp, {cost}"
+            ax.set_title(f"{head}\n{stats}" if r == 0 else stats, fontsize=7)
             if c == 0:
                 grp = f"{ex.group} " if ex.group else ""
                 ax.set_ylabel(f"{grp}task {ex.index}\nhardness {ex.hardness:.2f}", fontsize=7)
-    handles = [
-        Patch(color=(0.15, 0.15, 0.18), label="obstacle"),
-        Patch(color=(0.15, 0.35, 0.95), alpha=0.7, label="guidance map (predicted or "
-              "ground-truth PPM / cf / h, darker = higher)"),
-        Patch(color=(0.1, 0.75, 0.2), alpha=0.6, label="expanded cell"),
-        Line2D([], [], color=(0.85, 0.1, 0.1), linewidth=1.2, label="path"),
-        Line2D([], [], marker="o", linestyle="", color=(0.95, 0.6, 0.0), label="start"),
-        Line2D([], [], marker="*", linestyle="", color=(0.85, 0.1, 0.1), markersize=8,
-               label="goal"),
-    ]
-    fig.suptitle("Example searches (one row per task, one column per planner)", fontsize=10)
-    fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=7, frameon=False)
-    fig.tight_layout(rect=(0, 0.07 if rows > 1 else 0.12, 1, 0.96))
-    return save_figure(fig, path)
+    fig.suptitle("Example searches: one row per task, one column per planner", fontsize=10)
+    handles = legend_handles(overlay="guidance map (high)" if any_overlay else None, lw=1.2)
+    fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), fontsize=7,
+               frameon=False)
+    if any_overlay:
+        overlay_colorbar(fig, axes, 0.0, 1.0, "guidance map: PPM or cf value; for h*, "
+                         "h* / its largest value", location="bottom", shrink=0.5,
+                         aspect=40, pad=0.01)
+    return fig
 
 
 def plot_dataset_tasks(tasks: Sequence[Any], paths: Sequence[np.ndarray],
@@ -353,10 +398,8 @@ def plot_dataset_tasks(tasks: Sequence[Any], paths: Sequence[np.ndarray],
     fig = _new_figure(10.0, 2.6 * len(tasks))
     axes = fig.subplots(len(tasks), 4, squeeze=False)
     for row, t, path, i in zip(axes, tasks, paths, indices, strict=True):
-        row[0].imshow(t.grid, cmap="gray_r", interpolation="nearest")
-        row[0].plot(path[:, 1], path[:, 0], "-", color="tab:orange", lw=1.5)
-        row[0].plot(t.start[1], t.start[0], "o", color="tab:green", ms=5)
-        row[0].plot(t.goal[1], t.goal[0], "*", color="tab:red", ms=8)
+        row[0].imshow(grid_image(t.grid), interpolation="nearest")
+        draw_task(row[0], t.grid.shape, path, t.start, t.goal, scale=0.6)
         row[0].set_title(f"#{i} cost {t.optimal_cost:.1f}, hardness {t.hardness:.2f}", fontsize=8)
         hs = np.where(np.isfinite(t.hstar), t.hstar, np.nan)
         im = row[1].imshow(hs, cmap="viridis", interpolation="nearest")

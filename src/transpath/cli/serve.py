@@ -34,19 +34,27 @@ def serve(
     precision: str = typer.Option("auto", "--precision",
                                   help="Network precision: fp32, bf16 or auto."),
     threads: int = typer.Option(2, "--threads", min=1, help="torch threads for the networks."),
+    allowed_host: list[str] = typer.Option(
+        [], "--allowed-host", metavar="NAME",
+        help="Also answer requests whose Host header is NAME (repeatable; '*.example.org' "
+        "for any subdomain). By default only the bind address's names are answered "
+        "(DNS-rebinding protection)."),
+    any_host: bool = typer.Option(
+        False, "--any-host", help="Answer any Host header (e.g. behind a proxy that checks it)."),
 ) -> None:
     """Start the playground in the browser: draw a map, place a task, compare planners."""
     import torch
     import uvicorn
 
-    from transpath.web.app import create_app
+    from transpath.web.app import allowed_hosts_for, create_app, is_loopback
     from transpath.web.service import PlaygroundConfig
 
     if precision not in ("fp32", "bf16", "auto"):
         raise TranspathError(f"--precision: expected fp32, bf16 or auto, got {precision!r}")
     torch.set_num_threads(threads)
+    hosts = None if any_host else allowed_hosts_for(host, allowed_host)
     app = create_app(PlaygroundConfig(weights=_parse_weights(weights), data=data,
-                                      precision=precision))
+                                      precision=precision), allowed_hosts=hosts)
     try:  # fail with one line, before uvicorn logs a traceback
         with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET) as s:
             s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
@@ -55,6 +63,14 @@ def serve(
     except OSError as e:
         raise TranspathError(f"--host {host} --port {port}: cannot listen there ({e.strerror})"
                              ) from None
+    if not is_loopback(host):
+        typer.echo(f"warning: --host {host} makes the playground reachable from other "
+                   "machines. Its API has no authentication and every request can take "
+                   "seconds of CPU; serve on 127.0.0.1 (the default) unless you trust the "
+                   "network.", err=True)
+    if any_host:
+        typer.echo("warning: --any-host: the Host header is not checked (no DNS-rebinding "
+                   "protection).", err=True)
     typer.echo(f"transpath playground on http://{host}:{port}/ (Ctrl-C stops it)")
     server = _server(uvicorn.Config(app, host=host, port=port, log_level="warning"))
     server.run()

@@ -292,15 +292,19 @@ def _write_plot(plot: Path, grid: np.ndarray, task: tuple, result: object, row: 
     title = f"{label} on {map_path.name}: " + (
         f"cost {row['cost']:.4f}, {row['expansions']} expansions"
         if row["found"] else f"no path, {row['expansions']} expansions")
-    overlay, overlay_label = None, "overlay"
+    overlay, overlay_label, overlay_range = None, "overlay", None
     if lp is not None:
         from transpath.planners import overlay_map
 
-        overlay = overlay_map(result, lp.mode)  # type: ignore[attr-defined]
+        mode = lp.mode  # type: ignore[attr-defined]
+        overlay = overlay_map(result, mode)
         kind = "ground-truth" if lp.spec.oracle else "predicted"  # type: ignore[attr-defined]
-        overlay_label = f"{kind} {'PPM' if lp.mode == 'ppm' else lp.mode}"  # type: ignore[attr-defined]
+        overlay_label = f"{kind} " + {"ppm": "PPM (path probability)", "cf": "cf = h / h*",
+                                      "h": "h* (cost to goal)"}.get(mode, f"{mode} map")
+        if overlay is not None and mode == "h":  # drawn as h* / max: the bar reads h*
+            overlay_range = (0.0, float(np.max(result.predicted, initial=0.0)))  # type: ignore[attr-defined]
     fig = plot_search(grid, result, title=title, start=task[0], goal=task[1],
-                      overlay=overlay, overlay_label=overlay_label)
+                      overlay=overlay, overlay_label=overlay_label, overlay_range=overlay_range)
     save_figure(fig, plot)
 
 

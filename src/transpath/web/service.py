@@ -11,6 +11,17 @@ per-cell maps (PPM / cf / h*) as base64 of ``uint8`` levels 0..255 over
 Planner work is serialised by one lock: the compiled search keeps one workspace
 per process, and one planner at a time bounds the memory a burst of requests can
 take. The web app calls these methods from worker threads, never on its event loop.
+
+Every request's work is bounded before it starts (:meth:`Playground.estimate`):
+grids up to :data:`MAX_CELLS` cells; a network that runs on the whole grid (cf, h*,
+Neural A*'s cost map, and PPM at most one 64 x 64 tile) up to :data:`MAX_TOKENS`
+attention tokens; PPM planners on larger grids go through :mod:`transpath.pyramid`
+(every network input 64 x 64); searches for exports and task lengths up to
+:data:`MAX_SEARCH_CELLS` cells in all. Over the budget: :class:`OverBudget` (HTTP 413).
+A request waits at most ``time_limit_s`` for the lock (:class:`Busy`, HTTP 503),
+then plans for at most ``time_limit_s``: the limit is checked before each planner
+(a planner already running finishes; the budget bounds how long that takes), and the
+planners it skips come back with an ``error``.
 """
 
 from __future__ import annotations
@@ -34,6 +45,17 @@ from transpath.errors import TranspathError
 MAX_CELLS = 1024 * 1024
 #: Largest side of a grid (rows or columns).
 MAX_SIDE = 2048
+#: Largest network pass over a whole grid, in attention tokens (bottleneck cells:
+#: ``ceil(H / 8) * ceil(W / 8)`` for the shipped networks, i.e. 256 x 256 cells). Its
+#: time and memory grow with the square of the tokens: about 3 s at 1,024 tokens
+#: (256 x 256), 13 s at 2,304 (384 x 384) and 43 s at 4,096 (512 x 512) for WA*+CF on
+#: one CPU thread of a shared 2-core machine; 213 s and 9.3 GB at 16,384 (1024 x 1024).
+MAX_TOKENS = 1024
+#: Most cells one request may search for ``.scen`` lengths (sum over its tasks and
+#: move rules): 16 A* searches of a 1024 x 1024 grid.
+MAX_SEARCH_CELLS = 16 * 1024 * 1024
+#: Seconds a request may wait for the planner lock, then plan (see the module doc).
+TIME_LIMIT_S = 30.0
 #: Hardness of the tasks offered as "TMP test tasks" (the evaluation's threshold).
 MIN_HARDNESS = 1.05
 
@@ -41,6 +63,25 @@ MIN_HARDNESS = 1.05
 LABELS: dict[str, str] = {
     "astar": "A*", "wastar": "WA* (w=2)", "wastar-cf": "WA*+CF", "focal-ppm": "FS+PPM",
     "gbfs-ppm": "GBFS+PPM", "astar-hl": "A*+HL", "neural-astar": "Neural A*",
+}
+#: One line per planner family for the page (keys: base names, without ``oracle-``).
+DESCRIPTIONS: dict[str, str] = {
+    "astar": "A*: expands cells by f = g + octile distance; always optimal, the baseline "
+             "every ratio is measured against.",
+    "wastar": "Weighted A*: f = g + 2 x octile; fewer expansions, cost at most 2x optimal.",
+    "wastar-cf": "WA*+CF (TransPath): f = g + octile / cf, with the correction factor "
+                 "cf = octile / h* predicted by the network.",
+    "focal-ppm": "Focal Search (TransPath): among the cells with f <= 2 x the best f, "
+                 "expands the one with the highest predicted path probability (PPM); "
+                 "cost at most 2x optimal.",
+    "gbfs-ppm": "Greedy best-first on the predicted path probability map (PPM): very few "
+                "expansions, no cost bound.",
+    "astar-hl": "A*+HL: A* with the network's learned cost-to-go h* as the heuristic.",
+    "neural-astar": "Neural A*: A* on g plus a learned per-cell cost map (trained through "
+                    "differentiable A*).",
+    "oracle": "(oracle): the same search on the true map computed from the goal, the "
+              "best the network could do.",
+    "official": "(official): the TransPath authors' released weights.",
 }
 #: What each learned map is called in the overlay's colour bar.
 OVERLAY_LABELS: dict[str, str] = {"ppm": "path probability (PPM)",
@@ -61,6 +102,25 @@ def planner_label(name: str) -> str:
     if official:
         label += " (official)"
     return label
+
+
+def planner_description(name: str) -> str:
+    """The page's one-line explanation of a planner."""
+    base = name.removeprefix("official-").removeprefix("oracle-")
+    text = DESCRIPTIONS.get(base, base)
+    if name.removeprefix("official-").startswith("oracle-"):
+        text += " " + DESCRIPTIONS["oracle"]
+    if name.startswith("official-"):
+        text += " " + DESCRIPTIONS["official"]
+    return text
+
+
+class OverBudget(TranspathError):
+    """A request whose work is over the playground's budget (HTTP 413)."""
+
+
+class Busy(TranspathError):
+    """The planner lock stayed taken for the whole time limit (HTTP 503)."""
 
 
 # --------------------------------------------------------------------------- encoding
@@ -157,6 +217,8 @@ class PlaygroundConfig:
     the shipped one. ``data``: a built TMP dataset folder whose test split gives the
     "TMP test task" maps (None: generated TMP-style maps). ``precision``: ``fp32``,
     ``bf16`` or ``auto``. ``device``: torch device (None: CUDA if present, else CPU).
+    ``max_cells``, ``max_tokens``, ``max_search_cells``, ``time_limit_s``: the budget
+    (see the module doc).
     """
 
     weights: dict[str, str] = field(default_factory=dict)
@@ -164,6 +226,9 @@ class PlaygroundConfig:
     precision: str = "auto"
     device: str | None = None
     max_cells: int = MAX_CELLS
+    max_tokens: int = MAX_TOKENS
+    max_search_cells: int = MAX_SEARCH_CELLS
+    time_limit_s: float = TIME_LIMIT_S
 
 
 class Playground:
@@ -180,8 +245,25 @@ class Playground:
             from transpath.data import open_dataset
 
             open_dataset(self.config.data, "test")  # fail at start, not at first request
-        self._lock = threading.Lock()
+        self._lock = threading.Lock()  # the search and the networks: one call at a time
+        self._load_lock = threading.Lock()  # the planner cache
         self._planners: dict[tuple[str, bool], Any] = {}
+
+    def _locked(self) -> Any:
+        """The planner lock as a context manager, waiting at most ``time_limit_s``."""
+        limit = self.config.time_limit_s
+        lock = self._lock
+
+        class _Held:
+            def __enter__(self) -> None:
+                if not lock.acquire(timeout=max(0.0, limit)):
+                    raise Busy(f"the server is busy: another request held the planners for "
+                               f"the whole time limit ({limit:g} s); try again")
+
+            def __exit__(self, *exc: object) -> None:
+                lock.release()
+
+        return _Held()
 
     # ------------------------------------------------------------------ catalogue
     def planners(self) -> list[dict[str, Any]]:
@@ -197,13 +279,15 @@ class Playground:
             out.append({"name": name, "label": planner_label(name),
                         "kind": "oracle" if spec.oracle else
                         ("learned" if spec.learned else "classic"),
-                        "map": spec.mode, "available": reason is None, "reason": reason})
+                        "map": spec.mode, "available": reason is None, "reason": reason,
+                        "description": planner_description(name)})
         for base in OFFICIAL_PLANNERS:
             name = f"official-{base}"
             spec = planner_spec(base)
             reason = self._missing_official(spec.mode)
             out.append({"name": name, "label": planner_label(name), "kind": "official",
-                        "map": spec.mode, "available": reason is None, "reason": reason})
+                        "map": spec.mode, "available": reason is None, "reason": reason,
+                        "description": planner_description(name)})
         return out
 
     def _missing_weights(self, mode: str | None) -> str | None:
@@ -240,7 +324,7 @@ class Playground:
                                  f"{', '.join(example_names())}")
         grid = read_map(example_map(name))
         tasks = [_task(e.start, e.goal, e.optimal_length) for e in read_scen(example_scen(name))]
-        return {"name": name, "grid": grid_to_rows(grid), "tasks": tasks}
+        return {"name": name, "grid": grid_to_rows(grid), "tasks": self._lengths(grid, tasks)}
 
     def procedural(self, cls: str, seed: int = 0, size: int = 64) -> dict[str, Any]:
         """A procedural map of class ``cls`` (an MP or a diverse class).
@@ -267,7 +351,7 @@ class Playground:
                                  f"{', '.join(MP_CLASSES + DIVERSE_CLASSES)}")
         grid = maps[0] if n == 1 else tile(maps)
         return {"name": f"{cls}-{seed}", "grid": grid_to_rows(grid),
-                "tasks": self._sample(grid, seed, 4)}
+                "tasks": self._lengths(grid, self._sample(grid, seed, 4))}
 
     def tmp_task(self, index: int = 0) -> dict[str, Any]:
         """A TMP test task (hardness >= 1.05): from ``config.data``'s test split when set,
@@ -283,7 +367,8 @@ class Playground:
                 if t.hardness >= MIN_HARDNESS:
                     return {"name": f"test task {(index + k) % len(ds)}",
                             "grid": grid_to_rows(t.grid),
-                            "tasks": [_task(t.start, t.goal, t.optimal_cost)]}
+                            "tasks": self._lengths(t.grid, [_task(t.start, t.goal,
+                                                                  t.optimal_cost)])}
             raise TranspathError(f"{self.config.data}: no test task with hardness >= 1.05")
         from transpath.data.mp import MP_CLASSES
         from transpath.data.procedural import generate_mp_like
@@ -295,7 +380,8 @@ class Playground:
                           for c in classes])
         grid = tile(quads)
         return {"name": f"generated TMP task {index}", "grid": grid_to_rows(grid),
-                "tasks": self._sample(grid, index, 1, min_hardness=MIN_HARDNESS)}
+                "tasks": self._lengths(grid, self._sample(grid, index, 1,
+                                                          min_hardness=MIN_HARDNESS))}
 
     @staticmethod
     def _sample(grid: np.ndarray, seed: int, n: int, min_hardness: float = 1.0
@@ -348,25 +434,92 @@ class Playground:
                         raise TranspathError(f"{scen_name}: task {i}'s {what} (row {cell[0]}, "
                                              f"col {cell[1]}) is blocked on {map_name}")
                 tasks.append(_task(e.start, e.goal, e.optimal_length))
-        return {"name": map_name, "grid": grid_to_rows(grid), "tasks": tasks}
+        return {"name": map_name, "grid": grid_to_rows(grid),
+                "tasks": self._lengths(grid, tasks)}
+
+    def _lengths(self, grid: np.ndarray, tasks: list[dict[str, Any]]) -> list[dict[str, Any]]:
+        """Each task's optimal length under both move rules (A*), as ``task["lengths"] =
+        {"corner_cutting", "no_corner_cutting"}`` (null: no path), while the searches fit
+        ``max_search_cells``; beyond, ``lengths`` is null and only ``optimal_length`` (the
+        source's: a ``.scen``'s is without corner cutting) is known."""
+        from transpath.search import astar
+
+        if not tasks or 2 * len(tasks) * grid.size > self.config.max_search_cells:
+            return [{**t, "lengths": None} for t in tasks]
+        out = []
+        with self._locked():
+            for t in tasks:
+                lengths = {}
+                for key, cc in (("corner_cutting", True), ("no_corner_cutting", False)):
+                    lengths[key] = _num(astar(grid, tuple(t["start"]), tuple(t["goal"]),
+                                              corner_cutting=cc).cost)
+                out.append({**t, "lengths": lengths})
+        return out
 
     # ------------------------------------------------------------------ planning
     def _planner(self, name: str, corner_cutting: bool) -> Any:
         from transpath.planners import planner_spec, resolve_planner
 
         key = (name, corner_cutting)
-        if key not in self._planners:
-            weights = None
-            base = name.removeprefix("official-")
-            spec = planner_spec(base)
-            if name.startswith("official-"):
-                weights = "official"
-            elif spec.learned and spec.mode in self.config.weights:
-                weights = self.config.weights[spec.mode]
-            self._planners[key] = resolve_planner(
-                name, weights, corner_cutting=corner_cutting, device=self.config.device,
-                precision=self.config.precision)
-        return self._planners[key]
+        with self._load_lock:
+            if key not in self._planners:
+                weights = None
+                base = name.removeprefix("official-")
+                spec = planner_spec(base)
+                if name.startswith("official-"):
+                    weights = "official"
+                elif spec.learned and spec.mode in self.config.weights:
+                    weights = self.config.weights[spec.mode]
+                self._planners[key] = resolve_planner(
+                    name, weights, corner_cutting=corner_cutting, device=self.config.device,
+                    precision=self.config.precision)
+            return self._planners[key]
+
+    def estimate(self, name: str, shape: tuple[int, int], corner_cutting: bool = True
+                 ) -> dict[str, Any]:
+        """What planner ``name`` would cost on a grid of ``shape``, before running it.
+
+        Returns ``{"cells", "method", "tokens", "attention_bytes"}``: ``method`` is
+        ``"search"`` (no network; oracles add a whole-grid ground truth, linear in the
+        cells), ``"pyramid"`` (PPM through :mod:`transpath.pyramid`: 64 x 64 network
+        inputs) or ``"network"`` (one pass over the whole grid: ``tokens`` bottleneck
+        cells, ``attention_bytes`` = tokens**2 x heads x 4 per attention map).
+        """
+        h, w = int(shape[0]), int(shape[1])
+        out: dict[str, Any] = {"cells": h * w, "method": "search", "tokens": 0,
+                               "attention_bytes": 0}
+        p = self._planner(name, corner_cutting)
+        if p.model is None:
+            return out
+        if p.uses_pyramid((h, w)):
+            out["method"] = "pyramid"
+            return out
+        cfg = p.model.config
+        div = int(cfg.divisor)
+        tokens = (-(-h // div)) * (-(-w // div)) if getattr(cfg, "n_transformer_blocks", 0) else 0
+        out.update(method="network", tokens=tokens,
+                   attention_bytes=tokens * tokens * int(getattr(cfg, "n_heads", 1)) * 4)
+        return out
+
+    def check_budget(self, name: str, shape: tuple[int, int], corner_cutting: bool = True
+                     ) -> None:
+        """Raise :class:`OverBudget` when planner ``name`` on ``shape`` is over the budget."""
+        h, w = shape
+        if h * w > self.config.max_cells:
+            raise OverBudget(f"grid: {h} x {w} is larger than the playground's limit "
+                             f"({self.config.max_cells:,} cells)")
+        est = self.estimate(name, shape, corner_cutting)
+        if est["method"] == "network" and est["tokens"] > self.config.max_tokens:
+            div = int(self._planner(name, corner_cutting).model.config.divisor)
+            side = int(math.isqrt(self.config.max_tokens)) * div
+            raise OverBudget(
+                f"planner {name}: its network runs on the whole {h} x {w} grid, "
+                f"{est['tokens']:,} attention tokens (about "
+                f"{est['attention_bytes'] / 2**20:,.0f} MiB per attention map, time growing "
+                f"with the square of the tokens); the playground's budget is "
+                f"{self.config.max_tokens:,} tokens (about {side} x {side} cells). Use a "
+                "smaller map, a classic planner, or a PPM planner (focal-ppm, gbfs-ppm: "
+                "large maps go through the pyramid)")
 
     def plan(self, grid: np.ndarray, start: Sequence[int], goal: Sequence[int],
              planners: Sequence[str], *, corner_cutting: bool = True) -> dict[str, Any]:
@@ -376,10 +529,12 @@ class Playground:
         each result has ``planner``, ``label``, ``weights``, ``found``, ``cost``,
         ``expansions``, ``cost_ratio`` and ``expansions_ratio`` (to A*), ``optimal``,
         ``path`` ([[row, col], ...]), ``expanded`` (packed mask), ``overlay``
-        (the per-cell map the search used, or None), ``network_ms``, ``search_ms``.
+        (the per-cell map the search used, or None), ``network_ms`` (None for a
+        planner without a network), ``search_ms``, ``wall_ms`` and ``error``: None, or
+        why this planner gave no result (e.g. an oracle's ground truth on an unreachable
+        goal, or the time limit) -- the other planners' results still come back.
+        Raises :class:`OverBudget` before any work when a planner is over the budget.
         """
-        from transpath.planners import REL_TOL, check_network_memory, planner_spec
-
         names = list(dict.fromkeys(planners))
         if not names:
             raise TranspathError("planners: choose at least one planner")
@@ -391,44 +546,62 @@ class Playground:
             if not known[n]["available"]:
                 raise TranspathError(f"planner {n}: not available ({known[n]['reason']})")
         h, w = grid.shape
-        if h * w > self.config.max_cells:
-            raise TranspathError(f"grid: {h} x {w} is larger than the playground's limit "
-                                 f"({self.config.max_cells} cells)")
         s = check_cell(grid, start, "start")
         t = check_cell(grid, goal, "goal")
-        with self._lock:
+        for n in names:
+            self.check_budget(n, (h, w), corner_cutting)
+        with self._locked():
+            deadline = time.perf_counter() + self.config.time_limit_s
             astar = self._planner("astar", corner_cutting).plan(grid, s, t)
             results = []
             for n in names:
-                p = self._planner(n, corner_cutting)
-                if p.model is not None:
-                    check_network_memory(p.model.config, h, w)
-                t0 = time.perf_counter()
-                r = p.plan(grid, s, t, return_expanded=True)
-                wall = 1000.0 * (time.perf_counter() - t0)
-                mode = planner_spec(n.removeprefix("official-")).mode
-                results.append({
-                    "planner": n, "label": planner_label(n), "weights": p.weights_source,
-                    "found": bool(r.found), "cost": _num(r.cost),
-                    "expansions": int(r.expansions),
-                    "cost_ratio": _ratio(r.cost, astar.cost),
-                    "expansions_ratio": _ratio(r.expansions, astar.expansions),
-                    "optimal": bool(r.found and astar.found and
-                                    r.cost <= astar.cost * (1 + REL_TOL) + 1e-9),
-                    "path": np.asarray(r.path).reshape(-1, 2).tolist(),
-                    "expanded": pack_mask(r.expanded) if r.expanded is not None else None,
-                    "overlay": None if r.predicted is None or mode is None else {
-                        "kind": mode, "label": OVERLAY_LABELS[mode],
-                        **encode_map(r.predicted, ~grid)},
-                    "network_ms": round(float(r.network_ms), 3),
-                    "search_ms": round(float(r.search_ms), 3),
-                    "wall_ms": round(wall, 3),
-                })
+                if time.perf_counter() > deadline:
+                    results.append(_failed(n, f"skipped: the request's time limit "
+                                              f"({self.config.time_limit_s:g} s) was reached"))
+                    continue
+                try:
+                    results.append(self._plan_one(n, grid, s, t, astar, corner_cutting))
+                except (TranspathError, MemoryError) as e:
+                    msg = str(e) if isinstance(e, TranspathError) else "out of memory"
+                    results.append(_failed(n, msg))
         return {"shape": [h, w], "start": list(s), "goal": list(t),
                 "corner_cutting": bool(corner_cutting),
                 "astar": {"found": bool(astar.found), "cost": _num(astar.cost),
                           "expansions": int(astar.expansions)},
                 "results": results}
+
+    def _plan_one(self, n: str, grid: np.ndarray, s: tuple[int, int], t: tuple[int, int],
+                  astar: Any, corner_cutting: bool) -> dict[str, Any]:
+        """One planner's result (see :meth:`plan`); the caller holds the lock."""
+        from transpath.planners import REL_TOL, check_network_memory, planner_spec
+
+        p = self._planner(n, corner_cutting)
+        mode = planner_spec(n.removeprefix("official-")).mode
+        if p.model is not None:
+            check_network_memory(p.model.config, *grid.shape)
+        elif mode is not None and not astar.found:
+            return _failed(n, "no ground truth: the goal cannot be reached from the start")
+        t0 = time.perf_counter()
+        r = p.plan(grid, s, t, return_expanded=True)
+        wall = 1000.0 * (time.perf_counter() - t0)
+        return {
+            "planner": n, "label": planner_label(n), "weights": p.weights_source,
+            "found": bool(r.found), "cost": _num(r.cost),
+            "expansions": int(r.expansions),
+            "cost_ratio": _ratio(r.cost, astar.cost),
+            "expansions_ratio": _ratio(r.expansions, astar.expansions),
+            "optimal": bool(r.found and astar.found and
+                            r.cost <= astar.cost * (1 + REL_TOL) + 1e-9),
+            "path": np.asarray(r.path).reshape(-1, 2).tolist(),
+            "expanded": pack_mask(r.expanded) if r.expanded is not None else None,
+            "overlay": None if r.predicted is None or mode is None else {
+                "kind": mode, "label": OVERLAY_LABELS[mode],
+                **encode_map(r.predicted, ~grid)},
+            "network_ms": round(float(r.network_ms), 3) if p.model is not None else None,
+            "search_ms": round(float(r.search_ms), 3),
+            "wall_ms": round(wall, 3),
+            "error": None,
+        }
 
     # ------------------------------------------------------------------ exports
     @staticmethod
@@ -448,8 +621,12 @@ class Playground:
         if not tasks:
             raise TranspathError("tasks: no tasks to export")
         h, w = grid.shape
+        if len(tasks) * grid.size > self.config.max_search_cells:
+            raise OverBudget(f"tasks: {len(tasks)} A* searches of a {h} x {w} grid are over "
+                             f"the playground's budget ({self.config.max_search_cells:,} "
+                             "cells searched per request); export fewer tasks at a time")
         entries = []
-        with self._lock:
+        with self._locked():
             for i, task in enumerate(tasks):
                 s = check_cell(grid, task.get("start"), f"tasks[{i}].start")
                 t = check_cell(grid, task.get("goal"), f"tasks[{i}].goal")
@@ -473,9 +650,13 @@ class Playground:
             ov = r["overlay"]
             overlay = decode_map(ov, grid.shape) if ov else None
             ratio = r["expansions_ratio"]
-            title = (f"{r['label']}\ncost {r['cost']:.2f} ({_pct(r['cost_ratio'])} of A*), "
-                     f"{r['expansions']} exp ({_pct(ratio)})" if r["found"]
-                     else f"{r['label']}\nno path, {r['expansions']} exp")
+            if r["error"]:
+                title = f"{r['label']}\n{_short(r['error'])}"
+            elif r["found"]:
+                title = (f"{r['label']}\ncost {r['cost']:.2f} ({_pct(r['cost_ratio'])} of A*), "
+                         f"{r['expansions']} exp ({_pct(ratio)})")
+            else:
+                title = f"{r['label']}\nno path, {r['expansions']} exp"
             panels.append((title, np.asarray(r["path"], dtype=np.int64).reshape(-1, 2),
                            expanded, overlay, ov["label"] if ov else None))
         fig = plot_comparison(grid, panels, start=out["start"], goal=out["goal"],
@@ -486,6 +667,14 @@ class Playground:
         buf = io.BytesIO()
         fig.savefig(buf, format="png", dpi=110)
         return buf.getvalue()
+
+
+def _failed(name: str, error: str) -> dict[str, Any]:
+    """The result of a planner that gave none (see :meth:`Playground.plan`)."""
+    return {"planner": name, "label": planner_label(name), "weights": None, "found": False,
+            "cost": None, "expansions": 0, "cost_ratio": None, "expansions_ratio": None,
+            "optimal": False, "path": [], "expanded": None, "overlay": None,
+            "network_ms": None, "search_ms": None, "wall_ms": None, "error": error}
 
 
 def _task(start: Sequence[int], goal: Sequence[int], optimal: float | None = None
@@ -505,6 +694,10 @@ def _ratio(a: float, b: float) -> float | None:
     if not (math.isfinite(a) and math.isfinite(b)) or b <= 0:
         return None
     return a / b
+
+
+def _short(text: str, n: int = 48) -> str:
+    return text if len(text) <= n else text[: n - 3] + "..."
 
 
 def _pct(x: float | None) -> str:

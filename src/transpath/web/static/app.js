@@ -2,10 +2,10 @@
 // Talks to the JSON API of transpath.web.app; no libraries, no build step.
 "use strict";
 
-const COLORS = {
-  free: [255, 255, 255], blocked: [38, 38, 46], expanded: [255, 199, 115],
-  overlay: [38, 89, 242], path: "#d91a1a", start: "#1aa633", goal: "#d91a1a",
-};
+// The colours and the drawing rule of every grid picture: GET /palette serves
+// transpath.palette (the figures of `transpath solve --plot` and the evaluations use it too).
+let PAL = null;
+const css = (rgb) => `rgb(${rgb[0]}, ${rgb[1]}, ${rgb[2]})`;
 
 const state = {
   grid: null,        // Uint8Array, row-major, 1 = blocked
@@ -78,10 +78,28 @@ function fillTaskSelect() {
   state.tasks.forEach((t, i) => {
     const o = document.createElement("option");
     o.value = String(i);
-    const opt = t.optimal_length == null ? "" : `, optimal ${t.optimal_length.toFixed(2)}`;
-    o.textContent = `#${i}: (${t.start}) -> (${t.goal})${opt}`;
+    o.textContent = `#${i}: (${t.start}) -> (${t.goal})${taskLength(t)}`;
     sel.appendChild(o);
   });
+}
+
+// The optimal length under the ticked move rule; when only the source's length is known
+// (a .scen too large to re-check), it is shown with its rule named.
+function taskLength(t) {
+  const cc = $("corner-cutting").checked;
+  if (t.lengths) {
+    const v = t.lengths[cc ? "corner_cutting" : "no_corner_cutting"];
+    return v == null ? ", no path under this rule" : `, optimal ${v.toFixed(2)}`;
+  }
+  if (t.optimal_length == null) return "";
+  return `, optimal ${t.optimal_length.toFixed(2)} (.scen: no corner cutting)`;
+}
+
+function refreshTaskLengths() {
+  const sel = $("task-select");
+  const keep = sel.value;
+  fillTaskSelect();
+  sel.value = keep;
 }
 
 function chooseTask(i) {
@@ -94,31 +112,50 @@ function chooseTask(i) {
 }
 
 // ------------------------------------------------------------------ drawing
-function cellSize(maxPx) {
-  return Math.max(1, Math.floor(maxPx / Math.max(state.rows, state.cols)));
+// How a grid is drawn in at most `maxPx` CSS pixels: `cs` canvas pixels per cell (>= 1),
+// and `k` canvas pixels per CSS pixel (> 1 when a large map is shown scaled down), which
+// line widths and markers are multiplied by so that they keep their on-screen size.
+function layout(maxPx) {
+  const n = Math.max(state.rows, state.cols);
+  const cs = Math.max(1, Math.floor(maxPx / n));
+  const k = Math.max(1, (cs * n) / maxPx);
+  return { cs, k };
 }
 
-// Paint the grid (and optionally an expanded mask / overlay) into a canvas at `cs` px per cell.
-function paint(canvas, cs, expanded, overlay) {
-  canvas.width = state.cols * cs;
-  canvas.height = state.rows * cs;
+function sizeCanvas(canvas, lay) {
+  canvas.width = state.cols * lay.cs;
+  canvas.height = state.rows * lay.cs;
+  canvas.style.width = `${canvas.width / lay.k}px`;
+  canvas.style.height = `${canvas.height / lay.k}px`;
+}
+
+// One cell's colour: transpath.palette.cell_colours, the same rule as the figures.
+// `v`: the overlay value in [0, 1] or null; `exp`: expanded.
+function cellColour(blocked, exp, v) {
+  if (blocked) return PAL.blocked;
+  let rgb = PAL.free;
+  if (v != null) {
+    const a = PAL.overlay_alpha * Math.min(1, Math.max(0, v));
+    rgb = rgb.map((x, j) => (1 - a) * x + a * PAL.overlay[j]);
+  }
+  if (exp) {
+    const a = PAL.expanded_alpha;
+    rgb = rgb.map((x, j) => (1 - a) * x + a * PAL.expanded[j]);
+  }
+  return rgb;
+}
+
+// Paint the grid (and optionally an expanded mask / overlay) into a canvas at `lay.cs` px
+// per cell.
+function paint(canvas, lay, expanded, overlay) {
+  sizeCanvas(canvas, lay);
   const small = document.createElement("canvas");
   small.width = state.cols;
   small.height = state.rows;
   const sctx = small.getContext("2d");
   const img = sctx.createImageData(state.cols, state.rows);
   for (let i = 0; i < state.grid.length; i++) {
-    let rgb = COLORS.free;
-    if (state.grid[i]) rgb = COLORS.blocked;
-    else {
-      const exp = expanded && expanded[i];
-      if (exp) rgb = COLORS.expanded;
-      if (overlay) {
-        // lighter on expanded cells, so that the expansions stay visible under the map
-        const a = (exp ? 0.3 : 0.85) * overlay[i];
-        rgb = rgb.map((v, k) => (1 - a) * v + a * COLORS.overlay[k]);
-      }
-    }
+    const rgb = cellColour(state.grid[i], expanded && expanded[i], overlay ? overlay[i] : null);
     img.data[4 * i] = rgb[0]; img.data[4 * i + 1] = rgb[1];
     img.data[4 * i + 2] = rgb[2]; img.data[4 * i + 3] = 255;
   }
@@ -129,14 +166,15 @@ function paint(canvas, cs, expanded, overlay) {
   return ctx;
 }
 
-function drawMarkers(ctx, cs, start, goal) {
-  const r = Math.max(3, cs * 0.6);
+function drawMarkers(ctx, lay, start, goal) {
+  const cs = lay.cs;
+  const r = Math.max(4, cs * 0.6) * lay.k;
   const at = (cell) => [(cell[1] + 0.5) * cs, (cell[0] + 0.5) * cs];
   if (start) {
     const [x, y] = at(start);
     ctx.beginPath(); ctx.arc(x, y, r, 0, 2 * Math.PI);
-    ctx.fillStyle = COLORS.start; ctx.fill();
-    ctx.lineWidth = 1.2; ctx.strokeStyle = "#000"; ctx.stroke();
+    ctx.fillStyle = css(PAL.start); ctx.fill();
+    ctx.lineWidth = 1.2 * lay.k; ctx.strokeStyle = css(PAL.marker_edge); ctx.stroke();
   }
   if (goal) {
     const [x, y] = at(goal);
@@ -147,20 +185,21 @@ function drawMarkers(ctx, cs, start, goal) {
       ctx.lineTo(x + rr * Math.cos(ang), y + rr * Math.sin(ang));
     }
     ctx.closePath();
-    ctx.fillStyle = COLORS.goal; ctx.fill();
-    ctx.lineWidth = 1; ctx.strokeStyle = "#000"; ctx.stroke();
+    ctx.fillStyle = css(PAL.goal); ctx.fill();
+    ctx.lineWidth = lay.k; ctx.strokeStyle = css(PAL.marker_edge); ctx.stroke();
   }
 }
 
-function drawPath(ctx, cs, path) {
+function drawPath(ctx, lay, path) {
   if (!path || path.length < 2) return;
+  const cs = lay.cs;
   ctx.beginPath();
   path.forEach(([r, c], k) => {
     const x = (c + 0.5) * cs, y = (r + 0.5) * cs;
     if (k === 0) ctx.moveTo(x, y); else ctx.lineTo(x, y);
   });
-  ctx.strokeStyle = COLORS.path;
-  ctx.lineWidth = Math.max(1.5, cs * 0.35);
+  ctx.strokeStyle = css(PAL.path);
+  ctx.lineWidth = Math.max(2, cs * 0.35) * lay.k;
   ctx.lineJoin = "round";
   ctx.stroke();
 }
@@ -168,9 +207,9 @@ function drawPath(ctx, cs, path) {
 function drawEditor() {
   if (!state.grid) return;
   const canvas = $("editor");
-  const cs = cellSize(480);
-  const ctx = paint(canvas, cs, null, null);
-  drawMarkers(ctx, cs, state.start, state.goal);
+  const lay = layout(448);
+  const ctx = paint(canvas, lay, null, null);
+  drawMarkers(ctx, lay, state.start, state.goal);
   const blocked = state.grid.reduce((a, b) => a + b, 0);
   $("editor-info").textContent =
     `${state.mapName}\n${state.rows} x ${state.cols} cells, ${blocked} blocked\n` +
@@ -266,6 +305,7 @@ function clearResults() {
 
 const pct = (x) => (x == null ? "n/a" : (100 * x).toFixed(1) + "%");
 const fmt = (x, d = 2) => (x == null ? "none" : Number(x).toFixed(d));
+const ms = (x, d) => (x == null ? "-" : Number(x).toFixed(d));  // null: no network / not run
 
 function colorbar(ov) {
   const wrap = document.createElement("div");
@@ -274,9 +314,7 @@ function colorbar(ov) {
   c.width = 120; c.height = 10;
   const ctx = c.getContext("2d");
   for (let x = 0; x < c.width; x++) {
-    const a = 0.85 * x / (c.width - 1);
-    const rgb = COLORS.free.map((v, k) => Math.round((1 - a) * v + a * COLORS.overlay[k]));
-    ctx.fillStyle = `rgb(${rgb})`;
+    ctx.fillStyle = css(cellColour(false, false, x / (c.width - 1)).map(Math.round));
     ctx.fillRect(x, 0, 1, c.height);
   }
   const lo = document.createElement("span"); lo.textContent = fmt(ov.lo, ov.kind === "h" ? 1 : 2);
@@ -295,12 +333,15 @@ function renderResults(res) {
     `A*: cost <b>${fmt(a.cost)}</b>, <b>${a.expansions}</b> expansions ` +
     `(${res.shape[0]} x ${res.shape[1]}, corner cutting ` +
     `${res.corner_cutting ? "allowed" : "forbidden"})` +
-    `<div class="legend"><span style="background:rgb(${COLORS.blocked})"></span>blocked` +
-    `<span style="background:rgb(${COLORS.expanded})"></span>expanded` +
-    `<span style="background:${COLORS.path}"></span>path` +
-    `<span style="background:rgb(${COLORS.overlay})"></span>predicted map</div>`;
+    `<div class="legend"><span style="background:${css(PAL.blocked)}"></span>blocked` +
+    `<span style="background:${css(PAL.expanded_on_free)}"></span>expanded` +
+    `<span style="background:${css(PAL.path)}"></span>path` +
+    `<span style="background:${css(PAL.start)}; border-radius:50%"></span>start` +
+    `<span style="background:${css(PAL.goal)}"></span>goal` +
+    `<span style="background:${css(cellColour(false, false, 1).map(Math.round))}"></span>` +
+    `guidance map (high; expanded cells are drawn on top)</div>`;
   const n = res.shape[0] * res.shape[1];
-  const cs = cellSize(220);
+  const lay = layout(256);
   const showOverlay = $("show-overlay").checked;
   for (const r of res.results) {
     const card = document.createElement("div");
@@ -311,13 +352,20 @@ function renderResults(res) {
     const h = document.createElement("h3");
     h.textContent = r.label;
     card.appendChild(h);
+    if (r.error) {
+      card.classList.add("failed");
+      const e = document.createElement("div");
+      e.className = "error";
+      e.textContent = r.error;
+      card.appendChild(e);
+    }
     const canvas = document.createElement("canvas");
     canvas.className = "view";
     const expanded = r.expanded ? unpackMask(r.expanded, n) : null;
     const overlay = r.overlay && showOverlay ? decodeLevels(r.overlay, n) : null;
-    const ctx = paint(canvas, cs, expanded, overlay);
-    drawPath(ctx, cs, r.path);
-    drawMarkers(ctx, cs, res.start, res.goal);
+    const ctx = paint(canvas, lay, expanded, overlay);
+    drawPath(ctx, lay, r.path);
+    drawMarkers(ctx, lay, res.start, res.goal);
     card.appendChild(canvas);
     if (r.overlay && showOverlay) card.appendChild(colorbar(r.overlay));
     const rows = [
@@ -326,8 +374,8 @@ function renderResults(res) {
       ["cost vs A*", pct(r.cost_ratio)],
       ["expansions vs A*", pct(r.expansions_ratio)],
       ["optimal", r.optimal ? "yes" : "no"],
-      ["network ms", fmt(r.network_ms, 1)],
-      ["search ms", fmt(r.search_ms, 2)],
+      ["network ms", ms(r.network_ms, 1)],
+      ["search ms", ms(r.search_ms, 2)],
     ];
     const table = document.createElement("table");
     for (const [k, v] of rows) {
@@ -398,8 +446,9 @@ async function guarded(label, fn) {
 
 // ------------------------------------------------------------------ setup
 async function init() {
-  const [planners, classes, examples] = await Promise.all([
-    api("/planners"), api("/maps/classes"), api("/maps/examples")]);
+  const [palette, planners, classes, examples] = await Promise.all([
+    api("/palette"), api("/planners"), api("/maps/classes"), api("/maps/examples")]);
+  PAL = palette;
   const list = $("planner-list");
   const defaults = new Set(["astar", "gbfs-ppm", "focal-ppm", "wastar-cf"]);
   for (const p of planners) {
@@ -411,8 +460,16 @@ async function init() {
     box.disabled = !p.available;
     box.checked = p.available && defaults.has(p.name);
     label.append(box, " " + p.label);
-    if (!p.available) { label.className = "unavailable"; label.title = p.reason; }
+    label.title = p.available ? p.description : `${p.description} Not available: ${p.reason}`;
+    if (!p.available) label.className = "unavailable";
     list.appendChild(label);
+  }
+  // what each planner does (the server's one-line descriptions)
+  const dl = $("planner-descriptions");
+  for (const p of planners) {
+    const dt = document.createElement("dt"); dt.textContent = p.label;
+    const dd = document.createElement("dd"); dd.textContent = p.description;
+    dl.append(dt, dd);
   }
   const cs = $("class-select");
   for (const [group, names] of Object.entries(classes)) {
@@ -452,6 +509,7 @@ async function init() {
   $("task-select").addEventListener("change", (ev) => {
     if (ev.target.value !== "") chooseTask(Number(ev.target.value));
   });
+  $("corner-cutting").addEventListener("change", refreshTaskLengths);
   $("show-overlay").addEventListener("change", () => {
     if (state.lastResult) renderResults(state.lastResult);
   });
