@@ -168,7 +168,7 @@ function paint(canvas, lay, expanded, overlay) {
 
 function drawMarkers(ctx, lay, start, goal) {
   const cs = lay.cs;
-  const r = Math.max(4, cs * 0.6) * lay.k;
+  const r = Math.max(6, cs * 0.9) * lay.k;
   const at = (cell) => [(cell[1] + 0.5) * cs, (cell[0] + 0.5) * cs];
   if (start) {
     const [x, y] = at(start);
@@ -180,7 +180,7 @@ function drawMarkers(ctx, lay, start, goal) {
     const [x, y] = at(goal);
     ctx.beginPath();
     for (let k = 0; k < 10; k++) {
-      const rr = k % 2 ? r * 0.5 : r * 1.25;
+      const rr = k % 2 ? r * 0.6 : r * 1.4;
       const ang = -Math.PI / 2 + k * Math.PI / 5;
       ctx.lineTo(x + rr * Math.cos(ang), y + rr * Math.sin(ang));
     }
