@@ -263,38 +263,6 @@ def test_serve_cli_rejects_bad_options(tmp_path) -> None:
     assert r.returncode == 2 and "cannot listen there" in r.stderr and "Traceback" not in r.stderr
 
 
-def test_serve_cli_serves_and_ctrl_c_exits_130() -> None:
-    import signal
-    import subprocess
-    import sys
-    import time
-
-    import httpx2
-
-    p = subprocess.Popen([sys.executable, "-m", "transpath.cli", "serve", "--port", "0",
-                          "--threads", "1"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                         text=True)
-    try:
-        line = p.stdout.readline()
-        assert line.startswith("transpath playground on http://127.0.0.1:"), line
-        url = line.split()[3]
-        deadline = time.time() + 60
-        while True:
-            try:
-                r = httpx2.get(url + "health", timeout=2)
-                break
-            except httpx2.HTTPError:
-                assert time.time() < deadline and p.poll() is None, p.stderr.read()
-                time.sleep(0.1)
-        assert r.json()["status"] == "ok"
-        p.send_signal(signal.SIGINT)
-        assert p.wait(30) == 130
-        assert "Traceback" not in p.stderr.read()
-    finally:
-        if p.poll() is None:
-            p.kill()
-
-
 # --------------------------------------------------------------------------- issue 25
 def test_over_budget_requests_are_refused_quickly_with_413(client: TestClient,
                                                            playground: Playground) -> None:
@@ -452,6 +420,12 @@ def test_host_header_is_checked(playground: Playground) -> None:
     assert host_allowed("localhost", wild) and not host_allowed("evil.example", wild)
     assert host_allowed("a.b.example", ["*.b.example"]) and not host_allowed("b.example.com",
                                                                              ["*.b.example"])
+    # which binds warn (serve): anything but loopback
+    from transpath.web.app import is_loopback
+
+    assert is_loopback("127.0.0.1") and is_loopback("::1") and is_loopback("localhost")
+    assert is_loopback("127.0.0.2") and not is_loopback("0.0.0.0") and not is_loopback("::")
+    assert not is_loopback("192.168.1.2") and not is_loopback("myhost.example")
     assert not host_allowed(None, wild) and not host_allowed("", wild)
 
 
@@ -494,7 +468,9 @@ def test_palette_is_one_source(client: TestClient) -> None:
     assert not re.search(r"#[0-9a-fA-F]{3,6}\b|rgb\(\d|\[\s*\d+\s*,\s*\d+\s*,\s*\d+\s*\]", js)
 
 
-def test_serve_on_all_interfaces_warns_and_checks_the_host_header() -> None:
+def test_serve_cli_serves_warns_off_loopback_checks_hosts_and_ctrl_c_exits_130() -> None:
+    """One real `transpath serve` on every interface: the warning, the Host check with
+    --allowed-host, and Ctrl-C's clean exit 130 (no traceback)."""
     import signal
     import subprocess
     import sys

@@ -107,7 +107,7 @@ def show_cmd(
     paths = [path_from_distances(t.grid, t.hstar, t.goal, t.start, t.corner_cutting)[::-1]
              for t in tasks]
     fig = plot_dataset_tasks(tasks, paths, [int(i) for i in idx],
-                             f"{Path(folder).name} ({split}): map with optimal path (orange), "
+                             f"{Path(folder).name} ({split}): map with optimal path (red), "
                              "start (green), goal (red); ground truth per task")
     out.parent.mkdir(parents=True, exist_ok=True)
     save_figure(fig, out, dpi=100)
