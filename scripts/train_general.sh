@@ -22,5 +22,5 @@ stage ppm_g1 --mode ppm --preset compact --data data/tmp --extra-data data/diver
 [ "${PPM_ONLY:-1}" = 1 ] && exit 0
 stage field_g1 --mode field --preset compact --data data/tmp --extra-data data/diverse2 \
     --extra-data data/families --init src/transpath/pretrained/field.safetensors \
-    --epochs 5 --samples-per-epoch 32000 --lr 5e-4 --grad-clip 1.0 --mask-blocked \
-    --train-min-hardness 1.02 --no-channels-last --checkpoint-minutes 6 --no-progress
+    --epochs 2 --samples-per-epoch 24000 --lr 5e-4 --grad-clip 1.0 --mask-blocked \
+    --train-min-hardness 1.02 --no-channels-last --checkpoint-minutes 5 --no-progress
