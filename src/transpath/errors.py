@@ -10,3 +10,8 @@ from __future__ import annotations
 
 class TranspathError(ValueError):
     """A user-facing error (bad input file, bad argument, corrupted weights...)."""
+
+
+class UnreachableGoalError(TranspathError):
+    """A task's goal cannot be reached from its start (raised where a result needs a path,
+    e.g. the ground truth of a task; the planners report such a task as not found)."""

@@ -34,7 +34,6 @@ import csv
 import io
 import json
 import math
-import os
 import platform
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -601,8 +600,9 @@ def check_out_dir(out: str | Path) -> Path:
         probe = probe.parent
     if probe.exists() and not probe.is_dir():
         raise TranspathError(f"--out {out}: {probe} is a file, not a folder")
-    if not os.access(probe, os.W_OK):
-        raise TranspathError(f"--out {out}: {probe} is not writable")
+    from transpath.io.atomic import check_writable_folder
+
+    check_writable_folder(probe, f"--out {out}")
     return out
 
 

@@ -51,6 +51,7 @@ from __future__ import annotations
 
 import json
 import math
+import numbers
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, fields
 
@@ -107,6 +108,19 @@ PRESET_FIELDS: dict[str, dict[str, object]] = {
     "cnn": {"n_transformer_blocks": 0},
 }
 PRESETS = tuple(PRESET_FIELDS)
+#: Bounds of the integer fields of :class:`ModelConfig` (``widths``: each entry), far
+#: above any preset (paper: widths 64, 4 blocks) but small enough that no configuration
+#: read from a file can ask for an absurd model: field -> (lowest, highest).
+CONFIG_LIMITS: dict[str, tuple[int, int]] = {
+    "in_channels": (1, 16),
+    "widths": (1, 1024),
+    "n_downsample": (0, 8),
+    "stem_kernel": (1, 15),
+    "n_transformer_blocks": (0, 64),
+    "n_heads": (1, 64),
+    "ff_mult": (1, 16),
+    "norm_groups": (1, 1024),
+}
 
 
 # -----------------------------------------------------------------------------
@@ -138,11 +152,17 @@ class ModelConfig:
     pos_embedding: bool = True
 
     def __post_init__(self) -> None:
-        self.widths = tuple(int(w) for w in self.widths)
+        if not isinstance(self.widths, (list, tuple)):
+            raise TranspathError(f"model config: widths must be a list of integers, got "
+                                 f"{self.widths!r}")
+        self.widths = tuple(int(w) if isinstance(w, numbers.Integral) and not isinstance(w, bool)
+                            else w for w in self.widths)
         self.validate()
 
     def validate(self) -> None:
-        """Raise :class:`TranspathError` if the configuration is inconsistent."""
+        """Raise :class:`TranspathError` if the configuration is inconsistent or a field is
+        outside :data:`CONFIG_LIMITS` (a crafted weights file must not build a huge model)."""
+        self._check_types_and_limits()
         if self.mode not in MODES:
             raise TranspathError(f"model config: mode must be one of {MODES}, got {self.mode!r}")
         if self.n_downsample < 0:
@@ -166,6 +186,29 @@ class ModelConfig:
         for name in ("cnn_dropout", "attn_dropout"):
             if not 0.0 <= getattr(self, name) < 1.0:
                 raise TranspathError(f"model config: {name} must be in [0, 1)")
+
+    def _check_types_and_limits(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name in ("name", "mode"):
+                if not isinstance(value, str):
+                    raise TranspathError(f"model config: {f.name} must be a string, got "
+                                         f"{value!r}")
+            elif f.type in ("bool", bool):
+                if not isinstance(value, bool):
+                    raise TranspathError(f"model config: {f.name} must be true or false, got "
+                                         f"{value!r}")
+            elif f.type in ("float", float):
+                if isinstance(value, bool) or not isinstance(value, (int, float)):
+                    raise TranspathError(f"model config: {f.name} must be a number, got "
+                                         f"{value!r}")
+        for name, (lo, hi) in CONFIG_LIMITS.items():
+            values = self.widths if name == "widths" else (getattr(self, name),)
+            for v in values:
+                if isinstance(v, bool) or not isinstance(v, numbers.Integral):
+                    raise TranspathError(f"model config: {name} must be an integer, got {v!r}")
+                if not lo <= v <= hi:
+                    raise TranspathError(f"model config: {name} = {v} is outside [{lo}, {hi}]")
 
     @classmethod
     def preset(cls, name: str, mode: str = "ppm", **overrides: object) -> ModelConfig:

@@ -31,6 +31,7 @@ from pathlib import Path
 import torch
 
 from transpath.errors import TranspathError
+from transpath.io.atomic import check_writable_folder, made_folder
 from transpath.io.download import copy_verified, download_verified
 from transpath.model import ModelConfig, TransPathNet, coordinate_grid
 from transpath.weights import load_weights, save_weights
@@ -160,6 +161,7 @@ def fetch_official(
         raise TranspathError(f"--from {src_dir}: not a folder")
     if out_dir.exists() and not out_dir.is_dir():
         raise TranspathError(f"--dest {out_dir}: exists and is not a folder")
+    check_writable_folder(out_dir, f"--dest {out_dir}", missing_ok=True)  # before the work
     models: dict[str, tuple[TransPathNet, str, str]] = {}
     with tempfile.TemporaryDirectory(prefix="transpath-official-") as tmp:
         for fname, (mode, sha) in OFFICIAL_FILES.items():
@@ -172,17 +174,17 @@ def fetch_official(
                 download_verified(origin, local, sha, progress=progress, timeout=timeout)
             state = _load_state_dict(local, origin)
             models[mode] = (convert_official_state_dict(state, mode, origin), fname, sha)
-    out_dir.mkdir(parents=True, exist_ok=True)
     paths = {}
-    for mode, (model, fname, sha) in models.items():
-        paths[mode] = save_weights(
-            official_weights_path(mode, out_dir), model, dtype="fp32",
-            extra_metadata={
-                "source": f"official {OFFICIAL_REPO}@{OFFICIAL_COMMIT} weights/{fname}",
-                "source_sha256": sha,
-                "license": _LICENSE,
-                "corner_cutting": "true",
-                "trained_on": "TransPath TMP dataset, 64x64 maps",
-            },
-        )
+    with made_folder(out_dir, f"--dest {out_dir}"):
+        for mode, (model, fname, sha) in models.items():
+            paths[mode] = save_weights(
+                official_weights_path(mode, out_dir), model, dtype="fp32",
+                extra_metadata={
+                    "source": f"official {OFFICIAL_REPO}@{OFFICIAL_COMMIT} weights/{fname}",
+                    "source_sha256": sha,
+                    "license": _LICENSE,
+                    "corner_cutting": "true",
+                    "trained_on": "TransPath TMP dataset, 64x64 maps",
+                },
+            )
     return paths

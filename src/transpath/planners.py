@@ -46,7 +46,7 @@ from typing import Any
 import numpy as np
 
 from transpath.algorithms import NO_ORACLE_MODES, PLANNER_NAMES, PLANNERS
-from transpath.errors import TranspathError
+from transpath.errors import TranspathError, UnreachableGoalError
 from transpath.search import SearchResult
 
 #: Learned planners that have official TransPath weights (``weights="official"``).
@@ -622,10 +622,12 @@ class Planner:
         return maps
 
     def ground_truth(self, grids: np.ndarray | Sequence[np.ndarray], starts: np.ndarray,
-                     goals: np.ndarray) -> list[np.ndarray]:
+                     goals: np.ndarray, *, unreachable_ok: bool = False) -> list[np.ndarray]:
         """Ground-truth maps of N tasks for this planner's mode (see :func:`ground_truth_map`).
 
-        Uses the planner's corner-cutting rule; raises if a goal is unreachable.
+        Uses the planner's corner-cutting rule. A goal unreachable from its start raises
+        :class:`~transpath.errors.UnreachableGoalError`, or with ``unreachable_ok`` gets
+        an all-zero map (a search on it then reports no path, as every planner does).
         """
         from transpath.data.groundtruth import task_ground_truth
 
@@ -637,7 +639,13 @@ class Planner:
         t = _as_cells(goals, n, "goals")
         out = []
         for i in range(n):
-            gt = task_ground_truth(glist[i], s[i], t[i], corner_cutting=self.corner_cutting)
+            try:
+                gt = task_ground_truth(glist[i], s[i], t[i], corner_cutting=self.corner_cutting)
+            except UnreachableGoalError:
+                if not unreachable_ok:
+                    raise
+                out.append(np.zeros(glist[i].shape, dtype=np.float32))
+                continue
             out.append(ground_truth_map(self.mode, ppm=gt.ppm, cf=gt.cf, hstar=gt.hstar))
         return out
 
@@ -679,8 +687,8 @@ class Planner:
             mlist = [np.asarray(m, dtype=np.float32) for m in maps]
         elif self.spec.learned:
             mlist, net_s, guide = self._predict(glist, s, t)
-        else:
-            mlist = self.ground_truth(glist, s, t)
+        else:  # an unreachable goal: no path found, as with the other planners
+            mlist = self.ground_truth(glist, s, t, unreachable_ok=True)
         t0 = time.process_time()
         res = []
         for lo, hi in chunk_ranges([g.size for g in glist], SEARCH_CHUNK_CELLS):

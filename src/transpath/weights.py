@@ -15,6 +15,7 @@ came from). :func:`load_weights` always returns an fp32 model in eval mode.
 from __future__ import annotations
 
 import json
+import math
 import os
 from pathlib import Path
 
@@ -121,23 +122,40 @@ def config_from_metadata(metadata: dict[str, str], path: str | os.PathLike[str])
     """Parse the ``config`` entry of a file's metadata; errors name ``path``."""
     try:
         return ModelConfig.from_dict(json.loads(metadata["config"]))
-    except (json.JSONDecodeError, TranspathError, KeyError) as e:
+    except (json.JSONDecodeError, TranspathError, KeyError, RecursionError) as e:
         raise TranspathError(f"{path}: bad model config in metadata: {e}") from None
 
 
-def load_weights(path: str | os.PathLike[str]) -> tuple[TransPathNet, dict[str, str]]:
-    """Load a weights file written by :func:`save_weights`.
+#: The most learnable parameters a weights file's config may ask for (400 MB in fp32;
+#: the paper's network has 0.94 million): checked before any tensor is allocated.
+MAX_PARAMETERS = 100_000_000
 
-    Returns ``(model, metadata)``: the model in eval mode with float32 weights on
-    the CPU, and the file's metadata (str -> str). Checks that every tensor the
-    config needs is present with the right shape and no other tensor is; raises
-    :class:`TranspathError` naming the file otherwise. Never unpickles anything.
+
+def expected_tensors(config: ModelConfig) -> dict[str, tuple[int, ...]]:
+    """Name -> shape of every tensor a :class:`TransPathNet` of ``config`` holds, found
+    without allocating any (the network is built on torch's ``meta`` device)."""
+    with torch.device("meta"):
+        model = TransPathNet(config)
+    return {k: tuple(v.shape) for k, v in model.state_dict().items()}
+
+
+def check_weights(path: str | os.PathLike[str]) -> tuple[ModelConfig, dict[str, str]]:
+    """Check a weights file without building its network: ``(config, metadata)``.
+
+    The metadata and config are checked (:func:`read_metadata`, the config's bounds in
+    :data:`~transpath.model.CONFIG_LIMITS`), the network's size against
+    :data:`MAX_PARAMETERS`, and the file's tensor names and shapes against the config --
+    all from the file's header, so a crafted file is refused in milliseconds and
+    without memory. Raises :class:`TranspathError` naming the file.
     """
     p = Path(path)
     metadata = read_metadata(p)
     config = config_from_metadata(metadata, p)
-    model = TransPathNet(config)
-    expected = model.state_dict()
+    expected = expected_tensors(config)
+    n = sum(math.prod(shape) for shape in expected.values())
+    if n > MAX_PARAMETERS:
+        raise TranspathError(f"{p}: the model config asks for {n:,} parameters (at most "
+                             f"{MAX_PARAMETERS:,} are accepted)")
     try:
         with safe_open(str(p), framework="pt") as f:
             keys = set(f.keys())
@@ -149,15 +167,33 @@ def load_weights(path: str | os.PathLike[str]) -> tuple[TransPathNet, dict[str, 
                     f"missing {missing[:5]}{'...' if len(missing) > 5 else ''}, "
                     f"unexpected {extra[:5]}{'...' if len(extra) > 5 else ''}"
                 )
-            state = {}
-            for k, ref in expected.items():
-                t = f.get_tensor(k)
-                if tuple(t.shape) != tuple(ref.shape):
+            for k, shape in expected.items():
+                got = tuple(f.get_slice(k).get_shape())
+                if got != shape:
                     raise TranspathError(
-                        f"{p}: tensor {k!r} has shape {tuple(t.shape)}, the config needs "
-                        f"{tuple(ref.shape)}"
-                    )
-                state[k] = t.to(ref.dtype)
+                        f"{p}: tensor {k!r} has shape {got}, the config needs {shape}")
+    except (SafetensorError, OSError, RuntimeError) as e:
+        raise TranspathError(f"{p}: cannot read tensors (corrupted or truncated?): {e}") from None
+    return config, metadata
+
+
+def load_weights(path: str | os.PathLike[str]) -> tuple[TransPathNet, dict[str, str]]:
+    """Load a weights file written by :func:`save_weights`.
+
+    Returns ``(model, metadata)``: the model in eval mode with float32 weights on
+    the CPU, and the file's metadata (str -> str). Everything :func:`check_weights`
+    checks is checked before the network is built (every tensor the config needs is
+    present with the right shape and no other tensor is), then that the values are
+    finite; raises :class:`TranspathError` naming the file otherwise. Never unpickles
+    anything.
+    """
+    p = Path(path)
+    config, metadata = check_weights(p)
+    model = TransPathNet(config)
+    expected = model.state_dict()
+    try:
+        with safe_open(str(p), framework="pt") as f:
+            state = {k: f.get_tensor(k).to(ref.dtype) for k, ref in expected.items()}
     except (SafetensorError, OSError, RuntimeError) as e:
         raise TranspathError(f"{p}: cannot read tensors (corrupted or truncated?): {e}") from None
     if not all(torch.isfinite(t).all() for t in state.values() if t.is_floating_point()):

@@ -8,6 +8,7 @@ import numpy as np
 import typer
 
 from transpath.errors import TranspathError
+from transpath.io.atomic import check_writable_folder
 
 data_app = typer.Typer(rich_markup_mode=None, help="Datasets: fetch the MP maps, build TMP datasets, inspect them.",
                        no_args_is_help=True)
@@ -71,6 +72,7 @@ def build_cmd(
     if maps:
         items = [x.strip() for v in maps for x in v.split(",") if x.strip()]
         map_files = tuple(str(p) for p in expand_map_args(items))
+    check_writable_folder(out, f"--out {out}", missing_ok=True)
     config = BuildConfig(source=source, base_maps=base_maps, tasks_per_map=tasks_per_map,
                          seed=seed, corner_cutting=corner_cutting,
                          ppm_costs=ppm_costs or DEFAULT_PPM_COSTS,
@@ -101,6 +103,9 @@ def show_cmd(
         raise TranspathError(f"-n: need at least 1, got {n}")
     if out.suffix.lower() != ".png":
         raise TranspathError(f"--out {out}: expected a .png file name")
+    if out.is_dir():
+        raise TranspathError(f"--out {out}: is a folder, not a file name")
+    check_writable_folder(out.parent, f"--out {out}", missing_ok=True)
     ds = open_dataset(folder, split)
     idx = np.linspace(0, len(ds) - 1, min(n, len(ds))).astype(int)
     tasks = [ds[int(i)] for i in idx]

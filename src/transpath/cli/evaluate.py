@@ -10,7 +10,9 @@ from pathlib import Path
 
 import typer
 
+from transpath.algorithms import PLANNER_NAMES
 from transpath.errors import TranspathError
+from transpath.io.atomic import check_writable_folder
 
 #: typer context settings of the commands that take space-separated list values.
 EXTRA_ARGS = {"allow_extra_args": True}
@@ -51,9 +53,8 @@ def _extras(ctx: typer.Context) -> list[str]:
 
 
 _PLANNERS_HELP = (
-    "Planners to evaluate, comma- or space-separated or repeated: astar, wastar, "
-    "wastar-cf, focal-ppm, gbfs-ppm, astar-hl, oracle-wastar-cf, oracle-focal-ppm, "
-    "oracle-gbfs-ppm, oracle-astar-hl; wastar and focal-ppm take a -w<weight> suffix "
+    "Planners to evaluate, comma- or space-separated or repeated: "
+    f"{', '.join(PLANNER_NAMES)}; wastar and focal-ppm take a -w<weight> suffix "
     "(focal-ppm-w4); NAME@FILE.safetensors or NAME@official picks a learned planner's "
     "weights. Default: all (learned ones without weights are skipped with a note).")
 
@@ -315,6 +316,9 @@ def demo(
 
     if weights_dir is not None and not weights_dir.is_dir():
         raise TranspathError(f"--weights-dir {weights_dir}: no such folder")
+    if out.exists() and not out.is_dir():
+        raise TranspathError(f"--out {out}: is a file, not a folder")
+    check_writable_folder(out, f"--out {out}", missing_ok=True)
     run_demo(out, base_maps=base_maps, limit=tasks, weights_dir=weights_dir, precision=precision,
              threads=threads, progress=progress, log=typer.echo)
 

@@ -20,6 +20,18 @@ def _parse_weights(items: list[str]) -> dict[str, str]:
     return out
 
 
+def _check_weights(files: dict[str, str]) -> None:
+    """Load each ``--weights`` file once at startup: a bad, crafted or wrong-mode file is
+    refused in one line before the server listens, not inside a request."""
+    from transpath.planners import load_planner_model
+
+    for mode, path in files.items():
+        try:
+            load_planner_model(mode, path)
+        except TranspathError as e:
+            raise TranspathError(f"--weights {mode}: {e}") from None
+
+
 def serve(
     host: str = typer.Option("127.0.0.1", "--host", help="Address to listen on."),
     port: int = typer.Option(8000, "--port", min=0, max=65535,
@@ -53,8 +65,10 @@ def serve(
         raise TranspathError(f"--precision: expected fp32, bf16 or auto, got {precision!r}")
     torch.set_num_threads(threads)
     hosts = None if any_host else allowed_hosts_for(host, allowed_host)
-    app = create_app(PlaygroundConfig(weights=_parse_weights(weights), data=data,
-                                      precision=precision), allowed_hosts=hosts)
+    files = _parse_weights(weights)
+    _check_weights(files)
+    app = create_app(PlaygroundConfig(weights=files, data=data, precision=precision),
+                     allowed_hosts=hosts)
     try:  # fail with one line, before uvicorn logs a traceback
         with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET) as s:
             s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)

@@ -15,14 +15,19 @@ from pathlib import Path
 import numpy as np
 import typer
 
-from transpath.algorithms import DEFAULT_WEIGHT, SOLVE_ALGORITHMS
+from transpath.algorithms import DEFAULT_WEIGHT, NO_ORACLE_MODES, PLANNERS, SOLVE_ALGORITHMS
 from transpath.errors import TranspathError
 from transpath.grid import validate_cell
 from transpath.io import ScenEntry, read_map, read_scen
+from transpath.io.atomic import check_writable_file
 
 #: Search algorithms offered by ``transpath solve`` (:data:`transpath.search.SOLVE_ALGORITHMS`).
 Algorithm = Enum("Algorithm", {name: name for name in SOLVE_ALGORITHMS}, type=str)
 
+#: The planners of ``--planner`` by kind (from :data:`transpath.algorithms.PLANNERS`).
+LEARNED_PLANNERS = tuple(k for k, v in PLANNERS.items() if v[1] is not None)
+CLASSIC_PLANNERS = tuple(k for k, v in PLANNERS.items() if v[1] is None)
+ORACLE_BASES = tuple(k for k in LEARNED_PLANNERS if PLANNERS[k][1] not in NO_ORACLE_MODES)
 #: Relative tolerance of a scen match (see :meth:`ScenEntry.matches`).
 MATCH_REL_TOL = 1e-4
 #: The keys of one ``--json`` line, in order.
@@ -54,6 +59,9 @@ def _resolve(arg: str, kind: str) -> tuple[Path, str | None]:
     from transpath import assets
 
     p = Path(arg)
+    if p.is_dir():
+        raise TranspathError(f"{kind} {arg}: is a folder, not a "
+                             f"{'.map' if kind == 'MAP' else '.scen'} file")
     if p.exists():
         return p, None
     if arg in assets.EXAMPLES:
@@ -71,9 +79,7 @@ def _check_plot_path(plot: Path) -> None:
     if fmt not in supported:
         raise TranspathError(f"--plot {plot}: unsupported image format {plot.suffix!r} "
                              f"(use .png, .pdf or .svg)")
-    folder = plot.parent if str(plot.parent) else Path(".")
-    if not folder.is_dir():
-        raise TranspathError(f"--plot {plot}: folder {folder} does not exist")
+    check_writable_file(plot, f"--plot {plot}")  # before the work, not after it
 
 
 def _tasks_from_scen(scen_path: Path, grid: np.ndarray, map_path: Path,
@@ -125,7 +131,7 @@ def solve(
                                      help="Solve only the first N tasks of the scen file."),
     algorithm: Algorithm = typer.Option(
         Algorithm.astar, "--algorithm", "-a", case_sensitive=False,
-        help="Search algorithm (see below)."),
+        help="Search algorithm (each is described above)."),
     weight: float | None = typer.Option(
         None, "--weight", "-w", help=f"Weight of wastar / focal (default {DEFAULT_WEIGHT})."),
     corner_cutting: bool | None = typer.Option(
@@ -144,8 +150,9 @@ def solve(
         help="Draw the map, expanded cells, path, start and goal (first task with a scen)."),
     planner: str | None = typer.Option(
         None, "--planner", metavar="NAME",
-        help="Plan with a learned planner instead of --algorithm: wastar-cf, focal-ppm, "
-             "gbfs-ppm, astar-hl (or astar, wastar, oracle-<learned> with ground truth); "
+        help="Plan with a learned planner instead of --algorithm: "
+             f"{', '.join(LEARNED_PLANNERS)} (or {', '.join(CLASSIC_PLANNERS)}, and "
+             f"oracle-<learned> on the ground truth for {', '.join(ORACLE_BASES)}); "
              "see transpath.planners."),
     weights: str | None = typer.Option(
         None, "--weights", metavar="FILE|official",
@@ -166,7 +173,8 @@ def solve(
     Expansions: nodes taken off the open list and expanded (see the README).
 
     Exit status: 0 when every task found a path, 1 when some goal was unreachable
-    (the results are still printed), 2 on bad input.
+    (the results are still printed; with every planner, oracles included), 2 on bad
+    input, 130 on Ctrl-C, 141 when the output pipe closes early (`... | head`).
 
     Examples:
 

@@ -210,8 +210,11 @@ def export(
                                            "than RUN_DIR/checkpoints/last.ckpt."),
 ) -> None:
     """Export a run's weights to .safetensors, or a network to ONNX."""
+    from transpath.io.atomic import check_writable_file
+
     if fmt not in ("safetensors", "onnx"):
         raise TranspathError(f"--format: expected safetensors or onnx, got {fmt!r}")
+    check_writable_file(out, f"--out {out}")
     if fmt == "safetensors":
         from transpath.train import export_run
 

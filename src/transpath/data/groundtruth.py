@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from transpath.errors import TranspathError
+from transpath.errors import TranspathError, UnreachableGoalError
 from transpath.grid import octile, octile_map, validate_cell, validate_grid
 from transpath.search import _kernels as K
 
@@ -221,7 +221,8 @@ def task_ground_truth(grid: np.ndarray, start: Sequence[int], goal: Sequence[int
                       ) -> TaskGroundTruth:
     """Every ground-truth map and number of the task (start, goal given as (row, col)).
 
-    Raises ``TranspathError`` if the goal is unreachable from the start.
+    Raises :class:`~transpath.errors.UnreachableGoalError` (a ``TranspathError``) if the
+    goal is unreachable from the start.
     """
     check_ppm_costs(ppm_costs)
     g = validate_grid(grid)
@@ -233,7 +234,7 @@ def task_ground_truth(grid: np.ndarray, start: Sequence[int], goal: Sequence[int
     dist = K.distance_field(b, h, w, gi, corner_cutting)
     cost = float(dist[si])
     if not math.isfinite(cost):
-        raise TranspathError(f"goal {t} is not reachable from start {s}")
+        raise UnreachableGoalError(f"goal {t} is not reachable from start {s}")
     ppm, theta_cost, mask = _ppm_flat(b, h, w, si, gi, ppm_costs, corner_cutting,
                                       PPM_THRESHOLD, dist)
     o = octile(s, t)

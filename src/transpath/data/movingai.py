@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from transpath.errors import TranspathError
+from transpath.io.atomic import check_writable_folder, made_folder
 from transpath.io.download import copy_verified, download_verified, has_sha256
 
 #: Public origin: hog2 at a pinned commit; ``{path}`` is ``maps/<set>/<name>.map`` or
@@ -100,22 +101,24 @@ def fetch_movingai(names: Sequence[str] | None = None, dest: Path | str | None =
     src = Path(from_dir).expanduser() if from_dir is not None else None
     if src is not None and not src.is_dir():
         raise TranspathError(f"--from {src}: not a folder")
-    out.mkdir(parents=True, exist_ok=True)
+    check_writable_folder(out, f"--dest {out}", missing_ok=True)
     pattern = base_url or os.environ.get("TRANSPATH_MOVINGAI_URL") or MOVINGAI_URL
-    for name in (n.removesuffix(".map") for n in wanted):
-        group, map_sha, scen_sha = MOVINGAI_FILES[name]
-        for fname, sub, remote, sha in ((f"{name}.map", "maps", f"maps/{group}/{name}.map",
-                                         map_sha),
-                                        (f"{name}.map.scen", "scen",
-                                         f"scenarios/{group}/{name}.map.scen", scen_sha)):
-            target = out / fname
-            if has_sha256(target, sha):
-                continue
-            if src is not None:
-                cand = src / fname if (src / fname).is_file() else src / sub / fname
-                copy_verified(cand, target, sha)
-            else:
-                download_verified(pattern.format(path=remote), target, sha, progress=progress)
+    with made_folder(out, f"--dest {out}"):  # a failed first fetch leaves no empty folder
+        for name in (n.removesuffix(".map") for n in wanted):
+            group, map_sha, scen_sha = MOVINGAI_FILES[name]
+            for fname, sub, remote, sha in ((f"{name}.map", "maps",
+                                             f"maps/{group}/{name}.map", map_sha),
+                                            (f"{name}.map.scen", "scen",
+                                             f"scenarios/{group}/{name}.map.scen", scen_sha)):
+                target = out / fname
+                if has_sha256(target, sha):
+                    continue
+                if src is not None:
+                    cand = src / fname if (src / fname).is_file() else src / sub / fname
+                    copy_verified(cand, target, sha)
+                else:
+                    download_verified(pattern.format(path=remote), target, sha,
+                                      progress=progress)
     return out
 
 

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from transpath.errors import TranspathError
+from transpath.io.atomic import check_writable_folder, made_folder
 from transpath.io.download import copy_verified, download_verified, has_sha256, sha256_file
 
 #: The eight map classes, in a fixed order.
@@ -101,21 +102,22 @@ def fetch_mp(dest: Path | str | None = None, from_dir: Path | str | None = None,
     out = Path(dest).expanduser() if dest is not None else default_mp_dir()
     if out.exists() and not out.is_dir():
         raise TranspathError(f"{out}: destination exists and is not a folder")
-    out.mkdir(parents=True, exist_ok=True)
     src_dir = Path(from_dir).expanduser() if from_dir is not None else None
     if src_dir is not None and not src_dir.is_dir():
         raise TranspathError(f"{src_dir}: source folder (from_dir) is not a folder")
+    check_writable_folder(out, f"--dest {out}", missing_ok=True)
     pattern = base_url or os.environ.get("TRANSPATH_MP_URL") or MP_URL
     if "{file}" not in pattern:
         pattern = pattern.rstrip("/") + "/{file}"
-    for name, sha in MP_SHA256.items():
-        target = out / name
-        if has_sha256(target, sha):
-            continue
-        if src_dir is not None:
-            copy_verified(src_dir / name, target, sha)
-        else:
-            download_verified(pattern.format(file=name), target, sha, progress=progress)
+    with made_folder(out, f"--dest {out}"):  # a failed first fetch leaves no empty folder
+        for name, sha in MP_SHA256.items():
+            target = out / name
+            if has_sha256(target, sha):
+                continue
+            if src_dir is not None:
+                copy_verified(src_dir / name, target, sha)
+            else:
+                download_verified(pattern.format(file=name), target, sha, progress=progress)
     return out
 
 

@@ -135,8 +135,24 @@ def _prepare_run_dir(run_dir: Path, config: TrainConfig, data_dir: str | None,
     if ckpt.exists():
         raise TranspathError(f"--out {run_dir} already holds a run ({ckpt}); pass --resume to "
                              "continue it or choose another folder")
-    run_dir.mkdir(parents=True, exist_ok=True)
+    check_run_dir(run_dir)
+    try:
+        run_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise TranspathError(f"--out {run_dir}: cannot create the run folder ({e.strerror})"
+                             ) from None
     return config
+
+
+def check_run_dir(run_dir: Path) -> None:
+    """Refuse a run folder path that is a file or lies under one (before any work)."""
+    for p in (run_dir, *run_dir.parents):
+        if p.exists():
+            if not p.is_dir():
+                what = "is a file" if p == run_dir else f"lies under the file {p}"
+                raise TranspathError(f"--out {run_dir}: {what}, not a run folder (choose a "
+                                     "folder)")
+            return
 
 
 def _write_run_info(run_dir: Path, config: TrainConfig, data_dir: str | None,
