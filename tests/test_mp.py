@@ -81,7 +81,8 @@ def shared_mp() -> Path:
 
 
 def _leftovers(d: Path) -> list[str]:
-    return sorted(p.name for p in d.iterdir() if p.name.startswith("."))
+    """Hidden (temporary) files left in ``d``; none when the failed fetch removed ``d``."""
+    return sorted(p.name for p in d.iterdir() if p.name.startswith(".")) if d.exists() else []
 
 
 def _sha_of_files(d: Path) -> dict[str, str]:
@@ -137,8 +138,7 @@ def test_checksum_mismatch_leaves_nothing(shared_mp: Path, tmp_path: Path) -> No
     import hashlib
 
     assert hashlib.sha256(bytes(data)).hexdigest() in msg
-    assert not (dest / FIRST).exists()
-    assert _leftovers(dest) == []
+    assert not dest.exists()  # the fetch created it and got nothing: removed again
 
 
 def test_interrupted_transfer_then_resume(shared_mp: Path, tmp_path: Path) -> None:
@@ -166,7 +166,7 @@ def test_unreachable_server_is_a_clear_error(tmp_path: Path) -> None:
         url = srv.url
     with pytest.raises(TranspathError, match="download failed"):  # server gone
         fetch_mp(tmp_path / "mp", base_url=url, progress=False)
-    assert _leftovers(tmp_path / "mp") == []
+    assert not (tmp_path / "mp").exists()
 
 
 def test_fetch_from_dir(shared_mp: Path, tmp_path: Path) -> None:
@@ -184,7 +184,7 @@ def test_fetch_from_dir(shared_mp: Path, tmp_path: Path) -> None:
     dest2 = tmp_path / "mp2"
     with pytest.raises(TranspathError, match="checksum mismatch"):
         fetch_mp(dest2, from_dir=src, progress=False)
-    assert not (dest2 / FIRST).exists() and _leftovers(dest2) == []
+    assert not dest2.exists()
     with pytest.raises(TranspathError, match="not a folder"):
         fetch_mp(dest2, from_dir=tmp_path / "nope", progress=False)
 

@@ -134,9 +134,13 @@ MAX_PARAMETERS = 100_000_000
 def expected_tensors(config: ModelConfig) -> dict[str, tuple[int, ...]]:
     """Name -> shape of every tensor a :class:`TransPathNet` of ``config`` holds, found
     without allocating any (the network is built on torch's ``meta`` device)."""
+    return {k: tuple(v.shape) for k, v in _meta_model(config).state_dict().items()}
+
+
+def _meta_model(config: ModelConfig) -> TransPathNet:
+    """The network of ``config`` on torch's ``meta`` device: shapes, no storage."""
     with torch.device("meta"):
-        model = TransPathNet(config)
-    return {k: tuple(v.shape) for k, v in model.state_dict().items()}
+        return TransPathNet(config)
 
 
 def check_weights(path: str | os.PathLike[str]) -> tuple[ModelConfig, dict[str, str]]:
@@ -145,13 +149,19 @@ def check_weights(path: str | os.PathLike[str]) -> tuple[ModelConfig, dict[str, 
     The metadata and config are checked (:func:`read_metadata`, the config's bounds in
     :data:`~transpath.model.CONFIG_LIMITS`), the network's size against
     :data:`MAX_PARAMETERS`, and the file's tensor names and shapes against the config --
-    all from the file's header, so a crafted file is refused in milliseconds and
-    without memory. Raises :class:`TranspathError` naming the file.
+    all from the file's header and a network on torch's ``meta`` device, so a crafted
+    file costs neither time nor memory. Raises :class:`TranspathError` naming the file.
     """
-    p = Path(path)
+    config, metadata, _ = _checked(Path(path))
+    return config, metadata
+
+
+def _checked(p: Path) -> tuple[ModelConfig, dict[str, str], TransPathNet]:
+    """:func:`check_weights`, also returning the checked network on the meta device."""
     metadata = read_metadata(p)
     config = config_from_metadata(metadata, p)
-    expected = expected_tensors(config)
+    meta = _meta_model(config)
+    expected = {k: tuple(v.shape) for k, v in meta.state_dict().items()}
     n = sum(math.prod(shape) for shape in expected.values())
     if n > MAX_PARAMETERS:
         raise TranspathError(f"{p}: the model config asks for {n:,} parameters (at most "
@@ -174,7 +184,7 @@ def check_weights(path: str | os.PathLike[str]) -> tuple[ModelConfig, dict[str, 
                         f"{p}: tensor {k!r} has shape {got}, the config needs {shape}")
     except (SafetensorError, OSError, RuntimeError) as e:
         raise TranspathError(f"{p}: cannot read tensors (corrupted or truncated?): {e}") from None
-    return config, metadata
+    return config, metadata, meta
 
 
 def load_weights(path: str | os.PathLike[str]) -> tuple[TransPathNet, dict[str, str]]:
@@ -182,21 +192,22 @@ def load_weights(path: str | os.PathLike[str]) -> tuple[TransPathNet, dict[str, 
 
     Returns ``(model, metadata)``: the model in eval mode with float32 weights on
     the CPU, and the file's metadata (str -> str). Everything :func:`check_weights`
-    checks is checked before the network is built (every tensor the config needs is
+    checks is checked before any tensor is allocated (every tensor the config needs is
     present with the right shape and no other tensor is), then that the values are
-    finite; raises :class:`TranspathError` naming the file otherwise. Never unpickles
-    anything.
+    finite; raises :class:`TranspathError` naming the file otherwise. The network is
+    built once, on the meta device, and takes the file's tensors as they are read (no
+    random initialisation to overwrite). Never unpickles anything.
     """
     p = Path(path)
-    config, metadata = check_weights(p)
-    model = TransPathNet(config)
-    expected = model.state_dict()
+    _, metadata, model = _checked(p)
     try:
         with safe_open(str(p), framework="pt") as f:
-            state = {k: f.get_tensor(k).to(ref.dtype) for k, ref in expected.items()}
+            state = {k: f.get_tensor(k).to(torch.float32 if ref.is_floating_point()
+                                            else ref.dtype).contiguous()
+                     for k, ref in model.state_dict().items()}
     except (SafetensorError, OSError, RuntimeError) as e:
         raise TranspathError(f"{p}: cannot read tensors (corrupted or truncated?): {e}") from None
     if not all(torch.isfinite(t).all() for t in state.values() if t.is_floating_point()):
         raise TranspathError(f"{p}: weights contain NaN or infinite values")
-    model.load_state_dict(state, strict=True)
+    model.load_state_dict(state, strict=True, assign=True)
     return model.eval(), metadata

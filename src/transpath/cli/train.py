@@ -117,6 +117,9 @@ def train(
     **options: Any,
 ) -> None:
     """Train a TransPath network on a built dataset (resumable; CPU or GPU)."""
+    from transpath.io.atomic import check_writable_folder
+
+    check_writable_folder(out, f"--out {out}", missing_ok=True)  # before torch is loaded
     from transpath.train import read_run_info
 
     given: dict[str, Any] = dict(options)

@@ -13,7 +13,7 @@ from typing import Any
 import torch
 
 from transpath.errors import TranspathError
-from transpath.io.atomic import atomic_write_text
+from transpath.io.atomic import atomic_write_text, check_writable_folder
 from transpath.model import ModelConfig, TransPathNet
 from transpath.train.config import (
     CHECKPOINT_NAME,
@@ -135,7 +135,7 @@ def _prepare_run_dir(run_dir: Path, config: TrainConfig, data_dir: str | None,
     if ckpt.exists():
         raise TranspathError(f"--out {run_dir} already holds a run ({ckpt}); pass --resume to "
                              "continue it or choose another folder")
-    check_run_dir(run_dir)
+    check_writable_folder(run_dir, f"--out {run_dir}", missing_ok=True)
     try:
         run_dir.mkdir(parents=True, exist_ok=True)
     except OSError as e:
@@ -143,16 +143,6 @@ def _prepare_run_dir(run_dir: Path, config: TrainConfig, data_dir: str | None,
                              ) from None
     return config
 
-
-def check_run_dir(run_dir: Path) -> None:
-    """Refuse a run folder path that is a file or lies under one (before any work)."""
-    for p in (run_dir, *run_dir.parents):
-        if p.exists():
-            if not p.is_dir():
-                what = "is a file" if p == run_dir else f"lies under the file {p}"
-                raise TranspathError(f"--out {run_dir}: {what}, not a run folder (choose a "
-                                     "folder)")
-            return
 
 
 def _write_run_info(run_dir: Path, config: TrainConfig, data_dir: str | None,
