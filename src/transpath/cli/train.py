@@ -117,6 +117,9 @@ def train(
     **options: Any,
 ) -> None:
     """Train a TransPath network on a built dataset (resumable; CPU or GPU)."""
+    from transpath.io.atomic import check_writable_folder
+
+    check_writable_folder(out, f"--out {out}", missing_ok=True)  # before torch is loaded
     from transpath.train import read_run_info
 
     given: dict[str, Any] = dict(options)
@@ -210,8 +213,11 @@ def export(
                                            "than RUN_DIR/checkpoints/last.ckpt."),
 ) -> None:
     """Export a run's weights to .safetensors, or a network to ONNX."""
+    from transpath.io.atomic import check_writable_file
+
     if fmt not in ("safetensors", "onnx"):
         raise TranspathError(f"--format: expected safetensors or onnx, got {fmt!r}")
+    check_writable_file(out, f"--out {out}")
     if fmt == "safetensors":
         from transpath.train import export_run
 

@@ -13,7 +13,7 @@ from typing import Any
 import torch
 
 from transpath.errors import TranspathError
-from transpath.io.atomic import atomic_write_text
+from transpath.io.atomic import atomic_write_text, check_writable_folder
 from transpath.model import ModelConfig, TransPathNet
 from transpath.train.config import (
     CHECKPOINT_NAME,
@@ -135,8 +135,14 @@ def _prepare_run_dir(run_dir: Path, config: TrainConfig, data_dir: str | None,
     if ckpt.exists():
         raise TranspathError(f"--out {run_dir} already holds a run ({ckpt}); pass --resume to "
                              "continue it or choose another folder")
-    run_dir.mkdir(parents=True, exist_ok=True)
+    check_writable_folder(run_dir, f"--out {run_dir}", missing_ok=True)
+    try:
+        run_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise TranspathError(f"--out {run_dir}: cannot create the run folder ({e.strerror})"
+                             ) from None
     return config
+
 
 
 def _write_run_info(run_dir: Path, config: TrainConfig, data_dir: str | None,
