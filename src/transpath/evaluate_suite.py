@@ -184,7 +184,7 @@ def run_evaluation_suite(out: str | Path, *, families: Sequence[str] | None = No
                          tasks_per_map: int = 8, movingai_tasks_per_class: int = 64,
                          planners: Sequence[str] | None = None,
                          weights_dir: str | Path | None = None, corner_cutting: bool = True,
-                         safeguard: bool = True, device: str | None = None,
+                         device: str | None = None,
                          precision: str = "fp32", batch_size: int = 64, seed: int = 0,
                          progress: bool = True, log: Callable[[str], None] | None = None
                          ) -> tuple[Evaluation, dict[str, Path]]:
@@ -214,10 +214,6 @@ def run_evaluation_suite(out: str | Path, *, families: Sequence[str] | None = No
     plist, notes = build_planners(items, corner_cutting=corner_cutting, weights_dir=weights_dir,
                                   device=device, precision=precision, batch_size=batch_size,
                                   skip_missing=planners is None)
-    if not safeguard:
-        for p in plist.values():
-            if hasattr(p, "safeguard"):
-                p.safeguard = None
     for note in notes:
         log(note)
     groups: list[tuple[str, str, Evaluation]] = []
@@ -244,7 +240,7 @@ def run_evaluation_suite(out: str | Path, *, families: Sequence[str] | None = No
         "sizes": sizes, "maps_per_family": maps_per_family, "tasks_per_map": tasks_per_map,
         "movingai_tasks_per_class": movingai_tasks_per_class, "seed": seed,
         "tasks": {name: ev.n for _, name, ev in groups}, "corner_cutting": corner_cutting,
-        "safeguard": safeguard, "batch_size": batch_size, "precision": precision,
+        "batch_size": batch_size, "precision": precision,
         "planners": {k: p.name for k, p in plist.items()}, "skipped": notes,
         "environment": environment_info(), "elapsed_s": time.perf_counter() - started,
     }

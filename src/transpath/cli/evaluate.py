@@ -263,8 +263,6 @@ def evaluate_suite(
                                                  "field.safetensors (default: shipped)."),
     corner_cutting: bool = typer.Option(True, "--corner-cutting/--no-corner-cutting",
                                         help="Move rule (default: the paper's)."),
-    safeguard: bool = typer.Option(True, "--safeguard/--no-safeguard",
-                                   help="The learned planners' A* safeguard (default on)."),
     precision: str = typer.Option("fp32", "--precision", help="fp32, bf16 or auto."),
     batch_size: int = typer.Option(64, "--batch-size", min=1, help="Tasks per network call."),
     seed: int = typer.Option(0, "--seed", help="Benchmark seed (same seed: same tasks)."),
@@ -287,7 +285,7 @@ def evaluate_suite(
         out, families=fams, movingai=classes, sizes=sizes, maps_per_family=maps_per_family,
         tasks_per_map=tasks_per_map, movingai_tasks_per_class=movingai_tasks,
         planners=_split_list(planners), weights_dir=weights_dir, corner_cutting=corner_cutting,
-        safeguard=safeguard, precision=precision, batch_size=batch_size, seed=seed,
+        precision=precision, batch_size=batch_size, seed=seed,
         progress=progress, log=lambda s: typer.echo(s, err=True))
     _report(files)
 
