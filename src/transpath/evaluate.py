@@ -26,6 +26,13 @@ labelled ``official-<name>`` or ``<name>@<file stem>``. This makes the ablations
 one command each: Focal Search with w = 4 (``--planners focal-ppm,focal-ppm-w4``)
 and transformer vs CNN (``--min-hardness 1.5 --planners
 focal-ppm@paper.safetensors,focal-ppm@cnn.safetensors``).
+
+Scale-out (``--executor ray``, :mod:`transpath.executor`): :func:`evaluate_groups`
+cuts the tasks into chunks of whole batches (:data:`CHUNK_TASKS`), each worker
+rebuilds the planners from their :class:`PlannerRecipe` and evaluates its chunk, and
+the driver joins the chunks in task order: every batch holds the same tasks as in a
+run in one process, so the per-task results and ``summary.json`` are the same; the
+examples are re-planned here.
 """
 
 from __future__ import annotations
@@ -37,13 +44,14 @@ import math
 import platform
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from transpath.errors import TranspathError
+from transpath.executor import Executor
 from transpath.planners import (
     OFFICIAL_PLANNERS,
     PLANNER_NAMES,
@@ -67,6 +75,8 @@ HARDNESS_BUCKETS: tuple[float, ...] = (1.0, 1.05, 1.25, 1.5, 2.0, math.inf)
 OFFICIAL_LABELS: tuple[str, ...] = tuple(f"official-{n}" for n in OFFICIAL_PLANNERS)
 #: The reference planner every ratio is taken against.
 REFERENCE = "astar"
+#: Tasks per work unit of a distributed evaluation (rounded up to whole batches).
+CHUNK_TASKS = 256
 
 
 # --------------------------------------------------------------------------- results
@@ -367,6 +377,69 @@ def evaluate_planners(tasks: Sequence[Any], planners: Mapping[str, Planner], *,
                       examples, sources)
 
 
+def _evaluate_chunk(unit: tuple) -> tuple[int, int, Evaluation]:
+    """Worker entry: one chunk of one group's tasks, planners rebuilt from the recipe
+    (once per worker process)."""
+    recipe, gi, lo, tasks, batch_size, group = unit
+    planners = _WORKER_PLANNERS.get(recipe)
+    if planners is None:
+        _WORKER_PLANNERS.clear()
+        planners = _WORKER_PLANNERS[recipe] = recipe.build()[0]
+    ev = evaluate_planners(tasks, planners, batch_size=batch_size, n_examples=0,
+                           progress=False, group=group)
+    return gi, lo, ev
+
+
+#: a worker's planners, by recipe (see :func:`_evaluate_chunk`)
+_WORKER_PLANNERS: dict[PlannerRecipe, dict[str, Planner]] = {}
+
+
+def evaluate_groups(groups: Sequence[tuple[str, Sequence[Any]]],
+                    planners: Mapping[str, Planner], *, recipe: PlannerRecipe | None = None,
+                    executor: Executor | None = None, batch_size: int = 64,
+                    n_examples: int = 4, chunk_tasks: int = CHUNK_TASKS,
+                    progress: bool = True, desc: str = "evaluate") -> list[Evaluation]:
+    """:func:`evaluate_planners` on each ``(group name, tasks)``; one evaluation per group.
+
+    ``executor`` None: here, one group after the other. Else the tasks of every group go
+    to ``executor`` in chunks of ``chunk_tasks`` (rounded up to whole batches of
+    ``batch_size``), whose workers build the planners from ``recipe`` (it must describe
+    ``planners``); same per-task results, the examples re-planned here with ``planners``.
+    """
+    if executor is None:
+        return [evaluate_planners(tasks, planners, batch_size=batch_size,
+                                  n_examples=n_examples, progress=progress,
+                                  desc=name or desc, group=name) for name, tasks in groups]
+    from tqdm import tqdm
+
+    if recipe is None:
+        raise TranspathError("a distributed evaluation needs its planners by name "
+                             "(prebuilt planner objects run in this process only)")
+    for name, tasks in groups:
+        if len(tasks) == 0:
+            raise TranspathError(f"no tasks to evaluate{' in ' + name if name else ''} "
+                                 "(check --min-hardness / --limit)")
+    step = max(1, math.ceil(chunk_tasks / batch_size)) * batch_size
+    units = ((recipe, gi, lo, tasks[lo:lo + step], batch_size, name)
+             for gi, (name, tasks) in enumerate(groups) for lo in range(0, len(tasks), step))
+    parts: list[dict[int, Evaluation]] = [{} for _ in groups]
+    bar = tqdm(total=sum(len(t) for _, t in groups), desc=f"{desc} ({executor.name})",
+               unit="task", disable=not progress, dynamic_ncols=True, leave=False)
+    try:
+        for gi, lo, ev in executor.map_unordered(_evaluate_chunk, units):
+            parts[gi][lo] = ev
+            bar.update(ev.n)
+    finally:
+        bar.close()
+    out = []
+    for (name, tasks), got in zip(groups, parts, strict=True):
+        ev = Evaluation.concat([got[lo] for lo in sorted(got)])
+        ev.examples = _examples(tasks, planners, ev.hardness, n_examples, name)
+        ev.sources = {k: (p.weights_source or "") for k, p in planners.items()}
+        out.append(ev)
+    return out
+
+
 # --------------------------------------------------------------------------- planners
 
 
@@ -451,6 +524,34 @@ def build_planners(items: Sequence[str], *, corner_cutting: bool = True,
                                   precision=precision, batch_size=batch_size,
                                   weights_source=source, weights_metadata=meta, engine=engine)
     return planners, notes
+
+
+@dataclass(frozen=True)
+class PlannerRecipe:
+    """The arguments of :func:`build_planners`, to build the same planners in another
+    process (a worker of a distributed evaluation): weights are files read there."""
+
+    items: tuple[str, ...]
+    corner_cutting: bool = True
+    weights_dir: str | None = None
+    device: str | None = None
+    precision: str = "fp32"
+    batch_size: int = 64
+    skip_missing: bool = False
+    engine: str = "torch"
+
+    def build(self) -> tuple[dict[str, Planner], list[str]]:
+        """:func:`build_planners` with these arguments."""
+        return build_planners(list(self.items), corner_cutting=self.corner_cutting,
+                              weights_dir=self.weights_dir, device=self.device,
+                              precision=self.precision, batch_size=self.batch_size,
+                              skip_missing=self.skip_missing, engine=self.engine)
+
+    def built(self, planners: Mapping[str, Planner]) -> PlannerRecipe:
+        """This recipe for exactly the planners :meth:`build` gave here (the skipped
+        ones left out), so that a worker builds the same rows or fails."""
+        keep = tuple(i for i in self.items if parse_planner_label(i)[0] in planners)
+        return replace(self, items=keep, skip_missing=False)
 
 
 # --------------------------------------------------------------------------- tasks
@@ -629,7 +730,8 @@ def run_evaluation(data: str | Path, out: str | Path, *, split: str = "test",
                    seed: int = 0, progress: bool = True,
                    log: Callable[[str], None] | None = None,
                    prebuilt: Mapping[str, Planner] | None = None,
-                   title: str | None = None) -> tuple[Evaluation, dict[str, Path]]:
+                   title: str | None = None, executor: Executor | None = None,
+                   chunk_tasks: int = CHUNK_TASKS) -> tuple[Evaluation, dict[str, Path]]:
     """``transpath evaluate``: evaluate planners on a built dataset and write the report.
 
     ``planners``: labels (module docstring); None = every planner (learned ones
@@ -637,7 +739,9 @@ def run_evaluation(data: str | Path, out: str | Path, *, split: str = "test",
     ``compare='official'``. ``corner_cutting``: None = the dataset's rule (the one
     its ground truth was built with). Tasks: hardness >= ``min_hardness``, with
     ``limit`` a seeded sample. ``prebuilt``: label -> planner to use instead of
-    building them from ``planners``. Returns the evaluation and the written files.
+    building them from ``planners``. ``executor``: run the tasks there in chunks of
+    ``chunk_tasks`` (:func:`evaluate_groups`; not with ``prebuilt``). Returns the
+    evaluation and the written files.
     """
     from transpath.data import manifest_sha256, open_dataset
 
@@ -654,15 +758,19 @@ def run_evaluation(data: str | Path, out: str | Path, *, split: str = "test",
     if explicit and compare is not None:
         items += [x for x in default_planner_labels(compare)[len(PLANNER_NAMES):]
                   if x not in items]
+    recipe = None
     if prebuilt is not None:
         plist, notes = dict(prebuilt), []
         bad = [k for k, p in plist.items() if p.corner_cutting != cc]
         if bad:
             raise TranspathError(f"planners {bad} use another corner-cutting rule than the data")
     else:
-        plist, notes = build_planners(items, corner_cutting=cc, weights_dir=weights_dir,
-                                      device=device, precision=precision,
-                                      batch_size=batch_size, skip_missing=not explicit)
+        recipe = PlannerRecipe(tuple(items), corner_cutting=cc,
+                               weights_dir=None if weights_dir is None else str(weights_dir),
+                               device=device, precision=precision, batch_size=batch_size,
+                               skip_missing=not explicit)
+        plist, notes = recipe.build()
+        recipe = recipe.built(plist)
     for note in notes:
         log(note)
     idx = select_tasks(np.asarray(ds.tasks["hardness"]), min_hardness=min_hardness,
@@ -670,13 +778,16 @@ def run_evaluation(data: str | Path, out: str | Path, *, split: str = "test",
     if len(idx) == 0:
         raise TranspathError(f"{data}: no {split} tasks with hardness >= {min_hardness:g}")
     tasks = LazyTasks(ds, idx)
-    ev = evaluate_planners(tasks, plist, batch_size=batch_size, n_examples=n_examples,
-                           progress=progress, desc=f"evaluate {split}")
+    (ev,) = evaluate_groups([("", tasks)], plist, recipe=recipe, executor=executor,
+                            batch_size=batch_size, n_examples=n_examples,
+                            chunk_tasks=chunk_tasks, progress=progress,
+                            desc=f"evaluate {split}")
     meta = {
         "command": "evaluate", "data": str(data), "split": split,
         "data_manifest_sha256": manifest_sha256(data), "tasks": ev.n,
         "min_hardness": min_hardness, "limit": limit, "seed": seed,
         "corner_cutting": cc, "batch_size": batch_size,
+        "executor": "local" if executor is None else executor.name,
         "precision": next((p.precision for p in plist.values() if p.spec.learned), precision),
         "device": next((str(p.device) for p in plist.values() if p.device), "cpu"),
         "planners": {k: p.name for k, p in plist.items()}, "skipped": notes,

@@ -27,16 +27,18 @@ import numpy as np
 
 from transpath.errors import TranspathError
 from transpath.evaluate import (
+    CHUNK_TASKS,
     Evaluation,
+    PlannerRecipe,
     _md_table,
-    build_planners,
     check_out_dir,
     environment_info,
-    evaluate_planners,
+    evaluate_groups,
     format_table,
     write_report,
 )
 from transpath.evaluate_ood import resolve_map
+from transpath.executor import Executor
 from transpath.io.movingai import ScenEntry
 
 #: The default planners of the command: the reference and the PPM planners.
@@ -169,11 +171,15 @@ def run_evaluation_movingai(out: str | Path, maps: Sequence[str | Path], *,
                             weights_dir: str | Path | None = None,
                             corner_cutting: bool = False, device: str | None = None,
                             precision: str = "auto", batch_size: int = 64,
-                            engine: str = "torch", progress: bool = True, log: Callable[[str], None] | None = None
+                            engine: str = "torch", progress: bool = True,
+                            log: Callable[[str], None] | None = None,
+                            executor: Executor | None = None, chunk_tasks: int = CHUNK_TASKS
                             ) -> tuple[Evaluation, dict[str, Path]]:
     """``transpath evaluate-movingai``: planners on MovingAI maps at native size.
 
-    Returns the joined evaluation and the written files (see the module docstring).
+    ``executor``: the tasks of every map run there, in chunks of ``chunk_tasks``
+    (:func:`~transpath.evaluate.evaluate_groups`). Returns the joined evaluation and
+    the written files (see the module docstring).
     """
     log = log or (lambda s: None)
     started = time.perf_counter()
@@ -194,16 +200,20 @@ def run_evaluation_movingai(out: str | Path, maps: Sequence[str | Path], *,
     items = list(planners) if planners else list(DEFAULT_PLANNERS)
     if "astar" not in items:
         items = ["astar", *items]
-    plist, notes = build_planners(items, corner_cutting=corner_cutting, weights_dir=weights_dir,
-                                  device=device, precision=precision, batch_size=batch_size,
-                                  skip_missing=False, engine=engine)
+    recipe = PlannerRecipe(tuple(items), corner_cutting=corner_cutting,
+                           weights_dir=None if weights_dir is None else str(weights_dir),
+                           device=device, precision=precision, batch_size=batch_size,
+                           engine=engine)
+    plist, notes = recipe.build()
     for note in notes:
         log(note)
+    evs = evaluate_groups([(path.stem, tasks) for path, _, tasks in todo], plist,
+                          recipe=recipe, executor=executor, batch_size=batch_size,
+                          n_examples=1, chunk_tasks=chunk_tasks, progress=progress,
+                          desc="evaluate-movingai")
     per_map: list[tuple[str, Evaluation]] = []
     per_bucket_ev: list[tuple[str, Evaluation]] = []
-    for path, scen, tasks in todo:
-        ev = evaluate_planners(tasks, plist, batch_size=batch_size, n_examples=1,
-                               progress=progress, desc=path.stem, group=path.stem)
+    for (path, scen, tasks), ev in zip(todo, evs, strict=True):
         if not corner_cutting:
             _check_astar(ev, tasks, scen)
         per_map.append((path.stem, ev))
@@ -230,6 +240,7 @@ def run_evaluation_movingai(out: str | Path, maps: Sequence[str | Path], *,
         "scens": [str(s) for _, s, _ in todo], "buckets": buckets, "per_bucket": per_bucket,
         "tasks": {name: ev.n for name, ev in per_map}, "corner_cutting": corner_cutting,
         "batch_size": batch_size, "precision": precision, "engine": engine,
+        "executor": "local" if executor is None else executor.name,
         "planners": {k: p.name for k, p in plist.items()},
         "environment": environment_info(), "elapsed_s": time.perf_counter() - started,
     }

@@ -44,15 +44,17 @@ import numpy as np
 
 from transpath.errors import TranspathError
 from transpath.evaluate import (
+    CHUNK_TASKS,
     Evaluation,
-    build_planners,
+    PlannerRecipe,
     check_out_dir,
     default_planner_labels,
     environment_info,
-    evaluate_planners,
+    evaluate_groups,
     format_table,
     write_report,
 )
+from transpath.executor import Executor
 from transpath.grid import rescale_grid
 
 #: The paper's out-of-distribution maps.
@@ -187,11 +189,14 @@ def run_evaluation_ood(out: str | Path, *, maps: Sequence[str | Path] | None = N
                        method: str = "max", threshold: float = 0.5,
                        corner_cutting: bool = True, device: str | None = None,
                        precision: str = "fp32", batch_size: int = 64, seed: int = 0,
-                       progress: bool = True, log: Callable[[str], None] | None = None
+                       progress: bool = True, log: Callable[[str], None] | None = None,
+                       executor: Executor | None = None, chunk_tasks: int = CHUNK_TASKS
                        ) -> tuple[Evaluation, dict[str, Path]]:
     """``transpath evaluate-ood``: every planner on rescaled MovingAI maps; writes the report.
 
-    Returns the joined evaluation (all maps and sizes) and the written files.
+    ``executor``: the tasks of every map and size run there, in chunks of
+    ``chunk_tasks`` (:func:`~transpath.evaluate.evaluate_groups`). Returns the joined
+    evaluation (all maps and sizes) and the written files.
     """
     log = log or (lambda s: None)
     started = time.perf_counter()
@@ -211,19 +216,18 @@ def run_evaluation_ood(out: str | Path, *, maps: Sequence[str | Path] | None = N
     if explicit and compare is not None:
         items += [x for x in default_planner_labels(compare) if x.startswith("official-")
                   and x not in items]
-    plist, notes = build_planners(items, corner_cutting=corner_cutting, weights_dir=weights_dir,
-                                  device=device, precision=precision, batch_size=batch_size,
-                                  skip_missing=not explicit)
+    recipe = PlannerRecipe(tuple(items), corner_cutting=corner_cutting,
+                           weights_dir=None if weights_dir is None else str(weights_dir),
+                           device=device, precision=precision, batch_size=batch_size,
+                           skip_missing=not explicit)
+    plist, notes = recipe.build()
     for note in notes:
         log(note)
-    parts: list[Evaluation] = []
-    groups: list[tuple[str, Evaluation]] = []
-    for name, tasks in todo:
-        ev = evaluate_planners(tasks, plist, batch_size=batch_size, n_examples=1,
-                               progress=progress, desc=name, group=name)
-        parts.append(ev)
-        groups.append((name, ev))
-    total = Evaluation.concat(parts)
+    evs = evaluate_groups(todo, plist, recipe=recipe.built(plist), executor=executor,
+                          batch_size=batch_size, n_examples=1, chunk_tasks=chunk_tasks,
+                          progress=progress, desc="evaluate-ood")
+    groups = [(name, ev) for (name, _), ev in zip(todo, evs, strict=True)]
+    total = Evaluation.concat(evs)
     tables = format_table(total, "Overall")
     for name, ev in groups:
         tables += "\n" + format_table(ev, name, caption=False)
@@ -234,6 +238,7 @@ def run_evaluation_ood(out: str | Path, *, maps: Sequence[str | Path] | None = N
         "tasks": {name: ev.n for name, ev in groups}, "min_hardness": min_hardness,
         "resample": {"method": method, "threshold": threshold}, "seed": seed,
         "corner_cutting": corner_cutting, "batch_size": batch_size, "precision": precision,
+        "executor": "local" if executor is None else executor.name,
         "planners": {k: p.name for k, p in plist.items()}, "skipped": notes,
         "environment": environment_info(), "elapsed_s": time.perf_counter() - started,
     }

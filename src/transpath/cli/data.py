@@ -53,7 +53,18 @@ def build_cmd(
     base_maps: int = typer.Option(4000, "--base-maps", help="Total 64x64 base maps, split 8:1:1 (x16 variants each)."),
     tasks_per_map: int = typer.Option(10, "--tasks-per-map", help="Tasks drawn on each map."),
     seed: int = typer.Option(0, "--seed", help="Random seed (same arguments -> identical files)."),
-    workers: int = typer.Option(1, "--workers", help="Worker processes."),
+    workers: int = typer.Option(1, "--workers", help="Worker processes (--executor ray "
+                                "without --address: the CPUs of the local Ray instance)."),
+    executor: str = typer.Option("local", "--executor", help="local (processes on this "
+                                 "machine) or ray (a Ray cluster; pip install "
+                                 "'transpath[cluster]'). Same files either way."),
+    address: str = typer.Option(None, "--address", help="--executor ray: the cluster's "
+                                "address (HOST:PORT, or 'auto' for the one `ray start` "
+                                "runs here); default: start a local Ray instance."),
+    shared_out: bool = typer.Option(False, "--shared-out", help="--executor ray: every Ray "
+                                    "node sees --out at the same path (a shared file "
+                                    "system); workers write their chunks there instead of "
+                                    "sending them back."),
     corner_cutting: bool = typer.Option(True, "--corner-cutting/--no-corner-cutting",
                                         help="Diagonal moves may pass between two blocked cells (paper rule)."),
     ppm_costs: str = typer.Option(None, "--ppm-costs", help="PPM definition (see docs/dataset.md)."),
@@ -79,7 +90,15 @@ def build_cmd(
                          classes=None if classes is None else tuple(
                              c.strip() for c in classes.split(",") if c.strip()),
                          map_files=map_files, map_mode=map_mode)
-    manifest = build_dataset(out, config, mp_dir=mp_dir, workers=workers, progress=progress)
+    from transpath.executor import make_executor
+
+    if shared_out and executor != "ray":
+        raise TranspathError("--shared-out: only with --executor ray")
+    config.validate()  # bad settings are refused before a Ray instance starts
+    with make_executor(executor, workers=workers, address=address) as ex:
+        manifest = build_dataset(out, config, mp_dir=mp_dir, workers=workers, progress=progress,
+                                 executor=None if ex.name == "local" else ex,
+                                 shared_out=shared_out)
     import json
 
     counts = json.loads(manifest.read_text())["counts"]

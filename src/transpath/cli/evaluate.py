@@ -6,7 +6,10 @@ Orchestration only: argument handling here, the work in :mod:`transpath.evaluate
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import typer
 
@@ -52,6 +55,45 @@ def _extras(ctx: typer.Context) -> list[str]:
     return list(ctx.args)
 
 
+def _executor_options() -> dict:
+    """``--executor``, ``--address``, ``--workers``, ``--chunk-tasks`` (one set per command)."""
+    return {
+        "executor": typer.Option(
+            "local", "--executor", help="local (in this process) or ray (chunks of "
+            "--chunk-tasks tasks on a Ray cluster; pip install 'transpath[cluster]'). Same "
+            "summary.json either way."),
+        "address": typer.Option(
+            None, "--address", help="--executor ray: the cluster's address (HOST:PORT, or "
+            "'auto' for the one `ray start` runs here); default: start a local Ray "
+            "instance."),
+        "workers": typer.Option(
+            None, "--workers", min=1, help="--executor ray without --address: CPUs of the "
+            "local Ray instance (default: all)."),
+        "chunk_tasks": typer.Option(
+            256, "--chunk-tasks", min=1, help="--executor ray: tasks per work unit "
+            "(rounded up to whole --batch-size batches)."),
+    }
+
+
+_EXEC = _executor_options()
+
+
+@contextlib.contextmanager
+def _executor(kind: str, address: str | None, workers: int | None) -> Iterator[Any]:
+    """The evaluation's executor: None (this process) for ``local``, else a started one."""
+    if kind == "local":
+        if address is not None or workers is not None:
+            raise TranspathError(f"{'--address' if address is not None else '--workers'}: "
+                                 "only with --executor ray (a local evaluation runs in "
+                                 "this process)")
+        yield None
+        return
+    from transpath.executor import make_executor
+
+    with make_executor(kind, workers=workers, address=address) as ex:
+        yield ex
+
+
 _PLANNERS_HELP = (
     "Planners to evaluate, comma- or space-separated or repeated: "
     f"{', '.join(PLANNER_NAMES)}; wastar and focal-ppm take a -w<weight> suffix "
@@ -95,6 +137,10 @@ def evaluate(
     seed: int = typer.Option(0, "--seed", help="Seed of the --limit sample."),
     threads: int | None = typer.Option(None, "--threads", help="torch CPU threads."),
     progress: bool = typer.Option(True, "--progress/--no-progress", help="Progress bars."),
+    executor: str = _EXEC["executor"],
+    address: str | None = _EXEC["address"],
+    workers: int | None = _EXEC["workers"],
+    chunk_tasks: int = _EXEC["chunk_tasks"],
 ) -> None:
     """Evaluate planners against A* on a dataset split and write a report.
 
@@ -113,11 +159,13 @@ def evaluate(
     items = _split_list(planners, _extras(ctx))
     if ablation:
         items = (items or list(PLANNER_NAMES)) + ["focal-ppm-w4", "oracle-focal-ppm-w4"]
-    _, files = run_evaluation(
-        data, out, split=split, planners=items, limit=limit, min_hardness=min_hardness,
-        compare=compare, weights_dir=weights_dir, corner_cutting=corner_cutting, device=device,
-        precision=precision, batch_size=batch_size, n_examples=examples, seed=seed,
-        progress=progress, log=lambda s: typer.echo(s, err=True))
+    with _executor(executor, address, workers) as ex:
+        _, files = run_evaluation(
+            data, out, split=split, planners=items, limit=limit, min_hardness=min_hardness,
+            compare=compare, weights_dir=weights_dir, corner_cutting=corner_cutting,
+            device=device, precision=precision, batch_size=batch_size, n_examples=examples,
+            seed=seed, progress=progress, log=lambda s: typer.echo(s, err=True),
+            executor=ex, chunk_tasks=chunk_tasks)
     _report(files)
 
 
@@ -152,6 +200,10 @@ def evaluate_ood(
     seed: int = typer.Option(0, "--seed", help="Task seed."),
     threads: int | None = typer.Option(None, "--threads", help="torch CPU threads."),
     progress: bool = typer.Option(True, "--progress/--no-progress", help="Progress bars."),
+    executor: str = _EXEC["executor"],
+    address: str | None = _EXEC["address"],
+    workers: int | None = _EXEC["workers"],
+    chunk_tasks: int = _EXEC["chunk_tasks"],
 ) -> None:
     """Out-of-distribution test on MovingAI maps rescaled to 64x64 and 128x128.
 
@@ -175,13 +227,14 @@ def evaluate_ood(
         size_list = [int(s) for s in size_items] if size_items else list(DEFAULT_SIZES)
     except ValueError:
         raise TranspathError(f"--sizes: expected integers, got {size_items}") from None
-    _, files = run_evaluation_ood(
-        out, maps=_split_list(maps, map_extra), sizes=size_list, n_tasks=tasks,
-        planners=_split_list(planners), compare=compare, weights_dir=weights_dir,
-        min_hardness=min_hardness, method=resample, threshold=threshold,
-        corner_cutting=corner_cutting, device=device, precision=precision,
-        batch_size=batch_size, seed=seed, progress=progress,
-        log=lambda s: typer.echo(s, err=True))
+    with _executor(executor, address, workers) as ex:
+        _, files = run_evaluation_ood(
+            out, maps=_split_list(maps, map_extra), sizes=size_list, n_tasks=tasks,
+            planners=_split_list(planners), compare=compare, weights_dir=weights_dir,
+            min_hardness=min_hardness, method=resample, threshold=threshold,
+            corner_cutting=corner_cutting, device=device, precision=precision,
+            batch_size=batch_size, seed=seed, progress=progress,
+            log=lambda s: typer.echo(s, err=True), executor=ex, chunk_tasks=chunk_tasks)
     _report(files)
 
 
@@ -216,6 +269,10 @@ def evaluate_movingai(
                                help="Network engine: torch, openvino or onnxruntime (CPU)."),
     threads: int | None = typer.Option(None, "--threads", help="torch CPU threads."),
     progress: bool = typer.Option(True, "--progress/--no-progress", help="Progress bars."),
+    executor: str = _EXEC["executor"],
+    address: str | None = _EXEC["address"],
+    workers: int | None = _EXEC["workers"],
+    chunk_tasks: int = _EXEC["chunk_tasks"],
 ) -> None:
     """Learned planners on MovingAI maps at native size, on their own .scen tasks.
 
@@ -230,11 +287,13 @@ def evaluate_movingai(
     if extra and maps is None:
         raise TranspathError(f"unexpected argument {extra[0]!r} (use --maps)")
     map_list = _split_list(maps, extra) or default_maps()
-    _, files = run_evaluation_movingai(
-        out, map_list, scens=_split_list(scen), buckets=buckets, per_bucket=per_bucket,
-        planners=_split_list(planners), weights_dir=weights_dir, corner_cutting=corner_cutting,
-        device=device, precision=precision, batch_size=batch_size, engine=engine,
-        progress=progress, log=lambda s: typer.echo(s, err=True))
+    with _executor(executor, address, workers) as ex:
+        _, files = run_evaluation_movingai(
+            out, map_list, scens=_split_list(scen), buckets=buckets, per_bucket=per_bucket,
+            planners=_split_list(planners), weights_dir=weights_dir,
+            corner_cutting=corner_cutting, device=device, precision=precision,
+            batch_size=batch_size, engine=engine, progress=progress,
+            log=lambda s: typer.echo(s, err=True), executor=ex, chunk_tasks=chunk_tasks)
     _report(files)
 
 

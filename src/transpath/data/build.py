@@ -19,16 +19,19 @@ Layout of a dataset folder (every array a memory-mappable ``.npy``)::
 Work is cut into chunks of :data:`CHUNK_BASE_MAPS` base maps; each chunk's
 result is written atomically to ``.parts/`` so a killed build resumes where it
 stopped. Every random draw is seeded from (seed, split, base map), so the bytes
-do not depend on chunking or on the number of worker processes.
+do not depend on chunking, on the number of worker processes, nor on the executor
+(:mod:`transpath.executor`: local processes or a Ray cluster). Local workers write
+their chunk files themselves; Ray workers send them back to the driver, which
+writes them, unless ``shared_out`` says that every node sees ``out`` at the same
+path.
 """
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import hashlib
+import io
 import json
 import math
-import multiprocessing
 import os
 import shutil
 from collections.abc import Callable
@@ -40,6 +43,7 @@ import numpy as np
 from transpath.data import groundtruth as G
 from transpath.data.tmp import N_VARIANTS, make_variant, tile, transform, variant_transforms
 from transpath.errors import TranspathError
+from transpath.executor import Executor, LocalExecutor
 from transpath.io.atomic import atomic_path, atomic_write_bytes
 from transpath.io.download import sha256_file
 from transpath.search import _kernels as K
@@ -55,7 +59,6 @@ MAP_SIZE = 64
 QUAD = 32
 MANIFEST = "manifest.json"
 _PARTS = ".parts"
-#: env hook for tests: kill the build process (SIGKILL) after this many chunks
 
 TASK_DTYPE = np.dtype([
     ("map", "<i4"),            # row of maps.npy
@@ -308,15 +311,20 @@ def build_chunk(config: BuildConfig, split: str, first_base: int,
     }
 
 
-def _chunk_job(args: tuple) -> tuple[str, int, int]:
-    """Worker entry: build one chunk and write it atomically to its part file."""
+def _chunk_job(args: tuple) -> tuple[str, int, int, bytes | None]:
+    """Worker entry: build one chunk; write it atomically to its part file, or (part
+    path None) return the file's bytes for the driver to write."""
     config_dict, split, chunk, first_base, quadrants, part_path = args
     config = BuildConfig(**config_dict)
     out = build_chunk(config, split, first_base, quadrants)
+    if part_path is None:
+        buf = io.BytesIO()
+        np.savez(buf, **out)
+        return split, chunk, len(out["tasks"]), buf.getvalue()
     with atomic_path(part_path) as tmp:
         with open(tmp, "wb") as f:
             np.savez(f, **out)
-    return split, chunk, len(out["tasks"])
+    return split, chunk, len(out["tasks"]), None
 
 
 # --------------------------------------------------------------------------- assembly
@@ -366,18 +374,25 @@ def _assemble_split(out: Path, split: str, n_chunks: int, base_sources: np.ndarr
 def build_dataset(out: Path | str, config: BuildConfig | None = None, *,
                   mp_dir: Path | str | None = None, workers: int = 1,
                   progress: bool = True,
-                  on_chunk: Callable[[int], None] | None = None) -> Path:
+                  on_chunk: Callable[[int], None] | None = None,
+                  executor: Executor | None = None, shared_out: bool = False) -> Path:
     """Build (or resume building) a TMP dataset in folder ``out``; returns its manifest path.
 
-    Same ``config`` -> byte-identical files, whatever ``workers``. An interrupted
-    build rerun with the same config reuses the finished chunks. Raises
-    ``TranspathError`` if ``out`` holds a (partial or complete) build with a
-    different config.
+    Same ``config`` -> byte-identical files, whatever ``workers`` or ``executor``
+    (default: ``workers`` local processes). An interrupted build (killed driver, or
+    a task that failed beyond its retries) rerun with the same config reuses the
+    finished chunks. With a non-local executor the chunks come back to this process,
+    which writes them; ``shared_out``: the workers see ``out`` at the same path and
+    write them there. Raises ``TranspathError`` if ``out`` holds a (partial or
+    complete) build with a different config.
     """
     config = config or BuildConfig()
     config.validate()
     if workers < 1:
         raise TranspathError(f"--workers: need at least 1, got {workers}")
+    if executor is None:
+        executor = LocalExecutor(workers, initializer=_worker_init)
+    workers_write = shared_out or executor.name == "local"
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise TranspathError(f"--out {out}: exists and is not a folder")
@@ -412,10 +427,11 @@ def build_dataset(out: Path | str, config: BuildConfig | None = None, *,
             part = parts_dir / _part_name(split, c)
             if part.exists():
                 continue
-            jobs.append((cfg, split, c, lo, pool[assign[lo:hi]], part,
+            jobs.append((cfg, split, c, lo, pool[assign[lo:hi]],
+                         part if workers_write else None,
                          (hi - lo) * N_VARIANTS * config.tasks_per_map))
     total = sum(sizes.values()) * N_VARIANTS * config.tasks_per_map
-    _run_jobs(jobs, workers, total, progress, on_chunk)
+    _run_jobs(jobs, executor, parts_dir, total, progress, on_chunk)
 
     counts = {}
     for split in SPLITS:
@@ -457,37 +473,25 @@ def _start_parts(out: Path, cfg: dict, checksums: dict[str, str]) -> Path:
     return parts_dir
 
 
-def _run_jobs(jobs: list, workers: int, total: int, progress: bool,
+def _run_jobs(jobs: list, executor: Executor, parts_dir: Path, total: int, progress: bool,
               on_chunk: Callable[[int], None] | None) -> None:
-    """Build the missing chunks (in ``workers`` processes), with a progress bar."""
+    """Build the missing chunks on ``executor``, with a progress bar; a chunk whose
+    bytes come back is written here, atomically, as soon as it arrives."""
     from tqdm import tqdm
 
     done_tasks = total - sum(j[-1] for j in jobs)
     bar = tqdm(total=total, initial=done_tasks, unit="task", desc="build", disable=not progress,
                dynamic_ncols=True)
     finished = 0
-
-    def _done(n_tasks: int) -> None:
-        nonlocal finished
-        bar.update(n_tasks)
-        finished += 1
-        if on_chunk is not None:
-            on_chunk(finished)
-
     try:
-        if workers == 1 or len(jobs) <= 1:
-            for j in jobs:
-                _done(_chunk_job(j[:-1])[2])
-        else:
-            # fork (POSIX): no __main__ guard needed in callers' scripts; the build
-            # itself starts no threads. Elsewhere spawn.
-            methods = multiprocessing.get_all_start_methods()
-            ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
-            with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
-                                        initializer=_worker_init) as ex:
-                futs = [ex.submit(_chunk_job, j[:-1]) for j in jobs]
-                for fut in cf.as_completed(futs):
-                    _done(fut.result()[2])
+        for split, chunk, n_tasks, data in executor.map_unordered(_chunk_job,
+                                                                  [j[:-1] for j in jobs]):
+            if data is not None:
+                atomic_write_bytes(parts_dir / _part_name(split, chunk), data)
+            bar.update(n_tasks)
+            finished += 1
+            if on_chunk is not None:
+                on_chunk(finished)
     finally:
         bar.close()
 
