@@ -73,6 +73,9 @@ CONFIG_OPTIONS: dict[str, tuple[type, str, str]] = {
     "channels_last": (bool, "--channels-last/--no-channels-last", "Memory layout of the network "
                       "(default: channels_last on CPU and with mixed precision)."),
     "accelerator": (str, "--accelerator", "auto | cpu | cuda (default: auto)."),
+    "num_nodes": (int, "--num-nodes", "Machines of a multi-node run, each running --devices "
+                  "processes started by torchrun or SLURM's srun (docs/at_scale.md) "
+                  "(default: 1)."),
     "checkpoint_minutes": (float, "--checkpoint-minutes", "Checkpoint every this many minutes "
                            "(default: 5)."),
     "progress": (bool, "--progress/--no-progress", "Progress bar (default: when stderr is a "

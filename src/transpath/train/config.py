@@ -77,6 +77,7 @@ class TrainConfig:
     channels_last: bool | None = None
     accelerator: str = "auto"
     devices: int | str = "auto"
+    num_nodes: int = 1
     checkpoint_minutes: float = 5.0
     checkpoint_every_steps: int | None = None
     max_minutes: float | None = None
@@ -114,7 +115,8 @@ class TrainConfig:
             raise TranspathError(
                 f"train config: --preset must be one of {PRESETS}, got {self.preset!r}"
             )
-        positive_ints = {"epochs": self.epochs, "batch_size": self.batch_size}
+        positive_ints = {"epochs": self.epochs, "batch_size": self.batch_size,
+                         "num_nodes": self.num_nodes}
         for name, v in positive_ints.items():
             if not isinstance(v, int) or v < 1:
                 raise TranspathError(f"train config: {name} must be an integer >= 1, got {v!r}")

@@ -16,6 +16,7 @@ import lightning.pytorch as pl
 import torch
 from torch.utils.data import DataLoader, Dataset
 
+from transpath.errors import TranspathError
 from transpath.train.callbacks import LineProgress, RunCheckpoint
 from transpath.train.config import CHECKPOINT_NAME, TrainConfig
 from transpath.train.data import (
@@ -127,6 +128,12 @@ def _devices(config: TrainConfig) -> tuple[str, str, bool]:
     return accelerator, precision, channels_last
 
 
+def _external_launch() -> bool:
+    """Whether torchrun or SLURM's srun started this process as one of several ranks
+    (Lightning then starts no processes of its own: every rank runs :func:`fit`)."""
+    return "TORCHELASTIC_RUN_ID" in os.environ or int(os.environ.get("SLURM_NTASKS", "1")) > 1
+
+
 def _plan_schedule(config: TrainConfig, dm: TaskDataModule, run_dir: Path, accelerator: str,
                    precision: str, channels_last: bool) -> dict[str, Any]:
     """With ``plan_minutes``: measure the step speed and set ``config.epochs`` /
@@ -144,7 +151,7 @@ def _plan_schedule(config: TrainConfig, dm: TaskDataModule, run_dir: Path, accel
         n = (8, 2) if config.objective == "diff-astar" else (30, 5)
         sps = measure_speed(config, dm.train_ds, accelerator, precision, channels_last,
                             steps=n[0], warmup=n[1])
-        world = _device_count(accelerator, config.devices)
+        world = _device_count(accelerator, config.devices) * config.num_nodes
         config.epochs, config.samples_per_epoch = plan_epochs(
             config, dm.n_train, sps * world, world)
         extra["plan"] = {"measured_samples_per_s": sps * world, "devices": world,
@@ -172,7 +179,8 @@ def _trainer(config: TrainConfig, run_dir: Path, accelerator: str, precision: st
     if accelerator == "cpu" and devices == "auto":
         devices = 1
     return pl.Trainer(
-        accelerator=accelerator, devices=devices, precision=precision,  # type: ignore[arg-type]
+        accelerator=accelerator, devices=devices, num_nodes=config.num_nodes,
+        precision=precision,  # type: ignore[arg-type]
         max_epochs=config.epochs, logger=loggers, callbacks=callbacks,
         enable_checkpointing=False, enable_progress_bar=progress, enable_model_summary=False,
         num_sanity_val_steps=0, log_every_n_steps=min(50, 10 ** 9), use_distributed_sampler=False,
@@ -202,6 +210,10 @@ def fit(
     config (only the fields in :data:`RUNTIME_FIELDS` may differ).
     """
     run_dir = Path(run_dir)
+    if not resume and config.plan_minutes is not None and (
+            config.num_nodes > 1 or _external_launch()):
+        raise TranspathError("--plan-minutes: not with torchrun, srun or --num-nodes (each "
+                             "process would plan alone); give --epochs")
     data_str = str(data_dir) if data_dir is not None else None
     if data_dir is not None:
         check_data_dir(Path(data_dir))
