@@ -23,11 +23,8 @@ pytest.importorskip("ray", reason="Ray not installed (pip install 'transpath[clu
 
 import torch  # noqa: E402
 
-from transpath.data.build import BuildConfig  # noqa: E402
-
 torch.set_num_threads(1)
 #: the tiny_data fixture's settings (tests/conftest.py): 4 chunks (2 train, 1 val, 1 test)
-SMALL = BuildConfig(source="procedural", base_maps=20, tasks_per_map=2, seed=3)
 BUILD_ARGS = ["--source", "procedural", "--base-maps", "20", "--tasks-per-map", "2",
               "--seed", "3", "--no-progress"]
 ENV = {**os.environ, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1",
