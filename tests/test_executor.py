@@ -63,6 +63,19 @@ def test_chunked_evaluation_gives_the_same_numbers(tiny_data, tmp_path):
     assert json.loads(f2["meta.json"].read_text())["executor"] == "local"
 
 
+def test_chunked_suite_gives_the_same_numbers(tmp_path):
+    from transpath.evaluate_suite import run_evaluation_suite
+
+    common = dict(families=["random", "maze"], movingai=[], sizes=[64], maps_per_family=1,
+                  tasks_per_map=5, planners=["astar", "focal-ppm"], batch_size=2,
+                  progress=False)
+    _, f1 = run_evaluation_suite(tmp_path / "one", **common)
+    _, f2 = run_evaluation_suite(tmp_path / "chunks", **common, executor=LocalExecutor(1),
+                                 chunk_tasks=2)
+    assert json.loads(f1["summary.json"].read_text()) == json.loads(f2["summary.json"].read_text())
+    assert f1["tasks.csv"].read_bytes() == f2["tasks.csv"].read_bytes()
+
+
 def test_prebuilt_planners_do_not_go_out(tiny_data, tmp_path):
     from transpath.planners import Planner
 

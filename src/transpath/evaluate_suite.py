@@ -31,15 +31,17 @@ import numpy as np
 from transpath.data.families import FAMILIES, HELDOUT_FAMILIES, family_map
 from transpath.errors import TranspathError
 from transpath.evaluate import (
+    CHUNK_TASKS,
     Evaluation,
-    build_planners,
+    PlannerRecipe,
     check_out_dir,
     default_planner_labels,
     environment_info,
-    evaluate_planners,
+    evaluate_groups,
     write_report,
 )
 from transpath.evaluate_ood import OODTask, ood_tasks
+from transpath.executor import Executor
 
 #: MovingAI class -> the maps of ``fetch-movingai all`` in it
 MOVINGAI_CLASSES: dict[str, tuple[str, ...]] = {
@@ -186,11 +188,14 @@ def run_evaluation_suite(out: str | Path, *, families: Sequence[str] | None = No
                          weights_dir: str | Path | None = None, corner_cutting: bool = True,
                          device: str | None = None,
                          precision: str = "fp32", batch_size: int = 64, seed: int = 0,
-                         progress: bool = True, log: Callable[[str], None] | None = None
+                         progress: bool = True, log: Callable[[str], None] | None = None,
+                         executor: Executor | None = None, chunk_tasks: int = CHUNK_TASKS
                          ) -> tuple[Evaluation, dict[str, Path]]:
     """``transpath evaluate-suite``: every planner on every family and class; writes
     table.md (one table per family and size, plus the group totals), summary.json and
-    the usual report files. Returns the joined evaluation and the written files."""
+    the usual report files. ``executor``: the tasks run there, in chunks of
+    ``chunk_tasks`` (:func:`~transpath.evaluate.evaluate_groups`). Returns the joined
+    evaluation and the written files."""
     log = log or (lambda s: None)
     started = time.perf_counter()
     fams = tuple(FAMILIES) if families is None else tuple(families)
@@ -211,16 +216,18 @@ def run_evaluation_suite(out: str | Path, *, families: Sequence[str] | None = No
         raise TranspathError("evaluate-suite: no tasks in any family or class")
     items = list(planners) if planners is not None else [
         p for p in DEFAULT_PLANNERS if p in default_planner_labels()]
-    plist, notes = build_planners(items, corner_cutting=corner_cutting, weights_dir=weights_dir,
-                                  device=device, precision=precision, batch_size=batch_size,
-                                  skip_missing=planners is None)
+    recipe = PlannerRecipe(tuple(items), corner_cutting=corner_cutting,
+                           weights_dir=None if weights_dir is None else str(weights_dir),
+                           device=device, precision=precision, batch_size=batch_size,
+                           skip_missing=planners is None)
+    plist, notes = recipe.build()
     for note in notes:
         log(note)
-    groups: list[tuple[str, str, Evaluation]] = []
-    for kind, name, tasks in todo:
-        ev = evaluate_planners(tasks, plist, batch_size=batch_size, n_examples=1,
-                               progress=progress, desc=name, group=name)
-        groups.append((kind, name, ev))
+    evs = evaluate_groups([(name, tasks) for _, name, tasks in todo], plist,
+                          recipe=recipe.built(plist), executor=executor,
+                          batch_size=batch_size, n_examples=1, chunk_tasks=chunk_tasks,
+                          progress=progress, desc="evaluate-suite")
+    groups = [(kind, name, ev) for (kind, name, _), ev in zip(todo, evs, strict=True)]
     total = Evaluation.concat([ev for _, _, ev in groups])
     kinds = ("train-families", "heldout-families", "movingai")
     by_kind = {k: [ev for kk, _, ev in groups if kk == k] for k in kinds}
@@ -241,6 +248,7 @@ def run_evaluation_suite(out: str | Path, *, families: Sequence[str] | None = No
         "movingai_tasks_per_class": movingai_tasks_per_class, "seed": seed,
         "tasks": {name: ev.n for _, name, ev in groups}, "corner_cutting": corner_cutting,
         "batch_size": batch_size, "precision": precision,
+        "executor": "local" if executor is None else executor.name,
         "planners": {k: p.name for k, p in plist.items()}, "skipped": notes,
         "environment": environment_info(), "elapsed_s": time.perf_counter() - started,
     }

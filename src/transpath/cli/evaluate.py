@@ -327,6 +327,10 @@ def evaluate_suite(
     seed: int = typer.Option(0, "--seed", help="Benchmark seed (same seed: same tasks)."),
     threads: int | None = typer.Option(None, "--threads", help="torch CPU threads."),
     progress: bool = typer.Option(True, "--progress/--no-progress", help="Progress bars."),
+    executor: str = _EXEC["executor"],
+    address: str | None = _EXEC["address"],
+    workers: int | None = _EXEC["workers"],
+    chunk_tasks: int = _EXEC["chunk_tasks"],
 ) -> None:
     """The generalisation benchmark: map families and MovingAI classes at 64 and 128.
 
@@ -340,12 +344,14 @@ def evaluate_suite(
     fams = parse_list(families, tuple(FAMILIES), tuple(FAMILIES), "--families")
     classes = parse_list(movingai, tuple(MOVINGAI_CLASSES), tuple(MOVINGAI_CLASSES),
                          "--movingai")
-    _, files = run_evaluation_suite(
-        out, families=fams, movingai=classes, sizes=sizes, maps_per_family=maps_per_family,
-        tasks_per_map=tasks_per_map, movingai_tasks_per_class=movingai_tasks,
-        planners=_split_list(planners), weights_dir=weights_dir, corner_cutting=corner_cutting,
-        precision=precision, batch_size=batch_size, seed=seed,
-        progress=progress, log=lambda s: typer.echo(s, err=True))
+    with _executor(executor, address, workers) as ex:
+        _, files = run_evaluation_suite(
+            out, families=fams, movingai=classes, sizes=sizes,
+            maps_per_family=maps_per_family, tasks_per_map=tasks_per_map,
+            movingai_tasks_per_class=movingai_tasks, planners=_split_list(planners),
+            weights_dir=weights_dir, corner_cutting=corner_cutting,
+            precision=precision, batch_size=batch_size, seed=seed, progress=progress,
+            log=lambda s: typer.echo(s, err=True), executor=ex, chunk_tasks=chunk_tasks)
     _report(files)
 
 
