@@ -71,7 +71,8 @@ def test_start_goal_json_and_corner_cutting_default(squeeze: Path) -> None:
     (row,) = _json_lines(res.stdout)
     # without a scen file the library default (corner cutting allowed) applies
     assert row == {"start": [0, 0], "goal": [1, 1], "found": True, "cost": pytest.approx(2**0.5),
-                   "expansions": row["expansions"], "path_len": 2, "scen_optimal": None}
+                   "expansions": row["expansions"], "path_len": 2, "scen_optimal": None,
+                   "scanned": None}
     res = _run(str(squeeze), "--start", "0,0", "--goal", "1,1", "--json", "--no-corner-cutting")
     (row,) = _json_lines(res.stdout)
     assert row["found"] is False and row["cost"] is None and row["path_len"] == 0

@@ -13,7 +13,8 @@ them to build its options before any kernel is compiled).
 from __future__ import annotations
 
 #: The algorithms of ``transpath solve``, in the order its help lists them.
-SOLVE_ALGORITHMS: tuple[str, ...] = ("astar", "wastar", "focal", "gbfs", "dijkstra", "theta")
+SOLVE_ALGORITHMS: tuple[str, ...] = ("astar", "wastar", "focal", "gbfs", "dijkstra", "theta",
+                                     "jps")
 #: Short names -> :func:`transpath.search.search_batch` algorithm names.
 ALIASES: dict[str, str] = {"wastar": "astar", "hl": "astar_heuristic", "cf": "wastar_cf",
                            "focal": "focal_search", "theta": "theta_star"}
@@ -23,6 +24,7 @@ DEFAULT_WEIGHT = 2.0
 #: bound is the weight), fixed cost bound or None).
 PLANNERS: dict[str, tuple[str, str | None, float, bool, float | None]] = {
     "astar": ("astar", None, 1.0, False, 1.0),
+    "jps": ("jps", None, 1.0, False, 1.0),
     "wastar": ("astar", None, DEFAULT_WEIGHT, True, None),
     "wastar-cf": ("wastar_cf", "cf", 1.0, False, None),
     "focal-ppm": ("focal_search", "ppm", DEFAULT_WEIGHT, True, None),

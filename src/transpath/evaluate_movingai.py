@@ -39,8 +39,9 @@ from transpath.evaluate import (
 from transpath.evaluate_ood import resolve_map
 from transpath.io.movingai import ScenEntry
 
-#: The default planners of the command: the reference and the PPM planners.
-DEFAULT_PLANNERS: tuple[str, ...] = ("astar", "focal-ppm", "gbfs-ppm")
+#: The default planners of the command: the reference, Jump Point Search (the fastest
+#: classical planner here) and the PPM planners.
+DEFAULT_PLANNERS: tuple[str, ...] = ("astar", "jps", "focal-ppm", "gbfs-ppm")
 CLASSES: tuple[str, ...] = ("city", "game", "maze", "random", "room")
 
 

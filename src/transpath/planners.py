@@ -6,6 +6,8 @@ A :class:`Planner` is named like the ``transpath`` CLI names it:
 name                   search                                   per-cell map bound
 =====================  =======================================  ===========  ========
 ``astar``              A*, f = g + octile                       --           1x
+``jps``                Jump Point Search (expansions: jump      --           1x
+                       points; the cost of A*)
 ``wastar``             weighted A*, f = g + 2 * octile          --           2x
 ``wastar-cf``          WA*+CF, f = g + octile / cf              cf (network) --
 ``focal-ppm``          Focal Search w = 2, PPM as the secondary PPM          2x
@@ -702,8 +704,9 @@ class Planner:
         net_ms = 1000.0 * net_s / n
         search_ms = 1000.0 * search_s / n
         return [PlanResult(r.found, r.path, r.cost, r.expansions + int(guide[i]), r.expanded,
-                           None if mlist is None else mlist[i], net_ms, search_ms,
-                           int(guide[i]))
+                           scanned=r.scanned, predicted=None if mlist is None else mlist[i],
+                           network_ms=net_ms, search_ms=search_ms,
+                           guide_expansions=int(guide[i]))
                 for i, r in enumerate(res)]
 
     def plan(self, grid: np.ndarray, start: Sequence[int], goal: Sequence[int],

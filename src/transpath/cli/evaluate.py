@@ -203,7 +203,7 @@ def evaluate_movingai(
     planners: list[str] | None = typer.Option(
         None, "--planners", help=_PLANNERS_HELP.replace("Default: all (learned ones without "
                                                          "weights are skipped with a note).",
-                                                         "Default: astar focal-ppm gbfs-ppm.")),
+                                                         "Default: astar jps focal-ppm gbfs-ppm.")),
     weights_dir: Path | None = typer.Option(None, "--weights-dir", metavar="DIR",
                                             help="Folder with ppm.safetensors (and cf/h)."),
     corner_cutting: bool = typer.Option(False, "--corner-cutting/--no-corner-cutting",

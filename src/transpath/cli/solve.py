@@ -31,7 +31,8 @@ ORACLE_BASES = tuple(k for k in LEARNED_PLANNERS if PLANNERS[k][1] not in NO_ORA
 #: Relative tolerance of a scen match (see :meth:`ScenEntry.matches`).
 MATCH_REL_TOL = 1e-4
 #: The keys of one ``--json`` line, in order.
-JSON_KEYS = ("start", "goal", "found", "cost", "expansions", "path_len", "scen_optimal")
+JSON_KEYS = ("start", "goal", "found", "cost", "expansions", "path_len", "scen_optimal",
+             "scanned")
 
 
 # --- argument handling -------------------------------------------------------
@@ -144,7 +145,8 @@ def solve(
     json_out: bool = typer.Option(
         False, "--json",
         help="Print JSON Lines, one object per task: start and goal (row, col pairs), found, "
-             "cost (null if not found), expansions, path_len (cells), scen_optimal (or null)."),
+             "cost (null if not found), expansions, path_len (cells), scen_optimal (or null), "
+             "scanned (cells scanned by jps's jumps; null for the other algorithms)."),
     plot: Path | None = typer.Option(
         None, "--plot", metavar="OUT.png",
         help="Draw the map, expanded cells, path, start and goal (first task with a scen)."),
@@ -166,7 +168,9 @@ def solve(
     FOCAL = open nodes with f <= w*f_min); gbfs (greedy best-first); dijkstra
     (cost = distance to the goal, expansions = cells settled by a full
     single-source search); theta (Theta*, any-angle: the path lists turning
-    points, cost is its Euclidean length). Without a learned model, focal and
+    points, cost is its Euclidean length); jps (Jump Point Search: optimal, A*'s
+    cost; expansions = jump points expanded, the cells its jumps scanned shown
+    apart). Without a learned model, focal and
     gbfs use the negated octile distance to the goal as their secondary score:
     gbfs is then plain greedy search.
 
@@ -287,6 +291,7 @@ def _rows(tasks: list, results: list, entries: list[ScenEntry] | None) -> list[d
             "expansions": int(r.expansions),
             "path_len": int(len(r.path)) if found else 0,
             "scen_optimal": float(entries[i].optimal_length) if entries is not None else None,
+            "scanned": getattr(r, "scanned", None),
         })
     return rows
 
@@ -325,8 +330,11 @@ def _print_table(out, rows: list[dict], entries: list[ScenEntry] | None, algorit
     label = getattr(algorithm, "value", algorithm)  # a planner name with --planner
     table = Table(title=f"{label} on {map_path.name} (corner cutting {rule})",
                   box=box.SIMPLE_HEAD, title_justify="left")
+    scans = any(row["scanned"] is not None for row in rows)
     for name in ("#", "start", "goal", "found", "cost", "expansions", "path_len"):
         table.add_column(name, justify="right" if name not in ("start", "goal") else "left")
+    if scans:
+        table.add_column("scanned", justify="right")
     if entries is not None:
         table.add_column("optimal", justify="right")
         table.add_column("diff", justify="right")
@@ -337,6 +345,8 @@ def _print_table(out, rows: list[dict], entries: list[ScenEntry] | None, algorit
                  f"{row['goal'][0]},{row['goal'][1]}", "yes" if row["found"] else "no",
                  f"{row['cost']:.4f}" if row["found"] else "-", str(row["expansions"]),
                  str(row["path_len"])]
+        if scans:
+            cells.append(str(row["scanned"]) if row["scanned"] is not None else "-")
         if entries is not None:
             e = entries[i]
             if row["found"]:

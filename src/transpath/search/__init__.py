@@ -1,4 +1,5 @@
-"""Compiled grid search: A*, weighted A*, A*+HL, WA*+CF, Focal Search, GBFS, Theta*.
+"""Compiled grid search: A*, weighted A*, A*+HL, WA*+CF, Focal Search, GBFS, Theta*,
+Jump Point Search.
 
 Conventions
 -----------
@@ -45,6 +46,14 @@ Definitions used by every function here
   interior the segment crosses; where the segment passes exactly through a cell
   corner the two side cells may be blocked only with ``corner_cutting=True``.
   Its cost is never above the 8-connected optimum.
+* **JPS** (:func:`jps`): Jump Point Search (Harabor & Grastien 2011/2014), online (no
+  preprocessing) and optimal, under either move rule (no corner cutting: canonical JPS;
+  corner cutting: the 2011 rules; see ``_jps``). Its cost equals A*'s (both sum a
+  path's cardinal and diagonal moves, ``a + b * sqrt(2)``); its ``path`` holds every
+  cell. Its **expansions** are the *jump points* taken off OPEN (the goal included);
+  ``SearchResult.scanned`` counts apart the cells its jumps step onto (a cell once per
+  jump reaching it), the work that replaces A*'s expansions. ``scanned`` is ``None``
+  for every other algorithm.
 
 Every search validates its inputs (grid, ``start``/``goal`` inside and free,
 per-cell maps finite with the right shape) and raises ``ValueError``
@@ -64,6 +73,7 @@ import numpy as np
 from transpath.algorithms import ALIASES, DEFAULT_WEIGHT
 from transpath.errors import TranspathError
 from transpath.grid import as_bool_cells, validate_cell, validate_cell_map, validate_grid
+from transpath.search import _jps as J
 from transpath.search import _kernels as K
 
 __all__ = [
@@ -80,6 +90,7 @@ __all__ = [
     "focal_search",
     "gbfs",
     "goal_closeness",
+    "jps",
     "line_of_sight",
     "path_from_distances",
     "release_buffers",
@@ -104,7 +115,8 @@ class SearchResult:
     ``path``: (K, 2) int64 (row, col) cells from start to goal (Theta*: the turning
     points only); shape (0, 2) if not found. ``cost``: path cost (``math.inf`` if
     not found). ``expansions``: see the package docstring. ``expanded``: (H, W) bool
-    mask of expanded cells when requested, else ``None``.
+    mask of expanded cells when requested, else ``None``. ``scanned``: JPS only, the
+    cells its jumps stepped onto (package docstring); ``None`` for the other algorithms.
     """
 
     found: bool
@@ -112,6 +124,7 @@ class SearchResult:
     cost: float
     expansions: int
     expanded: np.ndarray | None = None
+    scanned: int | None = None
 
 
 # name -> (queue mode, heuristic mode, kind of per-task map, default weight, default reopen)
@@ -123,6 +136,7 @@ _SPECS: dict[str, tuple[int, int, str | None, float, bool]] = {
     "focal_search": (K.Q_FOCAL, K.H_OCTILE, "score", 2.0, True),
     "gbfs": (K.Q_GBFS, K.H_OCTILE, "score", 1.0, False),
     "theta_star": (-1, -1, None, 1.0, False),
+    "jps": (-1, -1, None, 1.0, False),
 }
 _ALIASES = ALIASES
 #: Names accepted by :func:`search_batch` (aliases: wastar, hl, cf, focal, theta).
@@ -155,10 +169,11 @@ def _check_map(arr: np.ndarray | None, shape: tuple[int, int], kind: str | None)
 
 
 def _result(found: bool, cost: float, exps: int, flat_path: np.ndarray, width: int,
-            expanded: np.ndarray | None) -> SearchResult:
+            expanded: np.ndarray | None, scanned: int | None = None) -> SearchResult:
     path = np.empty((len(flat_path), 2), np.int64)
     np.divmod(flat_path, width, out=(path[:, 0], path[:, 1]))
-    return SearchResult(bool(found), path, float(cost) if found else math.inf, int(exps), expanded)
+    return SearchResult(bool(found), path, float(cost) if found else math.inf, int(exps), expanded,
+                        None if scanned is None else int(scanned))
 
 
 def _kernel_args(algorithm: str, weight: float) -> tuple[int, int, str | None, float, float]:
@@ -182,7 +197,19 @@ def _run_batch(algorithm: str, ugrids: np.ndarray, gidx: np.ndarray, flat_s: np.
     # the search on large maps, docs/results sessions 7-8)
     g, hval, parent, state, path = _WORKSPACE.get(hw)
     moves = _WORKSPACE.scratch("moves", g_ * hw, np.uint8).reshape(g_, hw)
-    if algorithm == "theta_star":
+    scans = None
+    if algorithm == "jps":
+        hp, wp = h + 2, w + 2
+        nw = J.line_words(h, w)
+        pg = _WORKSPACE.scratch("jps_pg", g_ * hp * wp, np.uint8).reshape(g_, hp * wp)
+        rows = _WORKSPACE.scratch("jps_rows", g_ * hp * nw, np.uint64).reshape(g_, hp, nw)
+        cols = _WORKSPACE.scratch("jps_cols", g_ * wp * nw, np.uint64).reshape(g_, wp, nw)
+        jg, _, jparent, jstate, jpath, cnt, keys = _jps_buffers(hp * wp)
+        found, cost, exps, scans, offs, paths, expd = J.jps_batch(
+            flat, gidx, h, w, flat_s, flat_t, cc, bool(return_expanded), jg, cnt, jparent,
+            jstate, jpath, keys, pg, rows, cols)
+        scans = scans.tolist()
+    elif algorithm == "theta_star":
         found, cost, exps, offs, paths, expd = K.theta_star_batch(
             flat, gidx, h, w, flat_s, flat_t, cc, bool(return_expanded), g, parent, state,
             path, _WORKSPACE.heap(hw, 3), moves)
@@ -207,12 +234,12 @@ def _run_batch(algorithm: str, ugrids: np.ndarray, gidx: np.ndarray, flat_s: np.
     # object, built once
     new, inf = object.__new__, math.inf
     out = []
-    for fd, c, x, lo, hi, e in zip(found.tolist(), cost.tolist(), exps.tolist(),
-                                   offs[:-1].tolist(), offs[1:].tolist(), expanded,
-                                   strict=True):
+    for fd, c, x, lo, hi, e, sc in zip(found.tolist(), cost.tolist(), exps.tolist(),
+                                       offs[:-1].tolist(), offs[1:].tolist(), expanded,
+                                       scans or [None] * len(found), strict=True):
         r = new(SearchResult)
         r.__dict__.update(found=fd, path=cells[lo:hi], cost=c if fd else inf,
-                          expansions=x, expanded=e)
+                          expansions=x, expanded=e, scanned=sc)
         out.append(r)
     return out
 
@@ -232,6 +259,9 @@ class _Workspace(threading.local):
         self.moves_key: tuple[int, int, bool] | None = None
         self.moves_grid = b""
         self.moves = np.zeros(0, np.uint8)
+        self.jps_key: tuple[int, int] | None = None
+        self.jps_content = b""
+        self.jps_enc: tuple[np.ndarray, ...] = ()
 
     def legal_moves(self, flat: np.ndarray, h: int, w: int, cc: bool) -> np.ndarray:
         """:func:`_kernels.legal_moves` of a flat grid, reused while the same grid (by
@@ -245,6 +275,20 @@ class _Workspace(threading.local):
         if h * w <= self.MAX_CELLS:
             self.moves_key, self.moves_grid, self.moves = key, content, moves
         return moves
+
+    def jps_grid(self, flat: np.ndarray, h: int, w: int) -> tuple[np.ndarray, ...]:
+        """:func:`_jps.encode` of a flat grid (padded grid, bit rows, bit columns), reused
+        while the same grid (by content) is searched again."""
+        content = flat.tobytes()
+        if (h, w) == self.jps_key and content == self.jps_content:
+            return self.jps_enc
+        nw = J.line_words(h, w)
+        enc = (np.empty((h + 2) * (w + 2), np.uint8), np.empty((h + 2, nw), np.uint64),
+               np.empty((w + 2, nw), np.uint64))
+        J.encode(flat, h, w, *enc)
+        if h * w <= self.MAX_CELLS:
+            self.jps_key, self.jps_content, self.jps_enc = (h, w), content, enc
+        return enc
 
     def get(self, cells: int) -> tuple[np.ndarray, ...]:
         """(g, hval, parent, state, path) for ``cells`` cells; ``state`` the kernels'
@@ -295,6 +339,13 @@ _NO_HEAP = np.empty((1, 3), np.uint64)
 _NO_DIST = np.empty(0, np.float64)
 _NO_HEAP4 = np.empty((1, 4), np.uint64)
 _WORKSPACE = _Workspace()
+
+
+def _jps_buffers(cells: int) -> tuple[np.ndarray, ...]:
+    """(g, hval, parent, state, path, move counts, 3-word heap) for a JPS search on
+    ``cells`` padded cells: the thread's reused buffers."""
+    return (*_WORKSPACE.get(cells), _WORKSPACE.scratch("cnt", cells, np.int64),
+            _WORKSPACE.heap(cells, 3))
 
 
 def release_buffers() -> None:
@@ -419,6 +470,32 @@ def theta_star(grid: np.ndarray, start: Cell, goal: Cell, *, corner_cutting: boo
     ``cost`` = Euclidean length (never above the 8-connected optimum)."""
     return _single("theta_star", grid, start, goal, None, 1.0, CF_FLOOR, corner_cutting,
                    return_expanded, False)
+
+
+def jps(grid: np.ndarray, start: Cell, goal: Cell, *, corner_cutting: bool = True,
+        return_expanded: bool = False) -> SearchResult:
+    """Jump Point Search from ``start`` to ``goal`` ((row, col)) on ``grid`` (bool, True =
+    blocked): optimal (the cost of :func:`astar`), online, under either move rule.
+
+    ``path``: every cell from start to goal. ``expansions``: the jump points expanded;
+    ``scanned``: the cells the jumps stepped onto (package docstring).
+    ``return_expanded``: fill ``SearchResult.expanded`` with the expanded jump points.
+    """
+    grid = validate_grid(grid)
+    s = validate_cell(grid, start, "start")
+    t = validate_cell(grid, goal, "goal")
+    h, w = grid.shape
+    if h * w > 1 << 20:
+        check_search_memory(h, w)
+    flat = grid.ravel()
+    pg, rows, cols = _WORKSPACE.jps_grid(flat, h, w)
+    g, _, parent, state, path, cnt, keys = _jps_buffers((h + 2) * (w + 2))
+    expanded = np.zeros(h * w if return_expanded else 0, np.bool_)
+    found, cost, exps, scanned, plen = J.jps(
+        pg, rows, cols, h, w, s[0] * w + s[1], t[0] * w + t[1], bool(corner_cutting), g, cnt,
+        parent, state, expanded, path, keys)
+    return _result(found, cost, exps, path[:plen], w,
+                   expanded.reshape(h, w) if return_expanded else None, scanned)
 
 
 #: Bytes of work memory a search needs per grid cell (g, h, parent, state stamps, path,
@@ -718,6 +795,7 @@ def warmup() -> None:
         focal_search(grid, (0, 0), (2, 2), ones, corner_cutting=cc)
         gbfs(grid, (0, 0), (2, 2), ones, corner_cutting=cc)
         theta_star(grid, (0, 0), (2, 2), corner_cutting=cc, return_expanded=True)
+        jps(grid, (0, 0), (2, 2), corner_cutting=cc, return_expanded=True)
         dijkstra(grid, (0, 0), corner_cutting=cc)
         line_of_sight(grid, (0, 0), (2, 2), corner_cutting=cc)
         # the batch kernels are separate compiled functions: warm them too, or the first

@@ -3,7 +3,8 @@ reading a shortest path off a distance field.
 
 ``solve(grid, start, goal, algorithm)`` with ``algorithm`` one of :data:`SOLVE_ALGORITHMS`:
 ``astar``, ``wastar`` (f = g + w * octile), ``focal`` (Focal Search), ``gbfs``,
-``dijkstra`` (a full single-source search) and ``theta`` (Theta*, any-angle).
+``dijkstra`` (a full single-source search), ``theta`` (Theta*, any-angle) and ``jps``
+(Jump Point Search: optimal, the cost of ``astar``).
 """
 
 from __future__ import annotations
@@ -78,6 +79,8 @@ def solve(grid: np.ndarray, start: Sequence[int], goal: Sequence[int], algorithm
     distance to ``goal``, expansions the number of settled cells (every cell
     reachable from ``start``), the path is read off the distance field. ``theta``
     (Theta*, any-angle) returns the path's turning points and its Euclidean length.
+    ``jps`` (Jump Point Search) returns A*'s cost; its expansions are the jump points
+    expanded, ``scanned`` the cells its jumps stepped onto.
     """
     from transpath import search
 
@@ -96,6 +99,8 @@ def solve(grid: np.ndarray, start: Sequence[int], goal: Sequence[int], algorithm
         return search.gbfs(grid, start, goal, s, **kw)
     if alg == "theta":
         return search.theta_star(grid, start, goal, **kw)
+    if alg == "jps":
+        return search.jps(grid, start, goal, **kw)
     dist = search.dijkstra(grid, start, corner_cutting=corner_cutting)
     settled = np.isfinite(dist)
     g = (int(goal[0]), int(goal[1]))

@@ -61,7 +61,7 @@ MIN_HARDNESS = 1.05
 
 #: Display names of the planners.
 LABELS: dict[str, str] = {
-    "astar": "A*", "wastar": "WA* (w=2)", "wastar-cf": "WA*+CF", "focal-ppm": "FS+PPM",
+    "astar": "A*", "jps": "JPS", "wastar": "WA* (w=2)", "wastar-cf": "WA*+CF", "focal-ppm": "FS+PPM",
     "gbfs-ppm": "GBFS+PPM", "astar-hl": "A*+HL", "neural-astar": "Neural A*",
 }
 #: One line per planner family for the page (keys: base names, without ``oracle-``).
