@@ -1,6 +1,7 @@
-"""Jump Point Search: optimal (A*'s cost) under both move rules, a valid full path, its
-counts (jump points expanded, cells scanned) as a plain cell-by-cell reference of the
-documented rules gives them, and the places it is offered (batch, solve, planners, CLI)."""
+"""Jump Point Search and JPS+: optimal (A*'s cost) under both move rules, a valid full
+path, JPS's counts (jump points expanded, cells scanned) as a plain cell-by-cell
+reference of the documented rules gives them, JPS+'s table kept by content, and the
+places they are offered (batch, solve, planners, CLI)."""
 
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ from hypothesis import strategies as st
 from typer.testing import CliRunner
 
 from transpath.grid import SQRT2, path_cost
-from transpath.search import astar, jps, search_batch, solve
+from transpath.search import astar, jps, jps_plus, search_batch, solve
 
 pytestmark = pytest.mark.usefixtures("search_warm")
 SETTINGS = settings(max_examples=int(os.environ.get("TRANSPATH_HYPOTHESIS_EXAMPLES", "150")),
@@ -172,6 +173,11 @@ def test_jps_is_optimal_with_a_valid_path(task, cc):
         assert res.cost == math.inf and res.path.shape == (0, 2)
     assert isinstance(res.scanned, int) and res.scanned >= 0
     assert ref.scanned is None
+    plus = jps_plus(grid, s, t, corner_cutting=cc)
+    assert plus.found == ref.found and plus.cost == res.cost  # the same canonical float
+    assert plus.scanned == 0
+    if plus.found:
+        check_path(grid, plus, s, t, cc)
 
 
 @SETTINGS
@@ -188,20 +194,39 @@ def test_jps_counts_match_cell_by_cell_reference(task, cc):
 
 
 # ------------------------------------------------------------------ edge cases
+@pytest.mark.parametrize("fn", [jps, jps_plus])
 @pytest.mark.parametrize("cc", [True, False])
-def test_start_equals_goal(cc):
-    res = jps(np.zeros((4, 5), bool), (2, 3), (2, 3), corner_cutting=cc)
+def test_start_equals_goal(fn, cc):
+    res = fn(np.zeros((4, 5), bool), (2, 3), (2, 3), corner_cutting=cc)
     assert res.found and res.cost == 0.0 and res.expansions == 1 and res.scanned == 0
     np.testing.assert_array_equal(res.path, [[2, 3]])
 
 
+@pytest.mark.parametrize("fn", [jps, jps_plus])
 @pytest.mark.parametrize("cc", [True, False])
-def test_unreachable_goal(cc):
+def test_unreachable_goal(fn, cc):
     grid = np.zeros((5, 70), bool)
     grid[:, 66] = True
-    res = jps(grid, (0, 0), (4, 69), corner_cutting=cc)
+    res = fn(grid, (0, 0), (4, 69), corner_cutting=cc)
     assert not res.found and res.cost == math.inf and res.path.shape == (0, 2)
-    assert res.expansions >= 1 and res.scanned > 0
+    assert res.expansions >= 1
+
+
+def test_jps_plus_table_follows_the_grid_content():
+    """The jump table is kept by content and rule: an array edited in place, or the
+    other rule, gets a table of its own."""
+    grid = np.zeros((20, 90), bool)
+    a = jps_plus(grid, (0, 0), (19, 89))
+    assert a.cost == pytest.approx(19 * SQRT2 + 70)
+    grid[:, 40] = True
+    grid[19, 40] = False
+    for cc in (True, False):
+        b = jps_plus(grid, (0, 0), (19, 89), corner_cutting=cc)
+        assert b.cost == pytest.approx(astar(grid, (0, 0), (19, 89), corner_cutting=cc).cost,
+                                       abs=1e-9)
+        check_path(grid, b, (0, 0), (19, 89), cc)
+    grid[19, 40] = True
+    assert not jps_plus(grid, (0, 0), (19, 89)).found
 
 
 def test_corner_rules():
@@ -233,15 +258,19 @@ def test_batch_matches_single_calls_and_shares_buffers():
         starts.append(free[0])
         goals.append(free[-1])
     for cc in (True, False):
-        batch = search_batch("jps", grids, np.array(starts), np.array(goals), corner_cutting=cc,
+        for name, single in (("jps", jps), ("jps_plus", jps_plus)):
+            batch = search_batch(name, grids, np.array(starts), np.array(goals),
+                                 corner_cutting=cc, return_expanded=True)
+            for i, res in enumerate(batch):
+                astar(grids[i], starts[i], goals[i])  # A* on the same stamp array in between
+                ref = single(grids[i], starts[i], goals[i], corner_cutting=cc,
                              return_expanded=True)
-        for i, res in enumerate(batch):
-            astar(grids[i], starts[i], goals[i])  # A* on the same stamp array in between
-            ref = jps(grids[i], starts[i], goals[i], corner_cutting=cc, return_expanded=True)
-            assert (res.found, res.cost, res.expansions, res.scanned) == (
-                ref.found, ref.cost, ref.expansions, ref.scanned)
-            np.testing.assert_array_equal(res.path, ref.path)
-            np.testing.assert_array_equal(res.expanded, ref.expanded)
+                assert (res.found, res.cost, res.expansions, res.scanned) == (
+                    ref.found, ref.cost, ref.expansions, ref.scanned), (name, i)
+                np.testing.assert_array_equal(res.path, ref.path)
+                np.testing.assert_array_equal(res.expanded, ref.expanded)
+    one = search_batch("jps_plus", grids[0], np.array(starts[:1] * 3), np.array(goals[:1] * 3))
+    assert len({r.cost for r in one}) == 1
     with pytest.raises(ValueError, match="takes no weight"):
         search_batch("jps", grids[0], np.array([starts[0]]), np.array([goals[0]]), weight=2.0)
 
@@ -257,6 +286,7 @@ def test_solve_planner_and_cli(tmp_path):
     a = astar(grid, (0, 0), (39, 49), corner_cutting=False)
     r = solve(grid, (0, 0), (39, 49), "jps", corner_cutting=False)
     assert r.found == a.found and r.cost == pytest.approx(a.cost, abs=1e-9)
+    assert solve(grid, (0, 0), (39, 49), "jps_plus", corner_cutting=False).cost == r.cost
     p = Planner("jps", corner_cutting=False).plan(grid, (0, 0), (39, 49))
     assert p.cost == r.cost and p.scanned == r.scanned and p.expansions == r.expansions
     write_map(tmp_path / "m.map", grid)

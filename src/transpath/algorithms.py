@@ -14,7 +14,7 @@ from __future__ import annotations
 
 #: The algorithms of ``transpath solve``, in the order its help lists them.
 SOLVE_ALGORITHMS: tuple[str, ...] = ("astar", "wastar", "focal", "gbfs", "dijkstra", "theta",
-                                     "jps")
+                                     "jps", "jps_plus")
 #: Short names -> :func:`transpath.search.search_batch` algorithm names.
 ALIASES: dict[str, str] = {"wastar": "astar", "hl": "astar_heuristic", "cf": "wastar_cf",
                            "focal": "focal_search", "theta": "theta_star"}

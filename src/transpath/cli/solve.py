@@ -170,7 +170,8 @@ def solve(
     single-source search); theta (Theta*, any-angle: the path lists turning
     points, cost is its Euclidean length); jps (Jump Point Search: optimal, A*'s
     cost; expansions = jump points expanded, the cells its jumps scanned shown
-    apart). Without a learned model, focal and
+    apart); jps_plus (JPS+: jps on a jump table built once for the map, faster
+    for a .scen file of many tasks). Without a learned model, focal and
     gbfs use the negated octile distance to the goal as their secondary score:
     gbfs is then plain greedy search.
 

@@ -1,5 +1,5 @@
 """Compiled grid search: A*, weighted A*, A*+HL, WA*+CF, Focal Search, GBFS, Theta*,
-Jump Point Search.
+Jump Point Search (JPS, JPS+).
 
 Conventions
 -----------
@@ -54,6 +54,10 @@ Definitions used by every function here
   ``SearchResult.scanned`` counts apart the cells its jumps step onto (a cell once per
   jump reaching it), the work that replaces A*'s expansions. ``scanned`` is ``None``
   for every other algorithm.
+* **JPS+** (:func:`jps_plus`): the same search with every jump read from a table
+  precomputed per grid and rule (8 int32 per cell, kept by content while the same grid
+  is searched again); the goal is found by its position, so its jump points differ a
+  little from JPS's; ``scanned`` is 0. It pays where many queries run on one map.
 
 Every search validates its inputs (grid, ``start``/``goal`` inside and free,
 per-cell maps finite with the right shape) and raises ``ValueError``
@@ -91,6 +95,7 @@ __all__ = [
     "gbfs",
     "goal_closeness",
     "jps",
+    "jps_plus",
     "line_of_sight",
     "path_from_distances",
     "release_buffers",
@@ -137,6 +142,7 @@ _SPECS: dict[str, tuple[int, int, str | None, float, bool]] = {
     "gbfs": (K.Q_GBFS, K.H_OCTILE, "score", 1.0, False),
     "theta_star": (-1, -1, None, 1.0, False),
     "jps": (-1, -1, None, 1.0, False),
+    "jps_plus": (-1, -1, None, 1.0, False),
 }
 _ALIASES = ALIASES
 #: Names accepted by :func:`search_batch` (aliases: wastar, hl, cf, focal, theta).
@@ -209,6 +215,10 @@ def _run_batch(algorithm: str, ugrids: np.ndarray, gidx: np.ndarray, flat_s: np.
             flat, gidx, h, w, flat_s, flat_t, cc, bool(return_expanded), jg, cnt, jparent,
             jstate, jpath, keys, pg, rows, cols)
         scans = scans.tolist()
+    elif algorithm == "jps_plus":
+        found, cost, exps, scans, offs, paths, expd = _jps_plus_batch(
+            flat, gidx, h, w, flat_s, flat_t, cc, bool(return_expanded))
+        scans = scans.tolist()
     elif algorithm == "theta_star":
         found, cost, exps, offs, paths, expd = K.theta_star_batch(
             flat, gidx, h, w, flat_s, flat_t, cc, bool(return_expanded), g, parent, state,
@@ -262,6 +272,9 @@ class _Workspace(threading.local):
         self.jps_key: tuple[int, int] | None = None
         self.jps_content = b""
         self.jps_enc: tuple[np.ndarray, ...] = ()
+        self.table_key: tuple[int, int, bool] | None = None
+        self.table_content = b""
+        self.table: tuple[np.ndarray, ...] = ()
 
     def legal_moves(self, flat: np.ndarray, h: int, w: int, cc: bool) -> np.ndarray:
         """:func:`_kernels.legal_moves` of a flat grid, reused while the same grid (by
@@ -289,6 +302,29 @@ class _Workspace(threading.local):
         if h * w <= self.MAX_CELLS:
             self.jps_key, self.jps_content, self.jps_enc = (h, w), content, enc
         return enc
+
+    #: grids up to this many cells keep their JPS+ jump table (32 bytes a cell)
+    TABLE_CELLS = 1 << 24
+
+    def jump_table(self, flat: np.ndarray, h: int, w: int, cc: bool) -> tuple[np.ndarray, ...]:
+        """JPS+'s padded grid and jump table (:func:`_jps.jump_table`) of a flat grid
+        under rule ``cc``, kept while the same grid (by content) is searched again with
+        the same rule; a new grid of the same shape reuses the arrays."""
+        key = (h, w, bool(cc))
+        content = flat.tobytes()
+        if key == self.table_key and content == self.table_content:
+            return self.table
+        cells = (h + 2) * (w + 2)
+        if self.table and self.table[0].shape[0] == cells:
+            pg, dist = self.table
+        else:
+            pg, dist = np.empty(cells, np.uint8), np.empty((cells, 8), np.int32)
+        self.table_key, self.table_content, self.table = None, b"", ()
+        J.pad_grid(flat, h, w, pg)
+        J.jump_table(pg, h, w, bool(cc), dist)
+        if h * w <= self.TABLE_CELLS:
+            self.table_key, self.table_content, self.table = key, content, (pg, dist)
+        return pg, dist
 
     def get(self, cells: int) -> tuple[np.ndarray, ...]:
         """(g, hval, parent, state, path) for ``cells`` cells; ``state`` the kernels'
@@ -339,6 +375,36 @@ _NO_HEAP = np.empty((1, 3), np.uint64)
 _NO_DIST = np.empty(0, np.float64)
 _NO_HEAP4 = np.empty((1, 4), np.uint64)
 _WORKSPACE = _Workspace()
+
+
+def _jps_plus_batch(flat: np.ndarray, gidx: np.ndarray, h: int, w: int, flat_s: np.ndarray,
+                    flat_t: np.ndarray, cc: bool, want_expanded: bool) -> tuple:
+    """JPS+ on one same-shape batch, one grid at a time (each grid's jump table through
+    the workspace's cache); returns what :func:`_jps.jps_plus_batch` returns, in task order."""
+    g, _, parent, state, path, cnt, keys = _jps_buffers((h + 2) * (w + 2))
+    if flat.shape[0] == 1:
+        pg, dist = _WORKSPACE.jump_table(flat[0], h, w, cc)
+        return J.jps_plus_batch(pg[None], dist[None], gidx, h, w, flat_s, flat_t, cc,
+                                want_expanded, g, cnt, parent, state, path, keys)
+    n = len(gidx)
+    found, exps, scans = np.zeros(n, bool), np.zeros(n, np.int64), np.zeros(n, np.int64)
+    cost = np.empty(n)
+    expd = np.zeros((n, h * w if want_expanded else 0), bool)
+    parts: list[np.ndarray] = [np.zeros(0, np.int64)] * n
+    for j in range(flat.shape[0]):
+        sel = np.flatnonzero(gidx == j)
+        if not len(sel):
+            continue
+        pg, dist = _WORKSPACE.jump_table(flat[j], h, w, cc)
+        fd, cs, ex, sc, offs, paths, e = J.jps_plus_batch(
+            pg[None], dist[None], np.zeros(len(sel), np.int64), h, w, flat_s[sel], flat_t[sel],
+            cc, want_expanded, g, cnt, parent, state, path, keys)
+        found[sel], cost[sel], exps[sel], scans[sel], expd[sel] = fd, cs, ex, sc, e
+        for k, i in enumerate(sel.tolist()):
+            parts[i] = paths[offs[k]:offs[k + 1]]
+    offsets = np.zeros(n + 1, np.int64)
+    np.cumsum([len(p) for p in parts], out=offsets[1:])
+    return found, cost, exps, scans, offsets, np.concatenate(parts), expd
 
 
 def _jps_buffers(cells: int) -> tuple[np.ndarray, ...]:
@@ -498,6 +564,33 @@ def jps(grid: np.ndarray, start: Cell, goal: Cell, *, corner_cutting: bool = Tru
                    expanded.reshape(h, w) if return_expanded else None, scanned)
 
 
+def jps_plus(grid: np.ndarray, start: Cell, goal: Cell, *, corner_cutting: bool = True,
+             return_expanded: bool = False) -> SearchResult:
+    """JPS+: :func:`jps` on a jump table precomputed for the grid and rule (built on the
+    first query, then kept by content while the same grid is searched again: many
+    queries on one map). Optimal (A*'s cost); ``path`` every cell; ``expansions`` the
+    jump points expanded (a few more or fewer than :func:`jps`'s: the goal is found by
+    position, package docstring); ``scanned`` 0 (jumps are table reads).
+    """
+    grid = validate_grid(grid)
+    s = validate_cell(grid, start, "start")
+    t = validate_cell(grid, goal, "goal")
+    h, w = grid.shape
+    if h * w > 1 << 20:
+        check_search_memory(h, w, TABLE_BYTES_PER_CELL)
+    pg, dist = _WORKSPACE.jump_table(grid.ravel(), h, w, bool(corner_cutting))
+    g, _, parent, state, path, cnt, keys = _jps_buffers((h + 2) * (w + 2))
+    expanded = np.zeros(h * w if return_expanded else 0, np.bool_)
+    found, cost, exps, scanned, plen = J.jps_plus(
+        pg, dist, h, w, s[0] * w + s[1], t[0] * w + t[1], bool(corner_cutting), g, cnt,
+        parent, state, expanded, path, keys)
+    return _result(found, cost, exps, path[:plen], w,
+                   expanded.reshape(h, w) if return_expanded else None, scanned)
+
+
+#: Extra bytes a cell of JPS+'s jump table takes (8 int32 jumps).
+TABLE_BYTES_PER_CELL = 32
+
 #: Bytes of work memory a search needs per grid cell (g, h, parent, state stamps, path,
 #: legal moves, heap entries: measured ~60; rounded up).
 BYTES_PER_CELL = 96
@@ -511,12 +604,14 @@ def physical_memory() -> int:
         return 0
 
 
-def check_search_memory(height: int, width: int) -> None:
-    """Refuse, in one line, a grid whose search buffers would not fit in half the memory."""
-    need = BYTES_PER_CELL * height * width
+def check_search_memory(height: int, width: int, extra_per_cell: int = 0) -> None:
+    """Refuse, in one line, a grid whose search buffers (and ``extra_per_cell`` bytes a
+    cell more, e.g. JPS+'s table) would not fit in half the memory."""
+    per_cell = BYTES_PER_CELL + extra_per_cell
+    need = per_cell * height * width
     limit = physical_memory() / 2 or 8 * 2**30
     if need > limit:
-        side = int((limit / BYTES_PER_CELL) ** 0.5)
+        side = int((limit / per_cell) ** 0.5)
         raise TranspathError(
             f"grid {height}x{width}: a search needs about {need / 2**30:.1f} GiB of work memory "
             f"(limit {limit / 2**30:.1f} GiB, half this machine's); maps up to about "
@@ -744,7 +839,7 @@ def search_batch(algorithm: str, grids: np.ndarray | Sequence[np.ndarray], start
         raise TranspathError(f"maps: expected {n} maps (one per task), got {len(maps)}")
     results: list[SearchResult | None] = [None] * n
     for shape, (tasks, ug, gidx) in _group_grids(grids, n).items():
-        check_search_memory(*shape)
+        check_search_memory(*shape, TABLE_BYTES_PER_CELL if name == "jps_plus" else 0)
         s = _validate_cells(ug, gidx, starts, tasks, "starts")
         t = _validate_cells(ug, gidx, goals, tasks, "goals")
         if kind is None or maps is None:
@@ -796,6 +891,7 @@ def warmup() -> None:
         gbfs(grid, (0, 0), (2, 2), ones, corner_cutting=cc)
         theta_star(grid, (0, 0), (2, 2), corner_cutting=cc, return_expanded=True)
         jps(grid, (0, 0), (2, 2), corner_cutting=cc, return_expanded=True)
+        jps_plus(grid, (0, 0), (2, 2), corner_cutting=cc, return_expanded=True)
         dijkstra(grid, (0, 0), corner_cutting=cc)
         line_of_sight(grid, (0, 0), (2, 2), corner_cutting=cc)
         # the batch kernels are separate compiled functions: warm them too, or the first

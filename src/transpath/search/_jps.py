@@ -41,6 +41,15 @@ re-opened). Allocation-free and without reference counting, as ``_kernels``.
 Counts: *expansions* are the jump points taken off OPEN (the goal included);
 *scanned* the cells the jumps step onto (a free cell a jump reaches counts once per
 jump that reaches it; the blocked cell that ends a jump does not count).
+
+JPS+ (:func:`jump_table`, :func:`jps_plus`; Harabor & Grastien 2014, Rabin's layout):
+the same search with every jump read from a table built once per grid and rule (8
+sweeps, one int32 per cell and direction: the steps to the jump point the online jump
+would stop at, or minus the steps to where it dies). The goal, which the table cannot
+know, is found by position: a straight jump whose line holds the goal within its
+reach stops there, a diagonal one whose quadrant holds it stops where it reaches the
+goal's row or column (then a straight jump from there finds it). Same costs; jump
+points and their count may differ a little from :func:`jps`'s; nothing is scanned.
 """
 
 from __future__ import annotations
@@ -80,13 +89,30 @@ def line_words(height: int, width: int) -> int:
 
 
 @njit(cache=True, _nrt=False)
-def encode(grid, H, W, pg, rows, cols):
-    """Encode the flat grid ``grid`` (bool, H*W, True = blocked): ``pg`` (uint8,
-    (H + 2) * (W + 2)) the padded grid, ``rows`` ((>= H + 2, NW) uint64) its bit rows
-    and ``cols`` ((>= W + 2, NW)) its bit columns (module docstring); NW =
-    :func:`line_words`."""
+def pad_grid(grid, H, W, pg):
+    """The flat grid ``grid`` (bool, H*W, True = blocked) with a ring of blocked cells
+    around it into ``pg`` (uint8, (H + 2) * (W + 2))."""
     Hp = H + 2
     Wp = W + 2
+    for C in range(Wp):
+        pg[C] = 1
+        pg[(Hp - 1) * Wp + C] = 1
+    for R in range(1, Hp - 1):
+        pg[R * Wp] = 1
+        pg[R * Wp + Wp - 1] = 1
+        base = (R - 1) * W - 1
+        for C in range(1, Wp - 1):
+            pg[R * Wp + C] = 1 if grid[base + C] else 0
+
+
+@njit(cache=True, _nrt=False)
+def encode(grid, H, W, pg, rows, cols):
+    """Encode the flat grid ``grid`` (bool, H*W, True = blocked): ``pg`` the padded grid
+    (:func:`pad_grid`), ``rows`` ((>= H + 2, NW) uint64) its bit rows and ``cols``
+    ((>= W + 2, NW)) its bit columns (module docstring); NW = :func:`line_words`."""
+    Hp = H + 2
+    Wp = W + 2
+    pad_grid(grid, H, W, pg)
     ones = ~np.uint64(0)
     for i in range(Hp):
         for k in range(rows.shape[1]):
@@ -94,17 +120,9 @@ def encode(grid, H, W, pg, rows, cols):
     for i in range(Wp):
         for k in range(cols.shape[1]):
             cols[i, k] = ones
-    for C in range(Wp):
-        pg[C] = 1
-        pg[(Hp - 1) * Wp + C] = 1
     for R in range(1, Hp - 1):
-        pg[R * Wp] = 1
-        pg[R * Wp + Wp - 1] = 1
-        base = (R - 1) * W
         for C in range(1, Wp - 1):
-            b = grid[base + C - 1]
-            pg[R * Wp + C] = 1 if b else 0
-            if not b:
+            if not pg[R * Wp + C]:
                 q = C + OFF
                 rows[R, q >> 6] &= ~(_ONE << np.uint64(q & 63))
                 q = R + OFF
@@ -469,6 +487,208 @@ def jps_batch(grids, gidx, H, W, starts, goals, cc, want_expanded, g, cnt, paren
         cost[i] = cst
         exps[i] = ex
         scans[i] = sc
+        paths, total = _append(paths, total, path_tmp, plen)
+        offsets[i + 1] = total
+    return found, cost, exps, scans, offsets, paths[:total], expanded
+
+
+# --------------------------------------------------------------------------- JPS+
+@njit(cache=True, inline="always", _nrt=False)
+def _forced_straight(pg, Wp, R, C, dr, dc, cc):
+    """Whether padded (R, C), entered moving straight (dr, dc), has a forced neighbour
+    (where :func:`_scan` stops)."""
+    for side in (-1, 1):
+        sr = side if dr == 0 else 0
+        sc = side if dc == 0 else 0
+        if cc:
+            if pg[_u((R + sr) * Wp + C + sc)] and not pg[_u((R + sr + dr) * Wp + C + sc + dc)]:
+                return True
+        elif not pg[_u((R + sr) * Wp + C + sc)] and pg[_u((R + sr - dr) * Wp + C + sc - dc)]:
+            return True
+    return False
+
+
+@njit(cache=True, _nrt=False)
+def jump_table(pg, H, W, cc, dist):
+    """JPS+'s precomputed jumps of the padded grid ``pg`` (:func:`pad_grid`): ``dist[n,
+    k]`` (int32, ((H+2) * (W+2), 8)) for direction k (``_DR`` order) from free padded
+    cell n: ``+d`` when the jump of :func:`jps` (goal aside) stops at a jump point d
+    steps away, ``-d`` when it dies after d steps (0: the first step is illegal); one
+    row of 8 per cell, so that an expansion reads one cache line.
+    Straight directions first, the diagonals from them (a diagonal stops where a
+    straight component finds a jump point)."""
+    Hp = H + 2
+    Wp = W + 2
+    for i in range(Hp * Wp):
+        for k in range(8):
+            dist[i, k] = 0
+    for k in range(8):
+        dr = _DR[k]
+        dc = _DC[k]
+        kv = 1 if dr > 0 else 0  # the straight components of a diagonal: N / S
+        kh = 3 if dc > 0 else 2  # W / E
+        for ir in range(1, Hp - 1):
+            R = Hp - 1 - ir if dr > 0 else ir  # the cell ahead is done first
+            for ic in range(1, Wp - 1):
+                C = Wp - 1 - ic if dc > 0 else ic
+                n = R * Wp + C
+                if pg[n]:
+                    continue
+                y = n + dr * Wp + dc
+                if pg[y] or (k >= 4 and not cc and (pg[n + dr * Wp] or pg[n + dc])):
+                    continue  # dist 0
+                if k < 4:
+                    stop = _forced_straight(pg, Wp, R + dr, C + dc, dr, dc, cc)
+                else:
+                    stop = dist[y, kv] > 0 or dist[y, kh] > 0
+                    if cc and not stop:
+                        yR = R + dr
+                        yC = C + dc
+                        stop = ((pg[yR * Wp + yC - dc] and not pg[(yR + dr) * Wp + yC - dc])
+                                or (pg[(yR - dr) * Wp + yC]
+                                    and not pg[(yR - dr) * Wp + yC + dc]))
+                if stop:
+                    dist[n, k] = 1
+                else:
+                    d = dist[y, k]
+                    dist[n, k] = d + 1 if d > 0 else d - 1
+
+
+@njit(cache=True, _nrt=False)
+def jps_plus(pg, dist, H, W, s, t, cc, g, cnt, parent, state, expanded, path_out, keys):
+    """JPS+ from ``s`` to ``t`` (unpadded flat): :func:`jps` with every jump read from
+    ``dist`` (:func:`jump_table` of the same rule) and the goal found on the way by its
+    position (a straight jump reaching it, or a diagonal one reaching its row or column
+    first, stops there). Buffers and results as :func:`jps` (scanned: 0)."""
+    Wp = W + 2
+    mark = expanded.shape[0] > 0
+    sR = s // W + 1
+    sC = s - (sR - 1) * W + 1
+    tR = t // W + 1
+    tC = t - (tR - 1) * W + 1
+    ps = sR * Wp + sC
+    pt = tR * Wp + tC
+    op = begin_search(state)
+    closed = op + 1
+    state[ps] = op
+    g[ps] = 0.0
+    cnt[ps] = 0
+    parent[ps] = -1
+    size = 0
+    counter = 0
+    eid = entry_id(counter, ps)
+    size = heap_push(keys, 3, size, fbits(_count_f(np.int64(0), sR, sC, tR, tC)), gbits(0.0),
+                     eid, eid)
+    counter += 1
+    found = False
+    expansions = 0
+    while size > 0:
+        n, gw = heap_top(keys, 3)
+        size = heap_pop(keys, 3, size)
+        if not is_live(state, g, n, gw, op):
+            continue
+        state[_u(n)] = closed
+        expansions += 1
+        R = n // Wp
+        C = n - R * Wp
+        if mark:
+            expanded[(R - 1) * W + C - 1] = True
+        if n == pt:
+            found = True
+            break
+        p = parent[_u(n)]
+        if p < 0:
+            dirs = 0xFF
+        else:
+            pR = p // Wp
+            pC = p - pR * Wp
+            dr = (R > pR) - (R < pR)
+            dc = (C > pC) - (C < pC)
+            dirs = _successor_dirs(pg, Wp, R, C, dr, dc, cc)
+        cn = cnt[_u(n)]
+        gr = (tR > R) - (tR < R)
+        gc = (tC > C) - (tC < C)
+        adr = abs(tR - R)
+        adc = abs(tC - C)
+        while dirs:
+            k = np.int64(trailing_zeros(np.uint64(dirs)))
+            dirs &= dirs - 1
+            dr = _DR[k]
+            dc = _DC[k]
+            kd = np.int64(dist[_u(n), k])
+            akd = abs(kd)
+            if k < 4:
+                if dr == 0:
+                    gd = adc if (gr == 0 and gc == dc) else 0
+                else:
+                    gd = adr if (gc == 0 and gr == dr) else 0
+                if gd > 0 and gd <= akd:
+                    steps = gd
+                elif kd > 0:
+                    steps = kd
+                else:
+                    continue
+                cm = cn + steps * CNT_CARD
+            else:
+                md = 0
+                if gr == dr and gc == dc:
+                    md = adr if adr < adc else adc
+                if md > 0 and md <= akd:
+                    steps = md
+                elif kd > 0:
+                    steps = kd
+                else:
+                    continue
+                cm = cn + steps
+            m = n + steps * (dr * Wp + dc)
+            um = _u(m)
+            st = state[um]
+            if st == closed:
+                continue
+            gm = count_g(cm)
+            if st == op and not gm < g[um]:
+                continue
+            state[um] = op
+            g[um] = gm
+            cnt[um] = cm
+            parent[um] = n
+            if size == keys.shape[0]:
+                size = heap_compact(keys, 3, size, state, g, op)
+            mR = m // Wp
+            eid = entry_id(counter, m)
+            size = heap_push(keys, 3, size, fbits(_count_f(cm, mR, m - mR * Wp, tR, tC)),
+                             gbits(gm), eid, eid)
+            counter += 1
+    plen = 0
+    cost = np.inf
+    if found:
+        cost = count_g(cnt[pt])
+        plen = _path(parent, pt, Wp, W, path_out)
+    return found, cost, expansions, 0, plen
+
+
+@njit(cache=True)
+def jps_plus_batch(pg, dist, gidx, H, W, starts, goals, cc, want_expanded, g, cnt, parent,
+                   state, path_tmp, keys):
+    """:func:`jps_plus` on N tasks, task i on grid ``gidx[i]`` of the encoded grids ``pg``
+    ((G, (H+2)*(W+2))) and their jump tables ``dist`` ((G, (H+2)*(W+2), 8) int32, filled by
+    the caller); results as :func:`jps_batch`."""
+    N = gidx.shape[0]
+    found = np.zeros(N, np.bool_)
+    cost = np.empty(N, np.float64)
+    exps = np.empty(N, np.int64)
+    scans = np.zeros(N, np.int64)
+    offsets = np.zeros(N + 1, np.int64)
+    paths = np.empty(1024, np.int64)
+    expanded = np.zeros((N, H * W if want_expanded else 0), np.bool_)
+    total = 0
+    for i in range(N):
+        j = gidx[i]
+        fd, cst, ex, _, plen = jps_plus(pg[j], dist[j], H, W, starts[i], goals[i], cc, g, cnt,
+                                        parent, state, expanded[i], path_tmp, keys)
+        found[i] = fd
+        cost[i] = cst
+        exps[i] = ex
         paths, total = _append(paths, total, path_tmp, plen)
         offsets[i + 1] = total
     return found, cost, exps, scans, offsets, paths[:total], expanded

@@ -3,8 +3,9 @@ reading a shortest path off a distance field.
 
 ``solve(grid, start, goal, algorithm)`` with ``algorithm`` one of :data:`SOLVE_ALGORITHMS`:
 ``astar``, ``wastar`` (f = g + w * octile), ``focal`` (Focal Search), ``gbfs``,
-``dijkstra`` (a full single-source search), ``theta`` (Theta*, any-angle) and ``jps``
-(Jump Point Search: optimal, the cost of ``astar``).
+``dijkstra`` (a full single-source search), ``theta`` (Theta*, any-angle), ``jps``
+(Jump Point Search: optimal, the cost of ``astar``) and ``jps_plus`` (JPS+: JPS on a
+jump table built once per map).
 """
 
 from __future__ import annotations
@@ -80,7 +81,8 @@ def solve(grid: np.ndarray, start: Sequence[int], goal: Sequence[int], algorithm
     reachable from ``start``), the path is read off the distance field. ``theta``
     (Theta*, any-angle) returns the path's turning points and its Euclidean length.
     ``jps`` (Jump Point Search) returns A*'s cost; its expansions are the jump points
-    expanded, ``scanned`` the cells its jumps stepped onto.
+    expanded, ``scanned`` the cells its jumps stepped onto; ``jps_plus`` the same on
+    the map's precomputed jump table (kept while the same map is solved again).
     """
     from transpath import search
 
@@ -101,6 +103,8 @@ def solve(grid: np.ndarray, start: Sequence[int], goal: Sequence[int], algorithm
         return search.theta_star(grid, start, goal, **kw)
     if alg == "jps":
         return search.jps(grid, start, goal, **kw)
+    if alg == "jps_plus":
+        return search.jps_plus(grid, start, goal, **kw)
     dist = search.dijkstra(grid, start, corner_cutting=corner_cutting)
     settled = np.isfinite(dist)
     g = (int(goal[0]), int(goal[1]))
