@@ -5,6 +5,7 @@ import shutil
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from conftest import require_shared
@@ -44,7 +45,8 @@ def test_report_and_astar_check(tmp_path):
     m, s = _arena(tmp_path)
     ev, files = run_evaluation_movingai(tmp_path / "out", [str(m)], buckets=1, per_bucket=4,
                                         progress=False)
-    assert ev.n == 4 and set(ev.labels) == {"astar", "focal-ppm", "gbfs-ppm"}
+    assert ev.n == 4 and set(ev.labels) == {"astar", "jps", "focal-ppm", "gbfs-ppm"}
+    np.testing.assert_allclose(ev.cost["jps"], ev.astar_cost, rtol=0, atol=1e-9)
     table = files["table.md"].read_text()
     for part in ("## Overall", "## class game", "## arena", "## arena bucket 15",
                  "## End to end", "Total / A*"):
