@@ -68,6 +68,8 @@ LABELS: dict[str, str] = {
 DESCRIPTIONS: dict[str, str] = {
     "astar": "A*: expands cells by f = g + octile distance; always optimal, the baseline "
              "every ratio is measured against.",
+    "jps": "Jump Point Search: optimal like A*, but expands only jump points (it jumps "
+           "along straight and diagonal lines between them); much faster on open maps.",
     "wastar": "Weighted A*: f = g + 2 x octile; fewer expansions, cost at most 2x optimal.",
     "wastar-cf": "WA*+CF (TransPath): f = g + octile / cf, with the correction factor "
                  "cf = octile / h* predicted by the network.",
