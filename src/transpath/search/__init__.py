@@ -210,7 +210,7 @@ def _run_batch(algorithm: str, ugrids: np.ndarray, gidx: np.ndarray, flat_s: np.
         pg = _WORKSPACE.scratch("jps_pg", g_ * hp * wp, np.uint8).reshape(g_, hp * wp)
         rows = _WORKSPACE.scratch("jps_rows", g_ * hp * nw, np.uint64).reshape(g_, hp, nw)
         cols = _WORKSPACE.scratch("jps_cols", g_ * wp * nw, np.uint64).reshape(g_, wp, nw)
-        jg, _, jparent, jstate, jpath, cnt, keys = _jps_buffers(hp * wp)
+        jg, cnt, jparent, jstate, jpath, keys = _jps_buffers(hp * wp)
         found, cost, exps, scans, offs, paths, expd = J.jps_batch(
             flat, gidx, h, w, flat_s, flat_t, cc, bool(return_expanded), jg, cnt, jparent,
             jstate, jpath, keys, pg, rows, cols)
@@ -381,7 +381,7 @@ def _jps_plus_batch(flat: np.ndarray, gidx: np.ndarray, h: int, w: int, flat_s: 
                     flat_t: np.ndarray, cc: bool, want_expanded: bool) -> tuple:
     """JPS+ on one same-shape batch, one grid at a time (each grid's jump table through
     the workspace's cache); returns what :func:`_jps.jps_plus_batch` returns, in task order."""
-    g, _, parent, state, path, cnt, keys = _jps_buffers((h + 2) * (w + 2))
+    g, cnt, parent, state, path, keys = _jps_buffers((h + 2) * (w + 2))
     if flat.shape[0] == 1:
         pg, dist = _WORKSPACE.jump_table(flat[0], h, w, cc)
         return J.jps_plus_batch(pg[None], dist[None], gidx, h, w, flat_s, flat_t, cc,
@@ -408,10 +408,11 @@ def _jps_plus_batch(flat: np.ndarray, gidx: np.ndarray, h: int, w: int, flat_s: 
 
 
 def _jps_buffers(cells: int) -> tuple[np.ndarray, ...]:
-    """(g, hval, parent, state, path, move counts, 3-word heap) for a JPS search on
-    ``cells`` padded cells: the thread's reused buffers."""
-    return (*_WORKSPACE.get(cells), _WORKSPACE.scratch("cnt", cells, np.int64),
-            _WORKSPACE.heap(cells, 3))
+    """(g, move counts, parent, state, path, 3-word heap) for a JPS search on ``cells``
+    padded cells: the thread's reused buffers."""
+    g, _, parent, state, path = _WORKSPACE.get(cells)
+    cnt = _WORKSPACE.scratch("cnt", cells, np.int64)
+    return g, cnt, parent, state, path, _WORKSPACE.heap(cells, 3)
 
 
 def release_buffers() -> None:
@@ -555,7 +556,7 @@ def jps(grid: np.ndarray, start: Cell, goal: Cell, *, corner_cutting: bool = Tru
         check_search_memory(h, w)
     flat = grid.ravel()
     pg, rows, cols = _WORKSPACE.jps_grid(flat, h, w)
-    g, _, parent, state, path, cnt, keys = _jps_buffers((h + 2) * (w + 2))
+    g, cnt, parent, state, path, keys = _jps_buffers((h + 2) * (w + 2))
     expanded = np.zeros(h * w if return_expanded else 0, np.bool_)
     found, cost, exps, scanned, plen = J.jps(
         pg, rows, cols, h, w, s[0] * w + s[1], t[0] * w + t[1], bool(corner_cutting), g, cnt,
@@ -579,7 +580,7 @@ def jps_plus(grid: np.ndarray, start: Cell, goal: Cell, *, corner_cutting: bool 
     if h * w > 1 << 20:
         check_search_memory(h, w, TABLE_BYTES_PER_CELL)
     pg, dist = _WORKSPACE.jump_table(grid.ravel(), h, w, bool(corner_cutting))
-    g, _, parent, state, path, cnt, keys = _jps_buffers((h + 2) * (w + 2))
+    g, cnt, parent, state, path, keys = _jps_buffers((h + 2) * (w + 2))
     expanded = np.zeros(h * w if return_expanded else 0, np.bool_)
     found, cost, exps, scanned, plen = J.jps_plus(
         pg, dist, h, w, s[0] * w + s[1], t[0] * w + t[1], bool(corner_cutting), g, cnt,
