@@ -13,7 +13,7 @@ The front door (imported on first use, so ``import transpath`` stays fast)::
 =================  =====================================================================
 ``plan``           one task with a named planner (:func:`transpath.planners.plan`)
 ``Planner``        a planner holding its network, for batches (:mod:`transpath.planners`)
-``astar``          A* and the other classic searches: ``solve``, ``search_batch`` ...
+``astar``          A* and the other classic searches: ``jps``, ``solve``, ``search_batch`` ...
 ``read_map``       MovingAI files: ``read_scen``, ``write_map``, ``write_scen``
 ``example_map``    the built-in example map (``example_scen``: its tasks)
 =================  =====================================================================
@@ -32,7 +32,7 @@ __version__ = "0.1.0"
 _LAZY: dict[str, str] = {
     "plan": "transpath.planners", "Planner": "transpath.planners",
     "PlanResult": "transpath.planners", "PLANNER_NAMES": "transpath.planners",
-    "astar": "transpath.search", "solve": "transpath.search",
+    "astar": "transpath.search", "jps": "transpath.search", "solve": "transpath.search",
     "search_batch": "transpath.search", "SearchResult": "transpath.search",
     "read_map": "transpath.io", "read_scen": "transpath.io", "write_map": "transpath.io",
     "write_scen": "transpath.io", "ScenEntry": "transpath.io",
