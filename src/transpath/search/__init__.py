@@ -1,4 +1,5 @@
-"""Compiled grid search: A*, weighted A*, A*+HL, WA*+CF, Focal Search, GBFS, Theta*.
+"""Compiled grid search: A*, weighted A*, A*+HL, WA*+CF, Focal Search, GBFS, Theta*,
+Jump Point Search (JPS, JPS+).
 
 Conventions
 -----------
@@ -45,6 +46,18 @@ Definitions used by every function here
   interior the segment crosses; where the segment passes exactly through a cell
   corner the two side cells may be blocked only with ``corner_cutting=True``.
   Its cost is never above the 8-connected optimum.
+* **JPS** (:func:`jps`): Jump Point Search (Harabor & Grastien 2011/2014), online (no
+  preprocessing) and optimal, under either move rule (no corner cutting: canonical JPS;
+  corner cutting: the 2011 rules; see ``_jps``). Its cost equals A*'s (both sum a
+  path's cardinal and diagonal moves, ``a + b * sqrt(2)``); its ``path`` holds every
+  cell. Its **expansions** are the *jump points* taken off OPEN (the goal included);
+  ``SearchResult.scanned`` counts apart the cells its jumps step onto (a cell once per
+  jump reaching it), the work that replaces A*'s expansions. ``scanned`` is ``None``
+  for every other algorithm.
+* **JPS+** (:func:`jps_plus`): the same search with every jump read from a table
+  precomputed per grid and rule (8 int32 per cell, kept by content while the same grid
+  is searched again); the goal is found by its position, so its jump points differ a
+  little from JPS's; ``scanned`` is 0. It pays where many queries run on one map.
 
 Every search validates its inputs (grid, ``start``/``goal`` inside and free,
 per-cell maps finite with the right shape) and raises ``ValueError``
@@ -64,6 +77,7 @@ import numpy as np
 from transpath.algorithms import ALIASES, DEFAULT_WEIGHT
 from transpath.errors import TranspathError
 from transpath.grid import as_bool_cells, validate_cell, validate_cell_map, validate_grid
+from transpath.search import _jps as J
 from transpath.search import _kernels as K
 
 __all__ = [
@@ -80,6 +94,8 @@ __all__ = [
     "focal_search",
     "gbfs",
     "goal_closeness",
+    "jps",
+    "jps_plus",
     "line_of_sight",
     "path_from_distances",
     "release_buffers",
@@ -104,7 +120,8 @@ class SearchResult:
     ``path``: (K, 2) int64 (row, col) cells from start to goal (Theta*: the turning
     points only); shape (0, 2) if not found. ``cost``: path cost (``math.inf`` if
     not found). ``expansions``: see the package docstring. ``expanded``: (H, W) bool
-    mask of expanded cells when requested, else ``None``.
+    mask of expanded cells when requested, else ``None``. ``scanned``: JPS only, the
+    cells its jumps stepped onto (package docstring); ``None`` for the other algorithms.
     """
 
     found: bool
@@ -112,6 +129,7 @@ class SearchResult:
     cost: float
     expansions: int
     expanded: np.ndarray | None = None
+    scanned: int | None = None
 
 
 # name -> (queue mode, heuristic mode, kind of per-task map, default weight, default reopen)
@@ -123,6 +141,8 @@ _SPECS: dict[str, tuple[int, int, str | None, float, bool]] = {
     "focal_search": (K.Q_FOCAL, K.H_OCTILE, "score", 2.0, True),
     "gbfs": (K.Q_GBFS, K.H_OCTILE, "score", 1.0, False),
     "theta_star": (-1, -1, None, 1.0, False),
+    "jps": (-1, -1, None, 1.0, False),
+    "jps_plus": (-1, -1, None, 1.0, False),
 }
 _ALIASES = ALIASES
 #: Names accepted by :func:`search_batch` (aliases: wastar, hl, cf, focal, theta).
@@ -155,10 +175,11 @@ def _check_map(arr: np.ndarray | None, shape: tuple[int, int], kind: str | None)
 
 
 def _result(found: bool, cost: float, exps: int, flat_path: np.ndarray, width: int,
-            expanded: np.ndarray | None) -> SearchResult:
+            expanded: np.ndarray | None, scanned: int | None = None) -> SearchResult:
     path = np.empty((len(flat_path), 2), np.int64)
     np.divmod(flat_path, width, out=(path[:, 0], path[:, 1]))
-    return SearchResult(bool(found), path, float(cost) if found else math.inf, int(exps), expanded)
+    return SearchResult(bool(found), path, float(cost) if found else math.inf, int(exps), expanded,
+                        None if scanned is None else int(scanned))
 
 
 def _kernel_args(algorithm: str, weight: float) -> tuple[int, int, str | None, float, float]:
@@ -182,7 +203,23 @@ def _run_batch(algorithm: str, ugrids: np.ndarray, gidx: np.ndarray, flat_s: np.
     # the search on large maps, docs/results sessions 7-8)
     g, hval, parent, state, path = _WORKSPACE.get(hw)
     moves = _WORKSPACE.scratch("moves", g_ * hw, np.uint8).reshape(g_, hw)
-    if algorithm == "theta_star":
+    scans = None
+    if algorithm == "jps":
+        hp, wp = h + 2, w + 2
+        nw = J.line_words(h, w)
+        pg = _WORKSPACE.scratch("jps_pg", g_ * hp * wp, np.uint8).reshape(g_, hp * wp)
+        rows = _WORKSPACE.scratch("jps_rows", g_ * hp * nw, np.uint64).reshape(g_, hp, nw)
+        cols = _WORKSPACE.scratch("jps_cols", g_ * wp * nw, np.uint64).reshape(g_, wp, nw)
+        jg, cnt, jparent, jstate, jpath, keys = _jps_buffers(hp * wp)
+        found, cost, exps, scans, offs, paths, expd = J.jps_batch(
+            flat, gidx, h, w, flat_s, flat_t, cc, bool(return_expanded), jg, cnt, jparent,
+            jstate, jpath, keys, pg, rows, cols)
+        scans = scans.tolist()
+    elif algorithm == "jps_plus":
+        found, cost, exps, scans, offs, paths, expd = _jps_plus_batch(
+            flat, gidx, h, w, flat_s, flat_t, cc, bool(return_expanded))
+        scans = scans.tolist()
+    elif algorithm == "theta_star":
         found, cost, exps, offs, paths, expd = K.theta_star_batch(
             flat, gidx, h, w, flat_s, flat_t, cc, bool(return_expanded), g, parent, state,
             path, _WORKSPACE.heap(hw, 3), moves)
@@ -207,12 +244,12 @@ def _run_batch(algorithm: str, ugrids: np.ndarray, gidx: np.ndarray, flat_s: np.
     # object, built once
     new, inf = object.__new__, math.inf
     out = []
-    for fd, c, x, lo, hi, e in zip(found.tolist(), cost.tolist(), exps.tolist(),
-                                   offs[:-1].tolist(), offs[1:].tolist(), expanded,
-                                   strict=True):
+    for fd, c, x, lo, hi, e, sc in zip(found.tolist(), cost.tolist(), exps.tolist(),
+                                       offs[:-1].tolist(), offs[1:].tolist(), expanded,
+                                       scans or [None] * len(found), strict=True):
         r = new(SearchResult)
         r.__dict__.update(found=fd, path=cells[lo:hi], cost=c if fd else inf,
-                          expansions=x, expanded=e)
+                          expansions=x, expanded=e, scanned=sc)
         out.append(r)
     return out
 
@@ -232,6 +269,12 @@ class _Workspace(threading.local):
         self.moves_key: tuple[int, int, bool] | None = None
         self.moves_grid = b""
         self.moves = np.zeros(0, np.uint8)
+        self.jps_key: tuple[int, int] | None = None
+        self.jps_content = b""
+        self.jps_enc: tuple[np.ndarray, ...] = ()
+        self.table_key: tuple[int, int, bool] | None = None
+        self.table_content = b""
+        self.table: tuple[np.ndarray, ...] = ()
 
     def legal_moves(self, flat: np.ndarray, h: int, w: int, cc: bool) -> np.ndarray:
         """:func:`_kernels.legal_moves` of a flat grid, reused while the same grid (by
@@ -245,6 +288,43 @@ class _Workspace(threading.local):
         if h * w <= self.MAX_CELLS:
             self.moves_key, self.moves_grid, self.moves = key, content, moves
         return moves
+
+    def jps_grid(self, flat: np.ndarray, h: int, w: int) -> tuple[np.ndarray, ...]:
+        """:func:`_jps.encode` of a flat grid (padded grid, bit rows, bit columns), reused
+        while the same grid (by content) is searched again."""
+        content = flat.tobytes()
+        if (h, w) == self.jps_key and content == self.jps_content:
+            return self.jps_enc
+        nw = J.line_words(h, w)
+        enc = (np.empty((h + 2) * (w + 2), np.uint8), np.empty((h + 2, nw), np.uint64),
+               np.empty((w + 2, nw), np.uint64))
+        J.encode(flat, h, w, *enc)
+        if h * w <= self.MAX_CELLS:
+            self.jps_key, self.jps_content, self.jps_enc = (h, w), content, enc
+        return enc
+
+    #: grids up to this many cells keep their JPS+ jump table (32 bytes a cell)
+    TABLE_CELLS = 1 << 24
+
+    def jump_table(self, flat: np.ndarray, h: int, w: int, cc: bool) -> tuple[np.ndarray, ...]:
+        """JPS+'s padded grid and jump table (:func:`_jps.jump_table`) of a flat grid
+        under rule ``cc``, kept while the same grid (by content) is searched again with
+        the same rule; a new grid of the same shape reuses the arrays."""
+        key = (h, w, bool(cc))
+        content = flat.tobytes()
+        if key == self.table_key and content == self.table_content:
+            return self.table
+        cells = (h + 2) * (w + 2)
+        if self.table and self.table[0].shape[0] == cells:
+            pg, dist = self.table
+        else:
+            pg, dist = np.empty(cells, np.uint8), np.empty((cells, 8), np.int32)
+        self.table_key, self.table_content, self.table = None, b"", ()
+        J.pad_grid(flat, h, w, pg)
+        J.jump_table(pg, h, w, bool(cc), dist)
+        if h * w <= self.TABLE_CELLS:
+            self.table_key, self.table_content, self.table = key, content, (pg, dist)
+        return pg, dist
 
     def get(self, cells: int) -> tuple[np.ndarray, ...]:
         """(g, hval, parent, state, path) for ``cells`` cells; ``state`` the kernels'
@@ -295,6 +375,44 @@ _NO_HEAP = np.empty((1, 3), np.uint64)
 _NO_DIST = np.empty(0, np.float64)
 _NO_HEAP4 = np.empty((1, 4), np.uint64)
 _WORKSPACE = _Workspace()
+
+
+def _jps_plus_batch(flat: np.ndarray, gidx: np.ndarray, h: int, w: int, flat_s: np.ndarray,
+                    flat_t: np.ndarray, cc: bool, want_expanded: bool) -> tuple:
+    """JPS+ on one same-shape batch, one grid at a time (each grid's jump table through
+    the workspace's cache); returns what :func:`_jps.jps_plus_batch` returns, in task order."""
+    g, cnt, parent, state, path, keys = _jps_buffers((h + 2) * (w + 2))
+    if flat.shape[0] == 1:
+        pg, dist = _WORKSPACE.jump_table(flat[0], h, w, cc)
+        return J.jps_plus_batch(pg[None], dist[None], gidx, h, w, flat_s, flat_t, cc,
+                                want_expanded, g, cnt, parent, state, path, keys)
+    n = len(gidx)
+    found, exps, scans = np.zeros(n, bool), np.zeros(n, np.int64), np.zeros(n, np.int64)
+    cost = np.empty(n)
+    expd = np.zeros((n, h * w if want_expanded else 0), bool)
+    parts: list[np.ndarray] = [np.zeros(0, np.int64)] * n
+    for j in range(flat.shape[0]):
+        sel = np.flatnonzero(gidx == j)
+        if not len(sel):
+            continue
+        pg, dist = _WORKSPACE.jump_table(flat[j], h, w, cc)
+        fd, cs, ex, sc, offs, paths, e = J.jps_plus_batch(
+            pg[None], dist[None], np.zeros(len(sel), np.int64), h, w, flat_s[sel], flat_t[sel],
+            cc, want_expanded, g, cnt, parent, state, path, keys)
+        found[sel], cost[sel], exps[sel], scans[sel], expd[sel] = fd, cs, ex, sc, e
+        for k, i in enumerate(sel.tolist()):
+            parts[i] = paths[offs[k]:offs[k + 1]]
+    offsets = np.zeros(n + 1, np.int64)
+    np.cumsum([len(p) for p in parts], out=offsets[1:])
+    return found, cost, exps, scans, offsets, np.concatenate(parts), expd
+
+
+def _jps_buffers(cells: int) -> tuple[np.ndarray, ...]:
+    """(g, move counts, parent, state, path, 3-word heap) for a JPS search on ``cells``
+    padded cells: the thread's reused buffers."""
+    g, _, parent, state, path = _WORKSPACE.get(cells)
+    cnt = _WORKSPACE.scratch("cnt", cells, np.int64)
+    return g, cnt, parent, state, path, _WORKSPACE.heap(cells, 3)
 
 
 def release_buffers() -> None:
@@ -421,6 +539,59 @@ def theta_star(grid: np.ndarray, start: Cell, goal: Cell, *, corner_cutting: boo
                    return_expanded, False)
 
 
+def jps(grid: np.ndarray, start: Cell, goal: Cell, *, corner_cutting: bool = True,
+        return_expanded: bool = False) -> SearchResult:
+    """Jump Point Search from ``start`` to ``goal`` ((row, col)) on ``grid`` (bool, True =
+    blocked): optimal (the cost of :func:`astar`), online, under either move rule.
+
+    ``path``: every cell from start to goal. ``expansions``: the jump points expanded;
+    ``scanned``: the cells the jumps stepped onto (package docstring).
+    ``return_expanded``: fill ``SearchResult.expanded`` with the expanded jump points.
+    """
+    grid = validate_grid(grid)
+    s = validate_cell(grid, start, "start")
+    t = validate_cell(grid, goal, "goal")
+    h, w = grid.shape
+    if h * w > 1 << 20:
+        check_search_memory(h, w)
+    flat = grid.ravel()
+    pg, rows, cols = _WORKSPACE.jps_grid(flat, h, w)
+    g, cnt, parent, state, path, keys = _jps_buffers((h + 2) * (w + 2))
+    expanded = np.zeros(h * w if return_expanded else 0, np.bool_)
+    found, cost, exps, scanned, plen = J.jps(
+        pg, rows, cols, h, w, s[0] * w + s[1], t[0] * w + t[1], bool(corner_cutting), g, cnt,
+        parent, state, expanded, path, keys)
+    return _result(found, cost, exps, path[:plen], w,
+                   expanded.reshape(h, w) if return_expanded else None, scanned)
+
+
+def jps_plus(grid: np.ndarray, start: Cell, goal: Cell, *, corner_cutting: bool = True,
+             return_expanded: bool = False) -> SearchResult:
+    """JPS+: :func:`jps` on a jump table precomputed for the grid and rule (built on the
+    first query, then kept by content while the same grid is searched again: many
+    queries on one map). Optimal (A*'s cost); ``path`` every cell; ``expansions`` the
+    jump points expanded (a few more or fewer than :func:`jps`'s: the goal is found by
+    position, package docstring); ``scanned`` 0 (jumps are table reads).
+    """
+    grid = validate_grid(grid)
+    s = validate_cell(grid, start, "start")
+    t = validate_cell(grid, goal, "goal")
+    h, w = grid.shape
+    if h * w > 1 << 20:
+        check_search_memory(h, w, TABLE_BYTES_PER_CELL)
+    pg, dist = _WORKSPACE.jump_table(grid.ravel(), h, w, bool(corner_cutting))
+    g, cnt, parent, state, path, keys = _jps_buffers((h + 2) * (w + 2))
+    expanded = np.zeros(h * w if return_expanded else 0, np.bool_)
+    found, cost, exps, scanned, plen = J.jps_plus(
+        pg, dist, h, w, s[0] * w + s[1], t[0] * w + t[1], bool(corner_cutting), g, cnt,
+        parent, state, expanded, path, keys)
+    return _result(found, cost, exps, path[:plen], w,
+                   expanded.reshape(h, w) if return_expanded else None, scanned)
+
+
+#: Extra bytes a cell of JPS+'s jump table takes (8 int32 jumps).
+TABLE_BYTES_PER_CELL = 32
+
 #: Bytes of work memory a search needs per grid cell (g, h, parent, state stamps, path,
 #: legal moves, heap entries: measured ~60; rounded up).
 BYTES_PER_CELL = 96
@@ -434,12 +605,14 @@ def physical_memory() -> int:
         return 0
 
 
-def check_search_memory(height: int, width: int) -> None:
-    """Refuse, in one line, a grid whose search buffers would not fit in half the memory."""
-    need = BYTES_PER_CELL * height * width
+def check_search_memory(height: int, width: int, extra_per_cell: int = 0) -> None:
+    """Refuse, in one line, a grid whose search buffers (and ``extra_per_cell`` bytes a
+    cell more, e.g. JPS+'s table) would not fit in half the memory."""
+    per_cell = BYTES_PER_CELL + extra_per_cell
+    need = per_cell * height * width
     limit = physical_memory() / 2 or 8 * 2**30
     if need > limit:
-        side = int((limit / BYTES_PER_CELL) ** 0.5)
+        side = int((limit / per_cell) ** 0.5)
         raise TranspathError(
             f"grid {height}x{width}: a search needs about {need / 2**30:.1f} GiB of work memory "
             f"(limit {limit / 2**30:.1f} GiB, half this machine's); maps up to about "
@@ -667,7 +840,7 @@ def search_batch(algorithm: str, grids: np.ndarray | Sequence[np.ndarray], start
         raise TranspathError(f"maps: expected {n} maps (one per task), got {len(maps)}")
     results: list[SearchResult | None] = [None] * n
     for shape, (tasks, ug, gidx) in _group_grids(grids, n).items():
-        check_search_memory(*shape)
+        check_search_memory(*shape, TABLE_BYTES_PER_CELL if name == "jps_plus" else 0)
         s = _validate_cells(ug, gidx, starts, tasks, "starts")
         t = _validate_cells(ug, gidx, goals, tasks, "goals")
         if kind is None or maps is None:
@@ -718,6 +891,8 @@ def warmup() -> None:
         focal_search(grid, (0, 0), (2, 2), ones, corner_cutting=cc)
         gbfs(grid, (0, 0), (2, 2), ones, corner_cutting=cc)
         theta_star(grid, (0, 0), (2, 2), corner_cutting=cc, return_expanded=True)
+        jps(grid, (0, 0), (2, 2), corner_cutting=cc, return_expanded=True)
+        jps_plus(grid, (0, 0), (2, 2), corner_cutting=cc, return_expanded=True)
         dijkstra(grid, (0, 0), corner_cutting=cc)
         line_of_sight(grid, (0, 0), (2, 2), corner_cutting=cc)
         # the batch kernels are separate compiled functions: warm them too, or the first

@@ -61,13 +61,15 @@ MIN_HARDNESS = 1.05
 
 #: Display names of the planners.
 LABELS: dict[str, str] = {
-    "astar": "A*", "wastar": "WA* (w=2)", "wastar-cf": "WA*+CF", "focal-ppm": "FS+PPM",
+    "astar": "A*", "jps": "JPS", "wastar": "WA* (w=2)", "wastar-cf": "WA*+CF", "focal-ppm": "FS+PPM",
     "gbfs-ppm": "GBFS+PPM", "astar-hl": "A*+HL", "neural-astar": "Neural A*",
 }
 #: One line per planner family for the page (keys: base names, without ``oracle-``).
 DESCRIPTIONS: dict[str, str] = {
     "astar": "A*: expands cells by f = g + octile distance; always optimal, the baseline "
              "every ratio is measured against.",
+    "jps": "Jump Point Search: optimal like A*, but expands only jump points (it jumps "
+           "along straight and diagonal lines between them); much faster on open maps.",
     "wastar": "Weighted A*: f = g + 2 x octile; fewer expansions, cost at most 2x optimal.",
     "wastar-cf": "WA*+CF (TransPath): f = g + octile / cf, with the correction factor "
                  "cf = octile / h* predicted by the network.",
