@@ -1,9 +1,10 @@
 """Benchmark: transpath's compiled search vs a tight C++17 A* and python-tcod, same queries.
 
-The C++ reference (``../shared/bench/cpp_astar``, built here into ``$CPP_ASTAR_LIBS``,
-default /tmp/cpp_astar, with its ``build.sh``; skipped when absent) has exactly our
-semantics: 8-connected, cardinal 1, diagonal sqrt(2), no corner cutting, octile h, key
-(f asc, g desc, push order asc). Before anything is timed, every query is checked:
+The C++ reference (``benchmarks/cpp_astar``, built into ``$CPP_ASTAR_LIBS``, default
+/tmp/cpp_astar_exact, with its ``build.sh``; skipped when g++ is missing; ``--cpp-src DIR``
+builds another copy, e.g. the original peer) has exactly our semantics: 8-connected,
+cardinal 1, diagonal sqrt(2), no corner cutting, octile h, g and f from exact move counts,
+key (f asc, g desc, push order asc). Before anything is timed, every query is checked:
 identical costs (1e-9) and identical expansion counts for ``astar``, ``search_batch``
 and the C++, tcod's path cost equal to ours (1e-4 relative; tcod uses integer costs
 10000 / 14142), and on MovingAI cases our cost against the ``.scen`` optimum.
@@ -50,8 +51,8 @@ from transpath.io.movingai import read_map, read_scen  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = Path(os.environ.get("TRANSPATH_SHARED_DATA", ROOT.parent / "shared" / "data"))
-CPP_SRC = SHARED.parent / "bench" / "cpp_astar"
-CPP_LIBS = Path(os.environ.get("CPP_ASTAR_LIBS", "/tmp/cpp_astar"))
+CPP_SRC = ROOT / "benchmarks" / "cpp_astar"
+CPP_LIBS = Path(os.environ.get("CPP_ASTAR_LIBS", "/tmp/cpp_astar_exact"))
 
 
 # ----------------------------------------------------------------------------- queries
@@ -110,11 +111,11 @@ class Cpp:
         self.lib = lib
 
     @classmethod
-    def load(cls) -> Cpp | None:
+    def load(cls, src: Path = CPP_SRC) -> Cpp | None:
         so = CPP_LIBS / "libastar.so"
-        if not so.is_file() and (CPP_SRC / "build.sh").is_file():
+        if not so.is_file() and (src / "build.sh").is_file():
             env = dict(os.environ, CPP_ASTAR_LIBS=str(CPP_LIBS))
-            r = subprocess.run(["sh", str(CPP_SRC / "build.sh")], env=env,
+            r = subprocess.run(["sh", str(src / "build.sh")], env=env,
                                capture_output=True, text=True)
             if r.returncode:
                 print("C++ reference: build failed, skipped:", r.stderr.strip()[-300:])
@@ -280,9 +281,11 @@ def main() -> None:
     ap.add_argument("--reps", type=int, default=7)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json", type=Path)
+    ap.add_argument("--cpp-src", type=Path, default=CPP_SRC,
+                    help="folder with the C++ reference's build.sh (default: benchmarks/cpp_astar)")
     args = ap.parse_args()
     S.warmup()
-    cpp = Cpp.load()
+    cpp = Cpp.load(args.cpp_src)
     print(f"transpath.search from {Path(S.__file__).parent}; C++ reference: "
           f"{'yes' if cpp else 'no'}; load {os.getloadavg()[0]:.2f}; "
           f"cpus {sorted(os.sched_getaffinity(0))}")

@@ -7,9 +7,11 @@ the documented tie-breaking and expansion-count rules exactly.
 
 from __future__ import annotations
 
+import functools
 import heapq
 import math
 import os
+from fractions import Fraction
 
 import numpy as np
 import pytest
@@ -86,18 +88,56 @@ def scipy_dist(grid: np.ndarray, source, cc: bool) -> np.ndarray:
     return d.reshape(h, w)
 
 
-def ref_search(grid, s, t, *, cc, mode="f", hfun=None, score=None, weight=1.0, reopen=True,
-               stats=None):
+@functools.total_ordering
+class Exact:
+    """The exact number ``a + b * sqrt(2)`` (``a``, ``b`` rationals): compared exactly
+    (the sign of ``x + y sqrt(2)`` from those of ``x``, ``y`` and ``x**2 - 2 y**2``)."""
+
+    __slots__ = ("a", "b")
+
+    def __init__(self, a, b=0):
+        self.a, self.b = Fraction(a), Fraction(b)
+
+    def __add__(self, o):
+        return Exact(self.a + o.a, self.b + o.b)
+
+    def __neg__(self):
+        return Exact(-self.a, -self.b)
+
+    def scale(self, w):
+        return Exact(self.a * Fraction(w), self.b * Fraction(w))
+
+    def sign(self):
+        x, y = self.a, self.b
+        if x >= 0 and y >= 0:
+            return int(x > 0 or y > 0)
+        if x <= 0 and y <= 0:
+            return -1
+        d = x * x - 2 * y * y  # x, y of opposite signs: |x| vs |y| sqrt(2)
+        return (1 if x > 0 else -1) * (1 if d > 0 else -1 if d < 0 else 0)
+
+    def __eq__(self, o):
+        return self.a == o.a and self.b == o.b  # sqrt(2) is irrational
+
+    def __lt__(self, o):
+        return (self + -o).sign() < 0
+
+    def __hash__(self):
+        return hash((self.a, self.b))
+
+
+def ref_search(grid, s, t, *, cc, mode="f", hfun=None, hweight=1.0, score=None, weight=1.0,
+               reopen=True, stats=None):
     """Best-first search written from the package docstring's definitions.
 
     mode "f": smallest (f, -g, seq); "gbfs": (-score, f, -g, seq) with f = g + octile;
-    "focal": FOCAL recomputed from scratch each step. Returns (found, path, exps).
+    "focal": FOCAL recomputed from scratch each step. ``g`` is kept as the exact
+    counts of cardinal and diagonal moves; without ``hfun`` (h = ``hweight`` * octile)
+    f and g are compared exactly (:class:`Exact`), with ``hfun`` (a learned h) by
+    the float ``a + b * SQRT2 + h``. Returns (found, path, exps).
     """
     h, w = grid.shape
-    if hfun is None:
-        def hfun(n):
-            return octile(n, t)
-    g = {s: 0.0}
+    cnt = {s: (0, 0)}  # node -> (cardinal moves, diagonal moves) of its g
     par = {s: None}
     cur = {s: 0}  # node -> seq of its current entry
     closed = set()
@@ -105,22 +145,34 @@ def ref_search(grid, s, t, *, cc, mode="f", hfun=None, score=None, weight=1.0, r
     heap = []
     hv = {}
 
-    def key(n):
-        f = g[n] + hv[n]
-        if mode == "gbfs":
-            return (-score[n], f, -g[n], cur[n])
-        return (f, -g[n], cur[n])
+    def gval(n):  # the float g of the kernels (count_g)
+        a, b = cnt[n]
+        return float(a) + float(b) * SQRT2
 
-    hv[s] = hfun(s)
+    def gkey(n):
+        return gval(n) if hfun is not None else Exact(*cnt[n])
+
+    def fkey(n):
+        if hfun is not None:
+            return gval(n) + hv[n]
+        dr, dc = abs(n[0] - t[0]), abs(n[1] - t[1])
+        return Exact(*cnt[n]) + Exact(max(dr, dc) - min(dr, dc), min(dr, dc)).scale(hweight)
+
+    def key(n):
+        if mode == "gbfs":
+            return (-score[n], fkey(n), -gkey(n), cur[n])
+        return (fkey(n), -gkey(n), cur[n])
+
+    hv[s] = hfun(s) if hfun is not None else None
     heap.append((key(s), s))
     exps = 0
     while True:
         if mode == "focal":
             if not cur:
                 return False, None, exps
-            fmin = min(g[n] + hv[n] for n in cur)
-            n = min((n for n in cur if g[n] + hv[n] <= weight * fmin),
-                    key=lambda n: (-score[n], g[n] + hv[n], -g[n], cur[n]))
+            fmin = min(fkey(n) for n in cur)
+            n = min((n for n in cur if fkey(n) <= fmin.scale(weight)),
+                    key=lambda n: (-score[n], fkey(n), -gkey(n), cur[n]))
             del cur[n]
         else:
             n = None
@@ -144,16 +196,18 @@ def ref_search(grid, s, t, *, cc, mode="f", hfun=None, score=None, weight=1.0, r
             m = (n[0] + int(dr), n[1] + int(dc))
             if not can_move(grid, n, m, cc):
                 continue
-            gm = g[n] + (SQRT2 if dr and dc else 1.0)
-            if m not in g:
-                hv[m] = hfun(m)
+            a, b = cnt[n]
+            cm = (a, b + 1) if dr and dc else (a + 1, b)
+            gm = Exact(*cm)
+            if m not in cnt:
+                hv[m] = hfun(m) if hfun is not None else None
             elif m in cur:
-                if not gm < g[m]:
+                if not gm < Exact(*cnt[m]):
                     continue
-            elif not (reopen and gm + 1e-9 < g[m]):
+            elif not (reopen and gm + Exact(Fraction(1, 10**9)) < Exact(*cnt[m])):
                 continue
             seq += 1
-            g[m], par[m], cur[m] = gm, n, seq
+            cnt[m], par[m], cur[m] = cm, n, seq
             closed.discard(m)
             if mode != "focal":
                 heapq.heappush(heap, (key(m), m))
@@ -200,13 +254,99 @@ def test_astar_follows_documented_order(task, cc, weight):
     """Same expansions and path as the reference (tie-breaking, counting, re-opening)."""
     grid, s, t = task
     res = astar(grid, s, t, weight=weight, corner_cutting=cc, return_expanded=True)
-    found, path, exps = ref_search(grid, s, t, cc=cc, hfun=lambda n: weight * octile(n, t))
+    found, path, exps = ref_search(grid, s, t, cc=cc, hweight=weight)
     assert res.found == found
     assert res.expansions == exps
     if found:
         np.testing.assert_array_equal(res.path, path)
     if weight == 1.0:  # consistent heuristic: nothing is expanded twice
         assert res.expanded.sum() == res.expansions
+
+
+@st.composite
+def open_tasks(draw):
+    """(grid, start, goal): an empty grid, or one with random obstacles outside the
+    rectangle spanned by start and goal (every optimal path stays free)."""
+    h = draw(st.integers(1, 48))
+    w = draw(st.integers(1, 48))
+    s = (draw(st.integers(0, h - 1)), draw(st.integers(0, w - 1)))
+    t = (draw(st.integers(0, h - 1)), draw(st.integers(0, w - 1)))
+    grid = np.zeros((h, w), bool)
+    density = draw(st.sampled_from([0.0, 0.0, 0.1, 0.4]))
+    if density:
+        rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+        rows, cols = np.indices((h, w))
+        inside = ((rows >= min(s[0], t[0])) & (rows <= max(s[0], t[0]))
+                  & (cols >= min(s[1], t[1])) & (cols <= max(s[1], t[1])))
+        grid = (rng.random((h, w)) < density) & ~inside
+    return grid, s, t
+
+
+def _assert_one_optimal_path(grid, s, t, cc, res):
+    """Expanded exactly the cells of one optimal path: expansions == path cells."""
+    assert res.found
+    steps = max(abs(s[0] - t[0]), abs(s[1] - t[1]))
+    assert len(res.path) == steps + 1
+    assert res.expansions == len(res.path), (s, t, cc)
+    assert res.cost == pytest.approx(octile(s, t), abs=1e-9)
+    check_path(grid, res, s, t, cc)
+
+
+@SETTINGS
+@given(open_tasks(), st.booleans())
+def test_astar_ties_exactly_on_open_grids(task, cc):
+    """Exact tie-breaking (g and f from move counts): on open ground every cell of the
+    optimal parallelogram has the same f, and the largest-g rule walks one optimal path
+    straight to the goal -- A* expands exactly its cells, nothing else (float sums of g
+    lost such ties to rounding and expanded up to ~27x more, issue 25)."""
+    grid, s, t = task
+    res = astar(grid, s, t, corner_cutting=cc, return_expanded=True)
+    _assert_one_optimal_path(grid, s, t, cc, res)
+    on = np.zeros(grid.shape, bool)
+    on[res.path[:, 0], res.path[:, 1]] = True
+    np.testing.assert_array_equal(res.expanded, on)
+    (b,) = search_batch("astar", grid[None], np.array([s]), np.array([t]), corner_cutting=cc)
+    assert (b.expansions, b.cost) == (res.expansions, res.cost)
+    np.testing.assert_array_equal(b.path, res.path)
+
+
+def test_astar_ties_exactly_on_a_64x256_grid():
+    """Issue 25's case: 6,822 expansions with float g sums; one optimal path's 256 cells now,
+    for every corner rule, in both directions and through every entry point."""
+    from transpath.search import _kernels as K
+
+    grid = np.zeros((64, 256), bool)
+    for cc in (True, False):
+        for s, t in (((0, 0), (63, 255)), ((63, 255), (0, 0)), ((0, 255), (63, 0))):
+            _assert_one_optimal_path(grid, s, t, cc, astar(grid, s, t, corner_cutting=cc))
+            (b,) = search_batch("astar", grid[None], np.array([s]), np.array([t]),
+                                corner_cutting=cc)
+            _assert_one_optimal_path(grid, s, t, cc, b)
+    # the generic kernel (modes at run time), compiled and as Python, agrees
+    h, w = 16, 40
+    hw = h * w
+    moves = np.empty(hw, np.uint8)
+    K.legal_moves(np.zeros(hw, bool), h, w, True, moves)
+    rows = K.heap_capacity(hw)
+    outs = []
+    for kern in (K.best_first.py_func, K.best_first, K.best_first_for(K.Q_ASTAR, K.H_OCTILE)):
+        path = np.empty(hw, np.int64)
+        r = kern(moves, h, w, 0, hw - 1, K.Q_ASTAR, K.H_OCTILE, 1.0, 1.0, np.zeros(1),
+                 np.zeros(1), 1e-3, True, np.empty(hw), np.empty(hw), np.empty(hw, np.int64),
+                 np.empty(hw, np.int64), np.zeros(hw + 1, np.uint32), np.zeros(0, np.bool_),
+                 path, np.empty((rows, 3), np.uint64), np.empty((1, 3), np.uint64),
+                 np.empty((1, 4), np.uint64))
+        outs.append((bool(r[0]), float(r[1]), int(r[2]), path[:r[3]].tolist()))
+    assert outs[0] == outs[1] == outs[2]
+    assert outs[0][2] == w  # 40 cells: the path's
+
+
+def test_weighted_astar_ties_exactly():
+    """WA* (w = 2, an integer weight: f = (a + 2 hc) + (b + 2 hd) sqrt(2) is exact) walks
+    straight on open ground too."""
+    grid = np.zeros((64, 256), bool)
+    res = astar(grid, (0, 0), (63, 255), weight=2.0)
+    assert res.expansions == len(res.path) == 256
 
 
 @SETTINGS
@@ -605,7 +745,7 @@ def test_heap_compaction_with_a_small_capacity(monkeypatch):
                 moves = np.empty(hw, np.uint8)
                 K.legal_moves(flat, h, w, cc, moves)
                 return (moves, h, w, s, t, q, hm, 1.0, 1.5, hmap, score, 1e-3, True,
-                        np.empty(hw), np.empty(hw),
+                        np.empty(hw), np.empty(hw), np.empty(hw, np.int64),
                         np.empty(hw, np.int64), np.zeros(hw + 1, np.uint32),
                         np.zeros(0, np.bool_), np.empty(hw, np.int64), ka, kb, kc)
             before = calls["compact"]
@@ -668,6 +808,7 @@ def test_specialised_kernels_match_the_generic_one():
                     path = np.empty(hw, np.int64)
                     r = kern(moves, h, w, s, t, q, hm, 1.0, 1.5, hmap, score, 1e-3, True,
                              np.empty(hw), np.empty(hw), np.empty(hw, np.int64),
+                             np.empty(hw, np.int64),
                              np.zeros(hw + 1, np.uint32), np.zeros(0, np.bool_), path,
                              np.empty((K.heap_capacity(hw), 4 if q == K.Q_GBFS else 3), np.uint64),
                              np.empty((K.heap_capacity(hw), 3), np.uint64),
@@ -696,7 +837,8 @@ def test_stamp_array_reused_across_searches_and_past_the_wrap():
         path = np.empty(hw, np.int64)
         r = K.best_first(moves, h, w, s, t, K.Q_ASTAR, K.H_OCTILE, 1.0, 1.0, np.zeros(1),
                          np.zeros(1), 1e-3, True, np.empty(hw), np.empty(hw),
-                         np.empty(hw, np.int64), state, np.zeros(0, np.bool_), path,
+                         np.empty(hw, np.int64), np.empty(hw, np.int64), state,
+                         np.zeros(0, np.bool_), path,
                          np.empty((rows, 3), np.uint64), np.empty((rows, 3), np.uint64),
                          np.empty((rows, 4), np.uint64))
         return r, path[:r[3]].tolist()

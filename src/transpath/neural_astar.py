@@ -10,7 +10,10 @@ g, and the parents. Each iteration
    straight-through hard argmax (the forward pass uses the one-hot selection, the
    backward pass the softmax's gradient), or, with ``exact=True``, exactly what
    :func:`transpath.search.astar` pops: smallest f, then largest g, then the earliest
-   inserted;
+   inserted, with g and f computed from the move counts as the compiled engine does
+   (exact ties; with ``move_costs``: ``g = a + b * sqrt(2)`` plus the cost map's sum,
+   ``f = g + c * h`` with ``c = (1 - g_ratio) / g_ratio``, so ``g_ratio = 1 / 3`` is
+   weighted A* with weight 2);
 3. closes it and opens or improves its 8 neighbours (the corner-cutting rule of
    :mod:`transpath.grid`): ``g(n) = g(v) + phi(n)`` with ``phi`` the (learned) per-cell
    cost map -- Neural A*'s cost model: the learned cost replaces the move's -- or, with
@@ -51,6 +54,9 @@ from transpath.grid import MOVE_COSTS, MOVES
 
 #: sqrt(2) - 1, as in the compiled engine's octile distance
 _OCT = math.sqrt(2.0) - 1.0
+_SQRT2 = math.sqrt(2.0)
+#: a cardinal step in a move-count word (as ``search._kernels.CNT_CARD``); a diagonal adds 1
+_CNT_CARD = 1 << 32
 
 
 @dataclass
@@ -154,6 +160,10 @@ class DifferentiableAstar(nn.Module):
         closed = torch.zeros_like(opened)
         g = torch.zeros_like(opened)
         seq = torch.zeros_like(opened)  # insertion order (exact selection's last key)
+        # exact selection's keys: g's move counts (cardinal << 32 | diagonal, as the
+        # compiled engine's) and the cost map's sum along the path
+        cnt = torch.zeros(b, h * w, device=dev, dtype=torch.long)
+        psum = torch.zeros(b, h * w, device=dev, dtype=dt)
         parents = torch.full((b, h * w), -1, device=dev, dtype=torch.long)
         done = torch.zeros(b, device=dev, dtype=torch.bool)
         found = torch.zeros(b, device=dev, dtype=torch.bool)
@@ -172,11 +182,20 @@ class DifferentiableAstar(nn.Module):
             oks.append(ok.flatten(1))
         legal = torch.stack(oks, 1)
         korder = torch.arange(8, device=dev, dtype=dt)[None]
+        cstep = torch.tensor([1 if dr and dc else _CNT_CARD for dr, dc in MOVES.tolist()],
+                             device=dev, dtype=torch.long)
+        # octile = hc + hd * sqrt(2) (hc = max - min, hd = min of the distances): exact f
+        rows = torch.arange(h, device=dev)[None, :, None]
+        cols = torch.arange(w, device=dev)[None, None, :]
+        adr = (rows - goals[:, 0, None, None]).abs()
+        adc = (cols - goals[:, 1, None, None]).abs()
+        hd = torch.minimum(adr, adc)
+        hcd = (adr + adc - 2 * hd, hd) if heuristic is None else None
 
         iters = h * w if self.max_iters is None else int(self.max_iters)
         consts = (hmap, cost_maps.flatten(1), goals[:, 0] * w + goals[:, 1], legal, mv, mcost,
-                  korder)
-        state = (g, closed, opened, seq, parents, done, found, expansions)
+                  korder, cstep, hcd)
+        state = (g, closed, opened, seq, parents, done, found, expansions, cnt, psum)
         chunk = self.checkpoint_every or iters
         grad = torch.is_grad_enabled() and (cost_maps.requires_grad or hmap.requires_grad)
         for t0 in range(0, iters, chunk):
@@ -189,7 +208,7 @@ class DifferentiableAstar(nn.Module):
                 state = self._iterate(t0, t1, consts, *state)
             if not bool(self._active(state).any()):
                 break
-        g, closed, opened, seq, parents, done, found, expansions = state
+        g, closed, opened, seq, parents, done, found, expansions, cnt, psum = state
 
         paths = self._trace(parents, starts, goals, found, h, w, dt)
         costs = torch.where(found, g[ar, goals[:, 0], goals[:, 1]].detach(),
@@ -205,16 +224,32 @@ class DifferentiableAstar(nn.Module):
     def _iterate(self, t0: int, t1: int, consts: tuple[torch.Tensor, ...],
                  *state: torch.Tensor) -> tuple[torch.Tensor, ...]:
         """Iterations ``t0 .. t1 - 1`` of the search (functional: new state tensors)."""
-        hmap, cost_flat, goal_flat, legal, mv, mcost, korder = consts
-        g, closed, opened, seq, parents, done, found, expansions = state
+        hmap, cost_flat, goal_flat, legal, mv, mcost, korder, cstep, hcd = consts
+        g, closed, opened, seq, parents, done, found, expansions, cnt, psum = state
         b, h, w = g.shape
         dev, dt = g.device, g.dtype
+        # exact selection with move costs: g and f from the move counts (canonical, as the
+        # compiled engine's: exact ties) plus the cost map's sum; f = g + c * h with
+        # c = (1 - g_ratio) / g_ratio, which orders like g_ratio * g + (1 - g_ratio) * h
+        canon = self.exact and self.move_costs
+        wh = (1.0 - self.g_ratio) / self.g_ratio
         for t in range(t0, t1):
             active = self._active((g, closed, opened, seq, parents, done))
             if not bool(active.any()):
                 break
-            f = self.g_ratio * g + (1.0 - self.g_ratio) * hmap
-            sel, vidx = self._select(f, g, seq, opened)
+            if canon:
+                gk = self._count_g(cnt).reshape(b, h, w) + psum.reshape(b, h, w)
+                if hcd is None:
+                    f = gk + wh * hmap
+                else:
+                    a = (cnt >> 32).to(dt).reshape(b, h, w)
+                    d = (cnt & 0xFFFFFFFF).to(dt).reshape(b, h, w)
+                    f = ((a + wh * hcd[0].to(dt)) + (d + wh * hcd[1].to(dt)) * _SQRT2
+                         + psum.reshape(b, h, w))
+                sel, vidx = self._select(f.to(dt), gk.to(dt), seq, opened)
+            else:
+                f = self.g_ratio * g + (1.0 - self.g_ratio) * hmap
+                sel, vidx = self._select(f, g, seq, opened)
             sel = sel * active.to(dt)[:, None, None]
             expansions = expansions + active.long()
             closed = torch.clamp(closed + sel, 0.0, 1.0)
@@ -236,10 +271,17 @@ class DifferentiableAstar(nn.Module):
             nidx = torch.where(inb, rr * w + cc, vidx[:, None])
             legal_k = (legal.gather(2, nidx[:, :, None])[:, :, 0] > 0.5) & inb & go[:, None]
             g2 = gv + mcost + cost_flat.gather(1, nidx)
-            g_old = g.detach().flatten(1).gather(1, nidx)
+            cnt2 = cnt.gather(1, vidx[:, None]) + cstep[None]
+            psum2 = psum.gather(1, vidx[:, None]) + cost_flat.detach().gather(1, nidx)
+            if canon:
+                g_new = self._count_g(cnt2) + psum2
+                g_old = self._count_g(cnt.gather(1, nidx)) + psum.gather(1, nidx)
+            else:
+                g_new = g2.detach()
+                g_old = g.detach().flatten(1).gather(1, nidx)
             op_k = opened.flatten(1).gather(1, nidx) > 0.5
             cl_k = closed.detach().flatten(1).gather(1, nidx) > 0.5
-            upd_k = legal_k & ((~op_k & ~cl_k) | (op_k & (g2.detach() < g_old)))
+            upd_k = legal_k & ((~op_k & ~cl_k) | (op_k & (g_new < g_old)))
             upd = torch.zeros(b, h * w, device=dev, dtype=torch.bool).scatter(1, nidx, upd_k)
             g2map = torch.zeros(b, h * w, device=dev, dtype=dt).scatter(1, nidx, g2)
             g = torch.where(upd.reshape(b, h, w), g2map.reshape(b, h, w), g)
@@ -248,7 +290,14 @@ class DifferentiableAstar(nn.Module):
             seq = torch.where(upd, torch.zeros_like(upd, dtype=dt).scatter(1, nidx, seqk),
                               seq.flatten(1)).reshape(b, h, w)
             parents = torch.where(upd, vidx[:, None], parents)
-        return g, closed, opened, seq, parents, done, found, expansions
+            cnt = torch.where(upd, torch.zeros_like(cnt).scatter(1, nidx, cnt2), cnt)
+            psum = torch.where(upd, torch.zeros_like(psum).scatter(1, nidx, psum2), psum)
+        return g, closed, opened, seq, parents, done, found, expansions, cnt, psum
+
+    @staticmethod
+    def _count_g(cnt: torch.Tensor) -> torch.Tensor:
+        """The canonical g of move-count words (``search._kernels.count_g``), float64."""
+        return (cnt >> 32).double() + (cnt & 0xFFFFFFFF).double() * _SQRT2
 
     def _select(self, f: torch.Tensor, g: torch.Tensor, seq: torch.Tensor,
                 opened: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:

@@ -28,11 +28,25 @@ Definitions used by every function here
   octile heuristic (plain A*, ``weight=1``) no node is ever re-opened.
 * **tie-breaking** (deterministic): A*, weighted A*, A*+HL and WA*+CF pop the
   smallest ``f``, then the largest ``g``, then the earliest inserted (a re-keyed
-  node counts as inserted anew). Theta* pops the smallest ``f``, then the
+  node counts as inserted anew). Ties are **exact**: ``g`` is computed from the
+  path's counts of cardinal (a) and diagonal (b) moves as ``a + b * sqrt(2)``, not
+  summed step by step, so two paths of the same exact length get the same float
+  (sqrt(2) is irrational: equal lengths have equal counts); with the octile
+  heuristic ``f`` is computed the same way, ``(a + w * hc) + (b + w * hd) * sqrt(2)``
+  for ``octile = hc + hd * sqrt(2)``, exact for integer weights ``w`` (plain A*,
+  weighted A*'s 2) and deterministic for others. Learned heuristics (A*+HL, WA*+CF)
+  add their float ``h`` to the exact ``g``; Neural A*'s cost map
+  (:func:`astar_costmap`) sums its float cell costs. On open ground A* therefore
+  expands exactly the cells of one optimal path (float sums of ``g`` used to lose
+  such ties to rounding: 6,822 expansions instead of 256 on an empty 64x256 grid). Theta* pops the smallest ``f``, then the
   *smallest* ``g``, then the earliest inserted (shorter any-angle paths: on 600
-  random 64x64 tasks the largest-g rule lengthened 39 of 40 paths it changed). Focal's FOCAL and GBFS pop the
+  random 64x64 tasks the largest-g rule lengthened 39 of 40 paths it changed); its
+  Euclidean costs are sums of square roots of different integers, compared as
+  floats (no exact form as cheap as the counts). Focal's FOCAL and GBFS pop the
   highest ``score``, then the smallest ``f = g + octile``, then the largest
-  ``g``, then the earliest inserted.
+  ``g``, then the earliest inserted (``f`` and ``g`` exact as above; Focal's bound
+  ``f <= weight * f_min`` compares those ``f``). Dijkstra settles every cell; the
+  order among equal distances changes none of the returned distances.
 * **Focal Search**: OPEN is ordered by ``f = g + octile`` (admissible and
   consistent); FOCAL holds the OPEN nodes with ``f <= weight * f_min`` and is
   ordered by the secondary ``score`` (any finite values; higher is better).
@@ -180,7 +194,7 @@ def _run_batch(algorithm: str, ugrids: np.ndarray, gidx: np.ndarray, flat_s: np.
     cc = bool(corner_cutting)
     # the workspace's buffers (reused by the next batch: fresh memory can cost more than
     # the search on large maps, docs/results sessions 7-8)
-    g, hval, parent, state, path = _WORKSPACE.get(hw)
+    g, hval, cnt, parent, state, path = _WORKSPACE.get(hw)
     moves = _WORKSPACE.scratch("moves", g_ * hw, np.uint8).reshape(g_, hw)
     if algorithm == "theta_star":
         found, cost, exps, offs, paths, expd = K.theta_star_batch(
@@ -194,8 +208,8 @@ def _run_batch(algorithm: str, ugrids: np.ndarray, gidx: np.ndarray, flat_s: np.
         focal = qmode == K.Q_FOCAL
         found, cost, exps, offs, paths, expd = K.best_first_batch(
             flat, gidx, h, w, flat_s, flat_t, qmode, hmode, hweight, fw, hmaps, scores,
-            float(cf_floor), cc, bool(reopen), bool(return_expanded), g, hval, parent, state,
-            path, _WORKSPACE.heap(hw, 4 if qmode == K.Q_GBFS else 3),
+            float(cf_floor), cc, bool(reopen), bool(return_expanded), g, hval, cnt, parent,
+            state, path, _WORKSPACE.heap(hw, 4 if qmode == K.Q_GBFS else 3),
             _WORKSPACE.heap(hw, 3, 1) if focal else _NO_HEAP,
             _WORKSPACE.heap(hw, 4, 2) if focal else _NO_HEAP4, moves)
     cells = np.empty((len(paths), 2), np.int64)  # every path's (row, col) in one pass
@@ -247,12 +261,14 @@ class _Workspace(threading.local):
         return moves
 
     def get(self, cells: int) -> tuple[np.ndarray, ...]:
-        """(g, hval, parent, state, path) for ``cells`` cells; ``state`` the kernels'
-        stamp array (``cells + 1`` uint32, see ``_kernels``), valid across searches."""
+        """(g, hval, cnt, parent, state, path) for ``cells`` cells; ``cnt`` the move counts
+        of g (int64, see ``_kernels``), ``state`` the kernels' stamp array (``cells + 1``
+        uint32), valid across searches."""
         if cells <= self.cells:
             return self.bufs
         bufs = (np.empty(cells), np.empty(cells), np.empty(cells, np.int64),
-                np.zeros(cells + 1, np.uint32), np.empty(cells, np.int64))
+                np.empty(cells, np.int64), np.zeros(cells + 1, np.uint32),
+                np.empty(cells, np.int64))
         if cells <= self.MAX_CELLS:
             self.cells, self.bufs = cells, bufs
         return bufs
@@ -313,7 +329,7 @@ def _single(algorithm: str, grid: np.ndarray, start: Cell, goal: Cell, cmap: np.
     h, w = grid.shape
     if h * w > 1 << 20:  # small grids always fit
         check_search_memory(h, w)
-    g, hval, parent, state, path = _WORKSPACE.get(h * w)
+    g, hval, cnt, parent, state, path = _WORKSPACE.get(h * w)
     expanded = np.zeros(h * w if return_expanded else 0, np.bool_)
     flat = grid.ravel()
     fs, ft = s[0] * w + s[1], t[0] * w + t[1]
@@ -335,7 +351,7 @@ def _single(algorithm: str, grid: np.ndarray, start: Cell, goal: Cell, cmap: np.
             _WORKSPACE.legal_moves(flat, h, w, cc), h, w, fs, ft, qmode, hmode, hweight, fw,
             cell_map if kind in ("h", "cf", "cost") else dummy,
             cell_map if kind == "score" else dummy,
-            float(cf_floor), bool(reopen), g, hval, parent, state, expanded,
+            float(cf_floor), bool(reopen), g, hval, cnt, parent, state, expanded,
             path, ka, kb, kc)
     return _result(found, cost, exps, path[:plen], w,
                    expanded.reshape(h, w) if return_expanded else None)
@@ -422,7 +438,7 @@ def theta_star(grid: np.ndarray, start: Cell, goal: Cell, *, corner_cutting: boo
 
 
 #: Bytes of work memory a search needs per grid cell (g, h, parent, state stamps, path,
-#: legal moves, heap entries: measured ~60; rounded up).
+#: legal moves, heap entries, move counts: measured ~68; rounded up).
 BYTES_PER_CELL = 96
 
 

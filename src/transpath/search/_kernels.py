@@ -27,6 +27,28 @@ then FIFO; score-order ``(sbits(-score), fbits(f), gbits(g), id)`` (4 words): hi
 score, then smaller f, larger g, FIFO; Theta*'s ``(fbits(f), fbits(g), id)``: smaller f,
 then *smaller* g, FIFO (:func:`theta_star`; its liveness check compares ``fbits``).
 
+Exact ties (:func:`best_first`, every heuristic mode but H_COST): a node's g is not
+``g[parent] + step`` -- whose rounding depends on the order of the 1 and sqrt(2) steps,
+so that two paths of the same exact length got different bits and the "larger g" rule
+applied only by chance -- but is computed from the path's move counts, kept per node
+in ``cnt`` (int64: cardinal moves in the high 32 bits, diagonal in the low 32; a step
+adds :data:`CNT_CARD` or 1): ``g = a + b * SQRT2`` (:func:`count_g`). sqrt(2) is
+irrational, so equal exact lengths have equal counts and hence bit-identical floats;
+and distinct ones differ by far more than the two roundings (|p - q sqrt(2)| >
+1 / (3 q) for integers, against an error below 2**-50 * g), so the float order is the
+exact order. With the octile heuristic (H_OCTILE) f is computed the same way,
+``(a + w * hc) + (b + w * hd) * SQRT2`` for ``octile = hc + hd * sqrt(2)``
+(:func:`octile_f`): exact for integer weights w (A*'s 1, WA*'s 2; also halves such as
+1.5, where ``w * hc`` is exact), and for other w a fixed rounding of one formula, equal
+for equal (counts, hc, hd). H_MAP (A*+HL) and H_CF (WA*+CF) add their float h to the
+exact g; Focal's bound ``fw * f_min`` and GBFS's second key use these f. H_COST (Neural
+A*'s learned cell costs) sums floats as before (``cnt`` unused). Without this, A* on an
+empty 64x256 grid expanded 6,822 cells instead of the 256 of one optimal path.
+Theta*'s costs are sums of square roots of different integers (no such cheap exact
+form): compared as floats. Dijkstra settles every cell; the order among equal
+distances changes none of the distances it returns (each is the minimum over the
+settled neighbours, in floats).
+
 Dijkstra (:func:`dijkstra_into`) needs no heap: with two move costs, two FIFO queues
 (one per cost) each receive keys in nondecreasing order, so the smaller head is the
 minimum -- exact, and 2.8x faster than the heap on 64x64 fields (docs/results, session 7).
@@ -35,7 +57,7 @@ The search kernels (:func:`best_first`, :func:`theta_star`, :func:`dijkstra_into
 allocate nothing: every buffer is passed in, so batches and repeated calls reuse
 them, and they are compiled without numba's reference counting (``_nrt=False``),
 which would otherwise dominate the run time. Per-node buffers: ``g``, ``hval``
-(float64), ``parent`` (int64) and ``state``, a uint32 *stamp* array of H*W + 1
+(float64), ``cnt`` (int64, g's move counts), ``parent`` (int64) and ``state``, a uint32 *stamp* array of H*W + 1
 entries whose last entry is an epoch counter: each search takes the next two values
 (:func:`begin_search`: OPEN = epoch, CLOSED = epoch + 1), so every stamp below OPEN
 means unseen and no search has to reset what the previous one touched -- a search
@@ -341,6 +363,32 @@ def _octile(r, c, tr, tc):
     return OCT * dc + dr
 
 
+#: a cardinal step in a move-count word (:func:`count_g`); a diagonal step adds 1
+CNT_CARD = np.int64(1) << np.int64(32)
+_CNT_LOW = np.int64(0xFFFFFFFF)
+
+
+@njit(cache=True, inline="always")
+def count_g(cnt):
+    """The canonical g of a move-count word ``cnt`` (cardinal moves in the high 32 bits,
+    diagonal ones in the low 32): ``a + b * SQRT2`` in two roundings, the same float for
+    every path with the same counts (see the module docstring)."""
+    return np.float64(cnt >> np.int64(32)) + np.float64(cnt & _CNT_LOW) * SQRT2
+
+
+@njit(cache=True, inline="always")
+def octile_f(cnt, r, c, tr, tc, w):
+    """The canonical ``f = g + w * octile`` of a node with move counts ``cnt`` at (r, c),
+    goal (tr, tc): ``(a + w * hc) + (b + w * hd) * SQRT2`` with ``hc = max - min`` and
+    ``hd = min`` of the row and column distances (octile = hc + hd * sqrt(2))."""
+    dr = abs(r - tr)
+    dc = abs(c - tc)
+    lo = dr if dr < dc else dc
+    hc = (dr + dc) - 2 * lo
+    return ((np.float64(cnt >> np.int64(32)) + w * np.float64(hc))
+            + (np.float64(cnt & _CNT_LOW) + w * np.float64(lo)) * SQRT2)
+
+
 @njit(cache=True, inline="always", _nrt=False)
 def _heuristic(n, r, c, tr, tc, hmode, hweight, hmap, cf_floor):
     if hmode == H_MAP:
@@ -426,7 +474,7 @@ def _best_first_kernel(QM: int, HM: int):
     different variant at the same time, and then load its code."""
 
     def best_first(moves, H, W, s, t, qmode_arg, hmode_arg, hweight, fw, hmap, score, cf_floor,
-                   reopen, g, hval, parent, state, expanded, path_out, ka, kb, kc):
+                   reopen, g, hval, cnt, parent, state, expanded, path_out, ka, kb, kc):
         """Generic best-first search from ``s`` to ``t`` (flat indices) on a grid given by
         its legal moves (``moves``, :func:`legal_moves`: the move rule is in there).
 
@@ -434,6 +482,8 @@ def _best_first_kernel(QM: int, HM: int):
         (times ``hweight``), H_MAP or H_CF (``hmap``, floor ``cf_floor``), or H_COST
         (octile h; g sums ``hmap`` over the entered cells instead of the move costs). ``score`` is
         the secondary key of Q_FOCAL / Q_GBFS (higher first).
+        ``g``, ``hval`` (float64) and ``cnt`` (int64, the move counts of g: see the module
+        docstring; unused by H_COST) are per-node work buffers of H*W entries.
         ``reopen``: re-open closed nodes reached with a smaller g. ``expanded``: bool
         array of size H*W to mark, or of size 0. Heaps: ``ka`` (main / OPEN: 3 words,
         4 for Q_GBFS), ``kb`` (focal: open, not in FOCAL; 3 words) and ``kc`` (focal:
@@ -447,6 +497,7 @@ def _best_first_kernel(QM: int, HM: int):
         wa = 4 if qmode == Q_GBFS else 3  # words of the main heap's entries
         cell_cost = hmode == H_COST
         octile_h = hmode == H_OCTILE or hmode == H_COST
+        exact_f = hmode == H_OCTILE  # f from the move counts too (octile_f)
         focal = qmode == Q_FOCAL
         by_score = qmode == Q_GBFS
         tr = t // W
@@ -460,9 +511,13 @@ def _best_first_kernel(QM: int, HM: int):
         closed = op + 1
         state[s] = op
         g[s] = 0.0
+        cnt[s] = 0
         hval[s] = _heuristic(s, s // W, s % W, tr, tc, hmode, hweight, hmap, cf_floor)
         parent[s] = -1
-        fs = hval[s]
+        if exact_f:
+            fs = octile_f(np.int64(0), s // W, s % W, tr, tc, hweight)
+        else:
+            fs = hval[s]
         eid = entry_id(counter, s)
         if by_score:
             sa = heap_push(ka, wa, sa, sbits(-score[s]), fbits(fs), gbits(0.0), eid)
@@ -510,6 +565,7 @@ def _best_first_kernel(QM: int, HM: int):
             r = n // W
             c = n - r * W
             gn = g[_u(n)]
+            cn = cnt[_u(n)]
             mask = moves[_u(n)]
             while mask:  # the legal moves, in the order of _DR / _DC
                 k, mask = _next_move(mask)
@@ -517,10 +573,12 @@ def _best_first_kernel(QM: int, HM: int):
                 cm = c + _DC[k]
                 m = rr * W + cm
                 um = _u(m)
+                cmv = cn
                 if cell_cost:  # Neural A*: the learned cost replaces the move's
                     gm = gn + hmap[um]
-                else:
-                    gm = gn + (SQRT2 if k >= 4 else 1.0)
+                else:  # canonical: from the move counts, not g[n] + step
+                    cmv = cn + (np.int64(1) if k >= 4 else CNT_CARD)
+                    gm = count_g(cmv)
                 st = state[um]
                 if st < op:  # unseen in this search
                     if not octile_h:
@@ -532,8 +590,12 @@ def _best_first_kernel(QM: int, HM: int):
                     continue
                 state[um] = op
                 g[um] = gm
+                if not cell_cost:
+                    cnt[um] = cmv
                 parent[um] = n
-                if octile_h:  # recomputed: cheaper than a store and a load
+                if exact_f:  # recomputed: cheaper than a store and a load
+                    fm = octile_f(cmv, rr, cm, tr, tc, hweight)
+                elif octile_h:
                     fm = gm + hweight * _octile(rr, cm, tr, tc)
                 else:
                     fm = gm + hval[um]
@@ -610,7 +672,7 @@ def _append_path(paths, total, src, plen):
 
 @njit(cache=True)
 def best_first_batch(grids, gidx, H, W, starts, goals, qmode, hmode, hweight, fw, hmaps, scores,
-                     cf_floor, cc, reopen, want_expanded, g, hval, parent, state, path_tmp,
+                     cf_floor, cc, reopen, want_expanded, g, hval, cnt, parent, state, path_tmp,
                      ka, kb, kc, moves):
     """Run :func:`best_first` on N tasks: task i searches ``grids[gidx[i]]`` ((G, H*W)).
 
@@ -640,37 +702,37 @@ def best_first_batch(grids, gidx, H, W, starts, goals, qmode, hmode, hweight, fw
         if qmode == Q_ASTAR and hmode == H_OCTILE:
             fd, cst, ex, plen = _bf_astar(
                 moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
-                cf_floor, reopen, g, hval, parent, state, expanded[i], path_tmp,
+                cf_floor, reopen, g, hval, cnt, parent, state, expanded[i], path_tmp,
                 ka, kb, kc)
         elif qmode == Q_ASTAR and hmode == H_MAP:
             fd, cst, ex, plen = _bf_map(
                 moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
-                cf_floor, reopen, g, hval, parent, state, expanded[i], path_tmp,
+                cf_floor, reopen, g, hval, cnt, parent, state, expanded[i], path_tmp,
                 ka, kb, kc)
         elif qmode == Q_ASTAR and hmode == H_CF:
             fd, cst, ex, plen = _bf_cf(
                 moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
-                cf_floor, reopen, g, hval, parent, state, expanded[i], path_tmp,
+                cf_floor, reopen, g, hval, cnt, parent, state, expanded[i], path_tmp,
                 ka, kb, kc)
         elif qmode == Q_ASTAR and hmode == H_COST:
             fd, cst, ex, plen = _bf_cost(
                 moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
-                cf_floor, reopen, g, hval, parent, state, expanded[i], path_tmp,
+                cf_floor, reopen, g, hval, cnt, parent, state, expanded[i], path_tmp,
                 ka, kb, kc)
         elif qmode == Q_FOCAL and hmode == H_OCTILE:
             fd, cst, ex, plen = _bf_focal(
                 moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
-                cf_floor, reopen, g, hval, parent, state, expanded[i], path_tmp,
+                cf_floor, reopen, g, hval, cnt, parent, state, expanded[i], path_tmp,
                 ka, kb, kc)
         elif qmode == Q_GBFS and hmode == H_OCTILE:
             fd, cst, ex, plen = _bf_gbfs(
                 moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
-                cf_floor, reopen, g, hval, parent, state, expanded[i], path_tmp,
+                cf_floor, reopen, g, hval, cnt, parent, state, expanded[i], path_tmp,
                 ka, kb, kc)
         else:
             fd, cst, ex, plen = best_first(
                 moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
-                cf_floor, reopen, g, hval, parent, state, expanded[i], path_tmp,
+                cf_floor, reopen, g, hval, cnt, parent, state, expanded[i], path_tmp,
                 ka, kb, kc)
         found[i] = fd
         cost[i] = cst
