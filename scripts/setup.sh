@@ -1,9 +1,23 @@
 #!/usr/bin/env bash
 # Set up transpath for development: a virtualenv in .venv with the CPU build of
-# torch and transpath installed editable with its dev tools (pytest, ruff, ...).
+# torch and transpath installed editable with its dev tools (pytest, ruff, ...),
+# then the search kernels compiled into the user cache (~/.cache/transpath/numba).
 # Idempotent: when .venv is already set up for this pyproject.toml it only checks.
+#
+#   scripts/setup.sh            the environment (no system packages)
+#   scripts/setup.sh --browser  also chromium + chromedriver through apt-get (as root), for
+#                               the playground's end-to-end browser test (CI uses this)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
+
+BROWSER=0
+for arg in "$@"; do
+    case "$arg" in
+        --browser) BROWSER=1 ;;
+        -h|--help) sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+        *) echo "usage: scripts/setup.sh [--browser]  (unknown argument: $arg)" >&2; exit 2 ;;
+    esac
+done
 
 PYTHON="${PYTHON:-python3}"
 VENV=".venv"
@@ -17,9 +31,11 @@ if [ ! -x "$VENV/bin/python" ]; then
     "$PYTHON" -m venv "$VENV"
 fi
 
-# Debian's chromium + chromedriver drive the playground's end-to-end browser test
-# (tests/test_web_e2e.py); installed when missing and possible (root with apt-get).
-if ! command -v chromium >/dev/null 2>&1 || ! command -v chromedriver >/dev/null 2>&1; then
+# --browser: Debian's chromium + chromedriver drive the playground's end-to-end browser
+# test (tests/test_web_e2e.py); installed when missing and possible (root with apt-get).
+# Without it nothing is installed system-wide and that test is skipped.
+if [ "$BROWSER" = 1 ] && { ! command -v chromium >/dev/null 2>&1 \
+        || ! command -v chromedriver >/dev/null 2>&1; }; then
     if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
         echo "setup: installing chromium and chromium-driver (apt-get)" >&2
         export DEBIAN_FRONTEND=noninteractive
@@ -43,5 +59,9 @@ fi
 # pull a multi-GB CUDA build), then transpath itself.
 "$VENV/bin/python" -m pip install torch==2.13.0
 "$VENV/bin/python" -m pip install -e ".[dev]"
+# compile the search kernels now (numba, into the user cache): the first demo or plan()
+# then starts at once; prints its own progress line when it compiles
+echo "setup: compiling the search kernels (once; a few minutes on 2 cores)" >&2
+"$VENV/bin/python" -c 'import transpath.search as s; s.warmup()'
 echo "$want" > "$stamp"
 echo "setup: done ($VENV)" >&2

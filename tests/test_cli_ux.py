@@ -184,7 +184,7 @@ def test_warmup_compiles_the_batch_kernels():
     from transpath.search import warmup
 
     warmup()
-    assert K.best_first_batch.signatures and K.theta_star_batch.signatures
+    assert all(b.signatures for b in K._BATCHES.values()) and K.theta_star_batch.signatures
 
 
 def test_help_is_readable_at_80_columns():

@@ -1,7 +1,7 @@
 """End to end in a real headless browser (Debian's chromium + chromedriver, via selenium):
 draw a wall, place start and goal, run two planners, check what the page rendered.
 
-``scripts/setup.sh`` installs chromium where it can (root + apt). Without a browser the
+``scripts/setup.sh --browser`` installs chromium where it can (root + apt). Without a browser the
 test is skipped, unless ``TRANSPATH_REQUIRE_BROWSER=1`` (then it fails).
 ``TRANSPATH_SCREENSHOT=FILE`` saves the page as a PNG (the README's picture).
 
@@ -33,7 +33,7 @@ def _need_browser() -> None:
     except ImportError:
         missing.append("selenium")
     if missing:
-        msg = f"{', '.join(missing)} not installed (scripts/setup.sh installs them)"
+        msg = f"{', '.join(missing)} not installed (scripts/setup.sh --browser installs them)"
         if os.environ.get("TRANSPATH_REQUIRE_BROWSER") == "1":
             pytest.fail(msg)
         pytest.skip(msg)

@@ -330,7 +330,8 @@ def evaluate_planners(tasks: Sequence[Any], planners: Mapping[str, Planner], *,
     n = len(tasks)
     if n == 0:
         raise TranspathError("no tasks to evaluate (check --min-hardness / --limit)")
-    warmup()
+    # only the algorithms evaluated here (and A*, the reference): nothing else compiles
+    warmup([p.spec.algorithm for p in planners.values()] + ["astar"])
     hardness = np.array([float(t.hardness) for t in tasks])
     found = {k: np.zeros(n, bool) for k in labels}
     cost = {k: np.full(n, math.inf) for k in labels}

@@ -206,7 +206,8 @@ def _run_batch(algorithm: str, ugrids: np.ndarray, gidx: np.ndarray, flat_s: np.
         hmaps = maps if kind in ("h", "cf", "cost") else dummy
         scores = maps if kind == "score" else dummy
         focal = qmode == K.Q_FOCAL
-        found, cost, exps, offs, paths, expd = K.best_first_batch(
+        # the batch kernel of this mode pair only: a first call compiles nothing else
+        found, cost, exps, offs, paths, expd = K.best_first_batch_for(qmode, hmode)(
             flat, gidx, h, w, flat_s, flat_t, qmode, hmode, hweight, fw, hmaps, scores,
             float(cf_floor), cc, bool(reopen), bool(return_expanded), g, hval, cnt, parent,
             state, path, _WORKSPACE.heap(hw, 4 if qmode == K.Q_GBFS else 3),
@@ -722,28 +723,33 @@ def chunk_ranges(sizes: Sequence[int], limit: int) -> list[tuple[int, int]]:
     return out
 
 
-def warmup() -> None:
-    """Compile (or load from numba's cache) every kernel on a tiny grid."""
+def warmup(algorithms: Sequence[str] | None = None) -> None:
+    """Compile (or load from numba's cache) the kernels of ``algorithms`` (names or
+    aliases of :data:`ALGORITHMS`; None: all of them, plus Dijkstra and line of sight)
+    on a tiny grid, single calls and batches alike, so that a timed run after it
+    includes no compilation. Each algorithm compiles only its own kernels (its first
+    use without a warm cache takes seconds to a minute, see ``search._jit``)."""
+    names = ALGORITHMS if algorithms is None else tuple(
+        dict.fromkeys(_ALIASES.get(a, a) for a in algorithms))
+    for name in names:
+        if name not in _SPECS:
+            raise TranspathError(f"algorithm: unknown {name!r}; choose from "
+                                 f"{', '.join(ALGORITHMS)}")
     grid = np.zeros((3, 3), bool)
     grid[1, 1] = True
     ones = np.ones((3, 3))
-    for cc in (True, False):
-        astar(grid, (0, 0), (2, 2), corner_cutting=cc, return_expanded=True)
-        astar_heuristic(grid, (0, 0), (2, 2), ones, corner_cutting=cc)
-        wastar_cf(grid, (0, 0), (2, 2), ones, corner_cutting=cc)
-        focal_search(grid, (0, 0), (2, 2), ones, corner_cutting=cc)
-        gbfs(grid, (0, 0), (2, 2), ones, corner_cutting=cc)
-        theta_star(grid, (0, 0), (2, 2), corner_cutting=cc, return_expanded=True)
-        dijkstra(grid, (0, 0), corner_cutting=cc)
-        line_of_sight(grid, (0, 0), (2, 2), corner_cutting=cc)
-        # the batch kernels are separate compiled functions: warm them too, or the first
-        # timed batch (demo, evaluate) would include their compilation or cache load
-        for expd in (False, True):
-            for name in ALGORITHMS:
-                m = None if _SPECS[name][2] is None else ones[None]
-                search_batch(name, grid[None], np.array([[0, 0]]), np.array([[2, 2]]), m,
-                             corner_cutting=cc, return_expanded=expd)
-    theta_path_cells(grid, np.array([[0, 0], [2, 1]]))
+    for name in names:
+        m = None if _SPECS[name][2] is None else ones
+        # single calls and the batch kernel (separate compiled functions); the corner
+        # rule and return_expanded are run-time arguments: one compilation serves all
+        _single(name, grid, (0, 0), (2, 2), m, _SPECS[name][3], CF_FLOOR, True, True,
+                _SPECS[name][4])
+        search_batch(name, grid[None], np.array([[0, 0]]), np.array([[2, 2]]),
+                     None if m is None else m[None], return_expanded=True)
+    if algorithms is None:
+        dijkstra(grid, (0, 0))
+        line_of_sight(grid, (0, 0), (2, 2))
+        theta_path_cells(grid, np.array([[0, 0], [2, 1]]))
 
 
 from transpath.search.solve import (  # noqa: E402 - after SearchResult, which it returns

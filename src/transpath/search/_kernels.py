@@ -53,6 +53,11 @@ Dijkstra (:func:`dijkstra_into`) needs no heap: with two move costs, two FIFO qu
 (one per cost) each receive keys in nondecreasing order, so the smaller head is the
 minimum -- exact, and 2.8x faster than the heap on 64x64 fields (docs/results, session 7).
 
+Compilation is lazy and per variant: :func:`best_first` is generated once per mode pair
+(:func:`best_first_for`) and so is its batch kernel (:func:`best_first_batch_for`), so a
+first call compiles that algorithm's kernels only (seconds each; cached on disk, see
+``search._jit`` for where and for the one-line notice).
+
 The search kernels (:func:`best_first`, :func:`theta_star`, :func:`dijkstra_into`)
 allocate nothing: every buffer is passed in, so batches and repeated calls reuse
 them, and they are compiled without numba's reference counting (``_nrt=False``),
@@ -74,6 +79,8 @@ import numpy as np
 from numba import njit, types
 from numba.cpython.unsafe.numbers import trailing_zeros
 from numba.extending import intrinsic
+
+from transpath.search import _jit  # noqa: F401 - the cache folder and compile notice, first
 
 SQRT2 = math.sqrt(2.0)
 OCT = SQRT2 - 1.0
@@ -641,16 +648,11 @@ def _best_first_kernel(QM: int, HM: int):
 
 #: The generic kernel (modes at run time), e.g. for ``py_func`` tests.
 best_first = _best_first_kernel(-1, -1)
-# one compiled variant per (queue, heuristic) mode pair the search API uses
-_bf_astar = _best_first_kernel(Q_ASTAR, H_OCTILE)
-_bf_map = _best_first_kernel(Q_ASTAR, H_MAP)
-_bf_cf = _best_first_kernel(Q_ASTAR, H_CF)
-_bf_cost = _best_first_kernel(Q_ASTAR, H_COST)
-_bf_focal = _best_first_kernel(Q_FOCAL, H_OCTILE)
-_bf_gbfs = _best_first_kernel(Q_GBFS, H_OCTILE)
-_SPECIALIZED = {(Q_ASTAR, H_OCTILE): _bf_astar, (Q_ASTAR, H_MAP): _bf_map,
-                (Q_ASTAR, H_CF): _bf_cf, (Q_ASTAR, H_COST): _bf_cost,
-                (Q_FOCAL, H_OCTILE): _bf_focal, (Q_GBFS, H_OCTILE): _bf_gbfs}
+#: the (queue, heuristic) mode pairs the search API uses; each gets a compiled variant of
+#: its own (and a batch kernel of its own, :func:`best_first_batch_for`)
+MODE_PAIRS = ((Q_ASTAR, H_OCTILE), (Q_ASTAR, H_MAP), (Q_ASTAR, H_CF), (Q_ASTAR, H_COST),
+              (Q_FOCAL, H_OCTILE), (Q_GBFS, H_OCTILE))
+_SPECIALIZED = {pair: _best_first_kernel(*pair) for pair in MODE_PAIRS}
 
 
 def best_first_for(qmode: int, hmode: int):
@@ -670,76 +672,66 @@ def _append_path(paths, total, src, plen):
     return paths, total + plen
 
 
-@njit(cache=True)
-def best_first_batch(grids, gidx, H, W, starts, goals, qmode, hmode, hweight, fw, hmaps, scores,
-                     cf_floor, cc, reopen, want_expanded, g, hval, cnt, parent, state, path_tmp,
-                     ka, kb, kc, moves):
-    """Run :func:`best_first` on N tasks: task i searches ``grids[gidx[i]]`` ((G, H*W)).
+def _batch_kernel(QM: int, HM: int):
+    """The batch kernel of one :func:`best_first` variant (``best_first_for(QM, HM)``),
+    compiled on its first call only: a batch of one algorithm compiles that algorithm's
+    search and nothing else. Named ``best_first_batch_q{QM}_h{HM}`` (a cache file of its
+    own, as the variants)."""
+    kernel = best_first_for(QM, HM)
 
-    ``hmaps``/``scores``: (N, H*W), or (1, 1) when unused. Work buffers as for
-    :func:`best_first` (at least H*W cells; ``state`` a stamp array; ``kb``/``kc`` of one
-    row unless Q_FOCAL) and ``moves`` ((G, H*W) uint8, overwritten with each grid's legal
-    moves): passed in so that repeated batches reuse memory. Returns (found, cost,
-    expansions, offsets, paths, expanded) with task i's path in
-    ``paths[offsets[i]:offsets[i + 1]]``."""
-    N = gidx.shape[0]
-    HW = H * W
-    found = np.zeros(N, np.bool_)
-    cost = np.empty(N, np.float64)
-    exps = np.empty(N, np.int64)
-    offsets = np.zeros(N + 1, np.int64)
-    paths = np.empty(1024, np.int64)
-    expanded = np.zeros((N, HW if want_expanded else 0), np.bool_)
-    use_h = hmaps.shape[1] == HW
-    use_s = scores.shape[1] == HW
-    for j in range(grids.shape[0]):
-        legal_moves(grids[j], H, W, cc, moves[j])
-    total = 0
-    for i in range(N):
-        hm = hmaps[i] if use_h else hmaps[0]
-        sm = scores[i] if use_s else scores[0]
-        # the variant compiled for these modes (module globals: cached with this kernel)
-        if qmode == Q_ASTAR and hmode == H_OCTILE:
-            fd, cst, ex, plen = _bf_astar(
+    def best_first_batch(grids, gidx, H, W, starts, goals, qmode, hmode, hweight, fw, hmaps,
+                         scores, cf_floor, cc, reopen, want_expanded, g, hval, cnt, parent,
+                         state, path_tmp, ka, kb, kc, moves):
+        """Run :func:`best_first` on N tasks: task i searches ``grids[gidx[i]]`` ((G, H*W)).
+
+        ``hmaps``/``scores``: (N, H*W), or (1, 1) when unused. Work buffers as for
+        :func:`best_first` (at least H*W cells; ``state`` a stamp array; ``kb``/``kc`` of
+        one row unless Q_FOCAL) and ``moves`` ((G, H*W) uint8, overwritten with each
+        grid's legal moves): passed in so that repeated batches reuse memory. Returns
+        (found, cost, expansions, offsets, paths, expanded) with task i's path in
+        ``paths[offsets[i]:offsets[i + 1]]``."""
+        N = gidx.shape[0]
+        HW = H * W
+        found = np.zeros(N, np.bool_)
+        cost = np.empty(N, np.float64)
+        exps = np.empty(N, np.int64)
+        offsets = np.zeros(N + 1, np.int64)
+        paths = np.empty(1024, np.int64)
+        expanded = np.zeros((N, HW if want_expanded else 0), np.bool_)
+        use_h = hmaps.shape[1] == HW
+        use_s = scores.shape[1] == HW
+        for j in range(grids.shape[0]):
+            legal_moves(grids[j], H, W, cc, moves[j])
+        total = 0
+        for i in range(N):
+            hm = hmaps[i] if use_h else hmaps[0]
+            sm = scores[i] if use_s else scores[0]
+            fd, cst, ex, plen = kernel(
                 moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
                 cf_floor, reopen, g, hval, cnt, parent, state, expanded[i], path_tmp,
                 ka, kb, kc)
-        elif qmode == Q_ASTAR and hmode == H_MAP:
-            fd, cst, ex, plen = _bf_map(
-                moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
-                cf_floor, reopen, g, hval, cnt, parent, state, expanded[i], path_tmp,
-                ka, kb, kc)
-        elif qmode == Q_ASTAR and hmode == H_CF:
-            fd, cst, ex, plen = _bf_cf(
-                moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
-                cf_floor, reopen, g, hval, cnt, parent, state, expanded[i], path_tmp,
-                ka, kb, kc)
-        elif qmode == Q_ASTAR and hmode == H_COST:
-            fd, cst, ex, plen = _bf_cost(
-                moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
-                cf_floor, reopen, g, hval, cnt, parent, state, expanded[i], path_tmp,
-                ka, kb, kc)
-        elif qmode == Q_FOCAL and hmode == H_OCTILE:
-            fd, cst, ex, plen = _bf_focal(
-                moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
-                cf_floor, reopen, g, hval, cnt, parent, state, expanded[i], path_tmp,
-                ka, kb, kc)
-        elif qmode == Q_GBFS and hmode == H_OCTILE:
-            fd, cst, ex, plen = _bf_gbfs(
-                moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
-                cf_floor, reopen, g, hval, cnt, parent, state, expanded[i], path_tmp,
-                ka, kb, kc)
-        else:
-            fd, cst, ex, plen = best_first(
-                moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
-                cf_floor, reopen, g, hval, cnt, parent, state, expanded[i], path_tmp,
-                ka, kb, kc)
-        found[i] = fd
-        cost[i] = cst
-        exps[i] = ex
-        paths, total = _append_path(paths, total, path_tmp, plen)
-        offsets[i + 1] = total
-    return found, cost, exps, offsets, paths[:total], expanded
+            found[i] = fd
+            cost[i] = cst
+            exps[i] = ex
+            paths, total = _append_path(paths, total, path_tmp, plen)
+            offsets[i + 1] = total
+        return found, cost, exps, offsets, paths[:total], expanded
+
+    name = f"best_first_batch_q{QM}_h{HM}".replace("-", "m")
+    best_first_batch.__name__ = name
+    best_first_batch.__qualname__ = name
+    return njit(cache=True)(best_first_batch)
+
+
+_BATCHES = {pair: _batch_kernel(*pair) for pair in MODE_PAIRS}
+#: The generic batch kernel (modes at run time; compiles the generic kernel).
+best_first_batch = _batch_kernel(-1, -1)
+
+
+def best_first_batch_for(qmode: int, hmode: int):
+    """The batch kernel of :func:`best_first_for` ``(qmode, hmode)`` (arguments and
+    results: see ``best_first_batch``'s docstring); the generic one if the pair has none."""
+    return _BATCHES.get((qmode, hmode), best_first_batch)
 
 
 # --------------------------------------------------------------------------- dijkstra
