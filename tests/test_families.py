@@ -16,7 +16,6 @@ from transpath.data.families import (
     HELDOUT_FAMILIES,
     TRAIN_FAMILIES,
     family_map,
-    parse_families,
 )
 from transpath.data.tmp import transform
 from transpath.data.usermaps import expand_map_args, user_map_split
@@ -60,10 +59,15 @@ def test_maze_corridor_widths_span_1_to_8() -> None:
 def test_family_sets_and_parse() -> None:
     assert not set(TRAIN_FAMILIES) & set(HELDOUT_FAMILIES)
     assert set(TRAIN_FAMILIES) | set(HELDOUT_FAMILIES) == set(FAMILIES)
-    assert parse_families(None, TRAIN_FAMILIES) == TRAIN_FAMILIES
-    assert parse_families("maze, rooms", TRAIN_FAMILIES) == ("maze", "rooms")
+    from transpath.evaluate_suite import parse_list
+
+    assert parse_list(None, tuple(FAMILIES), TRAIN_FAMILIES, "--families") == TRAIN_FAMILIES
+    assert parse_list("maze, rooms", tuple(FAMILIES), TRAIN_FAMILIES, "--families") == (
+        "maze", "rooms")
+    assert parse_list("all", tuple(FAMILIES), TRAIN_FAMILIES, "--families") == tuple(FAMILIES)
+    assert parse_list("none", tuple(FAMILIES), TRAIN_FAMILIES, "--families") == ()
     with pytest.raises(TranspathError, match="unknown nope"):
-        parse_families("maze,nope", TRAIN_FAMILIES)
+        parse_list("maze,nope", tuple(FAMILIES), TRAIN_FAMILIES, "--families")
     with pytest.raises(TranspathError, match="family"):
         family_map("nope", 64, 0, 0)
 

@@ -285,16 +285,3 @@ def family_map(family: str, size: int, seed: int, index: int, split: str = "benc
     rng = np.random.default_rng([seed, SPLIT_STREAMS[split], key, size, index])
     return np.ascontiguousarray(FAMILIES[family](rng, size), dtype=bool)
 
-
-def parse_families(spec: str | None, default: tuple[str, ...]) -> tuple[str, ...]:
-    """Comma-separated family names (None or '': ``default``; 'all': every family)."""
-    if not spec:
-        return default
-    if spec == "all":
-        return tuple(FAMILIES)
-    names = tuple(dict.fromkeys(x.strip() for x in spec.split(",") if x.strip()))
-    bad = [x for x in names if x not in FAMILIES]
-    if bad:
-        raise TranspathError(f"--families: unknown {', '.join(bad)}; expected some of "
-                             f"{', '.join(FAMILIES)} or 'all'")
-    return names
