@@ -6,7 +6,9 @@ Runs the same ``transpath data build`` (the CLI, in fresh processes) alternately
 * ``ray-new``: ``--executor ray --workers W``: starts and stops a local Ray instance
   of W CPUs inside the command (what a one-off ``--executor ray`` costs);
 * ``ray-up``: ``--executor ray --address ADDR`` on a W-CPU Ray instance started once
-  before the timings (what a build costs on a cluster that is already up).
+  before the timings (what a build costs on a cluster that is already up);
+* ``ray-shared``: the same with ``--shared-out`` (workers write their chunk files to the
+  output folder themselves, as on a cluster with a shared file system).
 
 Prints each wall time, the median per mode and its ratio to ``local``, and checks that
 every build wrote the same files (sha256). Timings from a loaded machine say so.
@@ -59,7 +61,7 @@ def main() -> None:
     tmp = Path(tempfile.mkdtemp(prefix="tp_exec_"))
     head = None
     address = None
-    if "ray-up" in modes:
+    if "ray-up" in modes or "ray-shared" in modes:
         t = time.perf_counter()
         head = subprocess.Popen([sys.executable, "-c", HEAD, str(args.workers)],
                                 stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
@@ -71,7 +73,8 @@ def main() -> None:
             "--base-maps", str(args.base_maps), "--tasks-per-map", str(args.tasks_per_map),
             "--workers", str(args.workers), "--no-progress"]
     extra = {"local": [], "ray-new": ["--executor", "ray"],
-             "ray-up": ["--executor", "ray", "--address", str(address)]}
+             "ray-up": ["--executor", "ray", "--address", str(address)],
+             "ray-shared": ["--executor", "ray", "--address", str(address), "--shared-out"]}
     times: dict[str, list[float]] = {m: [] for m in modes}
     digests = set()
     n_tasks = args.base_maps * 16 * args.tasks_per_map

@@ -1,21 +1,26 @@
 #!/usr/bin/env bash
-# Set up transpath for development: a virtualenv in .venv with the CPU build of
-# torch and transpath installed editable with its dev tools (pytest, ruff, ...),
-# then the search kernels compiled into the user cache (~/.cache/transpath/numba).
-# Idempotent: when .venv is already set up for this pyproject.toml it only checks.
+# Set up transpath: a virtualenv in .venv with the CPU build of torch and transpath
+# installed editable, then the search kernels compiled into the user cache
+# (~/.cache/transpath/numba). Idempotent: when .venv is already set up for this
+# pyproject.toml (and these options) it only checks.
 #
-#   scripts/setup.sh            the environment (no system packages)
+#   scripts/setup.sh            what the library, the CLI and the demo need
+#   scripts/setup.sh --dev      also the dev tools and every optional engine the tests
+#                               exercise (pytest, ruff, hypothesis, ray, onnx, openvino, ...)
 #   scripts/setup.sh --browser  also chromium + chromedriver through apt-get (as root), for
 #                               the playground's end-to-end browser test (CI uses this)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
 BROWSER=0
+DEV=0
 for arg in "$@"; do
     case "$arg" in
         --browser) BROWSER=1 ;;
-        -h|--help) sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
-        *) echo "usage: scripts/setup.sh [--browser]  (unknown argument: $arg)" >&2; exit 2 ;;
+        --dev) DEV=1 ;;
+        -h|--help) sed -n '2,11p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+        *) echo "usage: scripts/setup.sh [--dev] [--browser]  (unknown argument: $arg)" >&2
+           exit 2 ;;
     esac
 done
 
@@ -50,7 +55,11 @@ fi
 
 stamp="$VENV/.transpath-setup"
 want="$(sha256sum < pyproject.toml | cut -d' ' -f1) $(pwd)"
-if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ] \
+have="$(cat "$stamp" 2>/dev/null || true)"
+# a --dev setup also serves a plain one; a plain one does not serve --dev
+if [ "$DEV" = 0 ] && [ "$have" = "$want dev" ]; then want="$have"; fi
+[ "$DEV" = 1 ] && want="$want dev"
+if [ "$have" = "$want" ] \
         && "$VENV/bin/python" -c 'import torch, transpath' 2>/dev/null; then
     exit 0
 fi
@@ -58,7 +67,11 @@ fi
 # torch first, pinned, so that pip picks the CPU wheel (a bare requirement can
 # pull a multi-GB CUDA build), then transpath itself.
 "$VENV/bin/python" -m pip install torch==2.13.0
-"$VENV/bin/python" -m pip install -e ".[dev]"
+if [ "$DEV" = 1 ]; then
+    "$VENV/bin/python" -m pip install -e ".[dev]"
+else
+    "$VENV/bin/python" -m pip install -e .
+fi
 # compile the search kernels now (numba, into the user cache): the first demo or plan()
 # then starts at once; prints its own progress line when it compiles
 echo "setup: compiling the search kernels (once; a few minutes on 2 cores)" >&2

@@ -24,3 +24,9 @@ stage field_g1 --mode field --preset compact --data data/tmp --extra-data data/d
     --extra-data data/families --init src/transpath/pretrained/field.safetensors \
     --epochs 2 --samples-per-epoch 24000 --lr 5e-4 --grad-clip 1.0 --mask-blocked \
     --train-min-hardness 1.02 --no-channels-last --checkpoint-minutes 5 --no-progress
+[ "${FIELD_G2:-0}" = 1 ] || exit 0
+# Session 10: the field network's second warm restart, from field_g1, 3 x 32,000 samples.
+stage field_g2 --mode field --preset compact --data data/tmp --extra-data data/diverse2 \
+    --extra-data data/families --init out/general/field_g1.safetensors \
+    --epochs 3 --samples-per-epoch 32000 --lr 3e-4 --grad-clip 1.0 --mask-blocked \
+    --train-min-hardness 1.02 --no-channels-last --checkpoint-minutes 5 --no-progress
