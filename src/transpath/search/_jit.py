@@ -25,8 +25,8 @@ from pathlib import Path
 from numba.core import config, event
 
 #: the rough cost of a cold compile, for the notice (one algorithm's kernels on a
-#: 2-core machine; measured, docs/results session 9)
-COMPILE_HINT = "first run only, ~20-40 s per algorithm"
+#: 2-core machine; measured, docs/results session 10)
+COMPILE_HINT = "first run only, ~5-15 s per algorithm"
 
 _PACKAGE = str(Path(__file__).resolve().parents[1])
 

@@ -261,7 +261,12 @@ def begin_search(state):
     return op
 
 
-@njit(cache=True, inline="always", _nrt=False)
+# The four heap operations below are NOT numba-inlined (``inline="always"``): inlined at
+# every call site they made each kernel variant's compile 3x longer (A* 18.1 s -> 6.9 s,
+# GBFS 19.2 s -> 6.0 s cold, first ``plan()`` 26.1 s -> 12.6 s) for 2% of A*'s and 6-13%
+# of GBFS's search time (quiet 2-core machine, docs/results session 10). LLVM may still
+# inline them.
+@njit(cache=True, _nrt=False)
 def _sift_up(keys, words, i, x0, x1, x2, x3):
     """Write the entry (x0, x1, x2[, x3]) into the hole at slot ``i``, moving it up
     past the parents it orders before."""
@@ -275,7 +280,7 @@ def _sift_up(keys, words, i, x0, x1, x2, x3):
     _set_row(keys, words, i, x0, x1, x2, x3)
 
 
-@njit(cache=True, inline="always", _nrt=False)
+@njit(cache=True, _nrt=False)
 def heap_push(keys, words, size, x0, x1, x2, x3):
     """Insert an entry (a free row must exist); returns the new size. A 3-word heap
     ignores ``x3``; the last word is the entry's id (:func:`entry_id`)."""
@@ -283,7 +288,7 @@ def heap_push(keys, words, size, x0, x1, x2, x3):
     return size + 1
 
 
-@njit(cache=True, inline="always", _nrt=False)
+@njit(cache=True, _nrt=False)
 def _min_child(keys, words, c, size):
     """The smallest of the children ``c .. c + 3`` (those below ``size``)."""
     if c + 3 < size:  # a full set of four: a branch-free tournament
@@ -298,7 +303,7 @@ def _min_child(keys, words, c, size):
     return best
 
 
-@njit(cache=True, inline="always", _nrt=False)
+@njit(cache=True, _nrt=False)
 def heap_pop(keys, words, size):
     """Drop the top entry (read it first: :func:`heap_top`); returns the new size.
 
