@@ -106,9 +106,8 @@ def main() -> None:
             for (grid, st, gl), a, r in zip(tasks, ref, got, strict=True):
                 p = estimate(spec.mode, grid, tuple(st), tuple(gl), r.predicted)
                 rec = (float(a.expansions), float(r.expansions), octile(st, gl), p)
-                rows[kind].append(rec)
-                rows["overall" if kind != "tmp" else "tmp"].append(rec)
-                rows[gname].append(rec)
+                for key in dict.fromkeys((kind, gname, "overall" if kind != "tmp" else kind)):
+                    rows[key].append(rec)
         print(f"\n## {name}  (mean T/A %, max T/A, tripped %)")
         head = "| group | n | none |" + "".join(
             f" d x{k:g} | conf x{k:g} |" for k in ks)

@@ -479,13 +479,15 @@ def default_planner_labels(compare: str | None = None) -> list[str]:
 def build_planners(items: Sequence[str], *, corner_cutting: bool = True,
                    weights_dir: str | Path | None = None, device: str | None = None,
                    precision: str = "fp32", batch_size: int = 64, skip_missing: bool = False,
-                   engine: str = "torch") -> tuple[dict[str, Planner], list[str]]:
+                   engine: str = "torch", safeguard: bool = True
+                   ) -> tuple[dict[str, Planner], list[str]]:
     """Planners for ``items`` (labels as in the module docstring), sharing loaded networks.
 
     Learned planners without explicit weights use ``weights_dir/{ppm,cf,h}.safetensors``
     when present, else the shipped weights. With ``skip_missing`` a learned planner
     whose default weights are missing is left out and a note returned instead of
-    raising. Returns (label -> planner, notes).
+    raising. ``safeguard``: the learned planners' expansion budget with A* fallback
+    (:mod:`transpath.safeguard`). Returns (label -> planner, notes).
     """
     from transpath.planners import load_planner_model
 
@@ -523,7 +525,8 @@ def build_planners(items: Sequence[str], *, corner_cutting: bool = True,
         model, meta, source = models[mkey]
         planners[label] = Planner(name, model, corner_cutting=corner_cutting, device=device,
                                   precision=precision, batch_size=batch_size,
-                                  weights_source=source, weights_metadata=meta, engine=engine)
+                                  weights_source=source, weights_metadata=meta, engine=engine,
+                                  safeguard=safeguard)
     return planners, notes
 
 
@@ -540,13 +543,15 @@ class PlannerRecipe:
     batch_size: int = 64
     skip_missing: bool = False
     engine: str = "torch"
+    safeguard: bool = True
 
     def build(self) -> tuple[dict[str, Planner], list[str]]:
         """:func:`build_planners` with these arguments."""
         return build_planners(list(self.items), corner_cutting=self.corner_cutting,
                               weights_dir=self.weights_dir, device=self.device,
                               precision=self.precision, batch_size=self.batch_size,
-                              skip_missing=self.skip_missing, engine=self.engine)
+                              skip_missing=self.skip_missing, engine=self.engine,
+                              safeguard=self.safeguard)
 
     def built(self, planners: Mapping[str, Planner]) -> PlannerRecipe:
         """This recipe for exactly the planners :meth:`build` gave here (the skipped
@@ -728,7 +733,7 @@ def run_evaluation(data: str | Path, out: str | Path, *, split: str = "test",
                    weights_dir: str | Path | None = None,
                    corner_cutting: bool | None = None, device: str | None = None,
                    precision: str = "fp32", batch_size: int = 64, n_examples: int = 4,
-                   seed: int = 0, progress: bool = True,
+                   seed: int = 0, progress: bool = True, safeguard: bool = True,
                    log: Callable[[str], None] | None = None,
                    prebuilt: Mapping[str, Planner] | None = None,
                    title: str | None = None, executor: Executor | None = None,
@@ -740,7 +745,8 @@ def run_evaluation(data: str | Path, out: str | Path, *, split: str = "test",
     ``compare='official'``. ``corner_cutting``: None = the dataset's rule (the one
     its ground truth was built with). Tasks: hardness >= ``min_hardness``, with
     ``limit`` a seeded sample. ``prebuilt``: label -> planner to use instead of
-    building them from ``planners``. ``executor``: run the tasks there in chunks of
+    building them from ``planners``. ``safeguard``: the learned planners' expansion
+    budget (:mod:`transpath.safeguard`). ``executor``: run the tasks there in chunks of
     ``chunk_tasks`` (:func:`evaluate_groups`; not with ``prebuilt``). Returns the
     evaluation and the written files.
     """
@@ -769,7 +775,7 @@ def run_evaluation(data: str | Path, out: str | Path, *, split: str = "test",
         recipe = PlannerRecipe(tuple(items), corner_cutting=cc,
                                weights_dir=None if weights_dir is None else str(weights_dir),
                                device=device, precision=precision, batch_size=batch_size,
-                               skip_missing=not explicit)
+                               skip_missing=not explicit, safeguard=safeguard)
         plist, notes = recipe.build()
         recipe = recipe.built(plist)
     for note in notes:
@@ -787,7 +793,7 @@ def run_evaluation(data: str | Path, out: str | Path, *, split: str = "test",
         "command": "evaluate", "data": str(data), "split": split,
         "data_manifest_sha256": manifest_sha256(data), "tasks": ev.n,
         "min_hardness": min_hardness, "limit": limit, "seed": seed,
-        "corner_cutting": cc, "batch_size": batch_size,
+        "corner_cutting": cc, "batch_size": batch_size, "safeguard": safeguard,
         "executor": "local" if executor is None else executor.name,
         "precision": next((p.precision for p in plist.values() if p.spec.learned), precision),
         "device": next((str(p.device) for p in plist.values() if p.device), "cpu"),

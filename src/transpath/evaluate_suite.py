@@ -155,8 +155,9 @@ def suite_task_sets(*, families: Sequence[str], movingai: Sequence[str], sizes: 
                                             movingai_tasks_per_class, seed=seed,
                                             corner_cutting=corner_cutting)
             if missing:
-                log(f"note: movingai {cls}@{size}: not used: {', '.join(missing)} (get missing "
-                    f"maps with `transpath data fetch-movingai all`)")
+                hint = ("" if all("(" in m for m in missing) else
+                        " (get missing maps with `transpath data fetch-movingai all`)")
+                log(f"note: movingai {cls}@{size}: not used: {', '.join(missing)}{hint}")
             if tasks:
                 todo.append(("movingai", f"movingai-{cls}@{size}", tasks))
     return todo
@@ -188,12 +189,14 @@ def run_evaluation_suite(out: str | Path, *, families: Sequence[str] | None = No
                          weights_dir: str | Path | None = None, corner_cutting: bool = True,
                          device: str | None = None,
                          precision: str = "fp32", batch_size: int = 64, seed: int = 0,
+                         safeguard: bool = True,
                          progress: bool = True, log: Callable[[str], None] | None = None,
                          executor: Executor | None = None, chunk_tasks: int = CHUNK_TASKS
                          ) -> tuple[Evaluation, dict[str, Path]]:
     """``transpath evaluate-suite``: every planner on every family and class; writes
     table.md (one table per family and size, plus the group totals), summary.json and
-    the usual report files. ``executor``: the tasks run there, in chunks of
+    the usual report files. ``safeguard``: the learned planners' expansion budget
+    (:mod:`transpath.safeguard`). ``executor``: the tasks run there, in chunks of
     ``chunk_tasks`` (:func:`~transpath.evaluate.evaluate_groups`). Returns the joined
     evaluation and the written files."""
     log = log or (lambda s: None)
@@ -219,7 +222,7 @@ def run_evaluation_suite(out: str | Path, *, families: Sequence[str] | None = No
     recipe = PlannerRecipe(tuple(items), corner_cutting=corner_cutting,
                            weights_dir=None if weights_dir is None else str(weights_dir),
                            device=device, precision=precision, batch_size=batch_size,
-                           skip_missing=planners is None)
+                           skip_missing=planners is None, safeguard=safeguard)
     plist, notes = recipe.build()
     for note in notes:
         log(note)
@@ -247,7 +250,7 @@ def run_evaluation_suite(out: str | Path, *, families: Sequence[str] | None = No
         "sizes": sizes, "maps_per_family": maps_per_family, "tasks_per_map": tasks_per_map,
         "movingai_tasks_per_class": movingai_tasks_per_class, "seed": seed,
         "tasks": {name: ev.n for _, name, ev in groups}, "corner_cutting": corner_cutting,
-        "batch_size": batch_size, "precision": precision,
+        "batch_size": batch_size, "precision": precision, "safeguard": safeguard,
         "executor": "local" if executor is None else executor.name,
         "planners": {k: p.name for k, p in plist.items()}, "skipped": notes,
         "environment": environment_info(), "elapsed_s": time.perf_counter() - started,

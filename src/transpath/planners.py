@@ -144,13 +144,16 @@ class PlanResult(SearchResult):
     whole guidance time of :mod:`transpath.pyramid`: network, pooling, stitching and
     coarse routes); ``search_ms``: its share of the compiled batch search's CPU time.
     ``guide_expansions``: the expansions of the pyramid's coarse-level route searches
-    (0 otherwise); they are included in ``expansions``.
+    (0 otherwise); they are included in ``expansions``. ``fallback``: the learned search
+    ran out of its safeguard budget (:mod:`transpath.safeguard`) and A* planned the task;
+    ``expansions`` then counts both searches.
     """
 
     predicted: np.ndarray | None = None
     network_ms: float = 0.0
     search_ms: float = 0.0
     guide_expansions: int = 0
+    fallback: bool = False
 
 
 def weights_in_dir(folder: str | Path, mode: str) -> Path | None:
@@ -381,6 +384,8 @@ class Planner:
     ``pyramid``: a :class:`~transpath.pyramid.PyramidConfig` (None: the defaults).
     ``engine``: ``'torch'`` (default), ``'openvino'`` or ``'onnxruntime'``
     (:mod:`transpath.engines`; CPU only, the network exported to ONNX on first use).
+    ``safeguard``: learned planners stop after an expansion budget and fall back to A*
+    (:mod:`transpath.safeguard`; default on; ``PlanResult.fallback`` says when).
     """
 
     def __init__(self, name: str, model: Any = None, *, weight: float | None = None,
@@ -389,10 +394,12 @@ class Planner:
                  channels_last: bool | None = None,
                  weights_source: str | None = None,
                  weights_metadata: dict[str, Any] | None = None,
-                 large_maps: str = "pyramid", pyramid: Any = None, engine: str = "torch"):
+                 large_maps: str = "pyramid", pyramid: Any = None, engine: str = "torch",
+                 safeguard: bool = True):
         from transpath.engines import check_engine
 
         self.spec = planner_spec(name, weight)
+        self.safeguard = bool(safeguard)
         self.engine = check_engine(engine)
         self._runner: Any = None
         if large_maps not in LARGE_MAP_METHODS:
@@ -692,6 +699,11 @@ class Planner:
         else:  # an unreachable goal: no path found, as with the other planners
             mlist = self.ground_truth(glist, s, t, unreachable_ok=True)
         t0 = time.process_time()
+        budgets = None
+        if self.safeguard and self.spec.learned and mlist is not None:
+            from transpath.safeguard import budgets as safeguard_budgets
+
+            budgets = safeguard_budgets(self.spec.base, self.spec.mode, glist, s, t, mlist)
         res = []
         for lo, hi in chunk_ranges([g.size for g in glist], SEARCH_CHUNK_CELLS):
             res += search_batch(self.spec.algorithm, glist[lo:hi], s[lo:hi], t[lo:hi],
@@ -699,14 +711,28 @@ class Planner:
                                 weight=self.spec.weight if self.spec.algorithm in (
                                     "astar", "focal_search") else None,
                                 corner_cutting=self.corner_cutting,
-                                return_expanded=return_expanded)
+                                return_expanded=return_expanded,
+                                budgets=None if budgets is None else budgets[lo:hi])
+        fallback = np.zeros(n, dtype=bool)
+        if budgets is not None:  # over budget (or no path): A* from scratch, both counted
+            fallback = np.array([not r.found for r in res])
+            if fallback.any():
+                idx = np.flatnonzero(fallback)
+                redo = search_batch("astar", [glist[i] for i in idx], s[idx], t[idx],
+                                    corner_cutting=self.corner_cutting,
+                                    return_expanded=return_expanded)
+                for i, a in zip(idx, redo, strict=True):
+                    b = res[i]
+                    exp = (a.expanded | b.expanded) if return_expanded else None
+                    res[i] = SearchResult(a.found, a.path, a.cost, a.expansions + b.expansions,
+                                          exp)
         search_s = time.process_time() - t0
         net_ms = 1000.0 * net_s / n
         search_ms = 1000.0 * search_s / n
         return [PlanResult(r.found, r.path, r.cost, r.expansions + int(guide[i]), r.expanded,
                            scanned=r.scanned, predicted=None if mlist is None else mlist[i],
                            network_ms=net_ms, search_ms=search_ms,
-                           guide_expansions=int(guide[i]))
+                           guide_expansions=int(guide[i]), fallback=bool(fallback[i]))
                 for i, r in enumerate(res)]
 
     def plan(self, grid: np.ndarray, start: Sequence[int], goal: Sequence[int],

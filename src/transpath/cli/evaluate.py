@@ -101,6 +101,11 @@ _PLANNERS_HELP = (
     "weights. Default: all (learned ones without weights are skipped with a note).")
 
 
+_SAFEGUARD_HELP = ("Learned planners stop after an expansion budget and fall back to A* "
+                   "(both searches counted; transpath.safeguard). --no-safeguard: the "
+                   "learned search alone.")
+
+
 def evaluate(
     ctx: typer.Context,
     data: Path = typer.Option(..., "--data", metavar="DIR",
@@ -137,6 +142,7 @@ def evaluate(
     seed: int = typer.Option(0, "--seed", help="Seed of the --limit sample."),
     threads: int | None = typer.Option(None, "--threads", help="torch CPU threads."),
     progress: bool = typer.Option(True, "--progress/--no-progress", help="Progress bars."),
+    safeguard: bool = typer.Option(True, "--safeguard/--no-safeguard", help=_SAFEGUARD_HELP),
     executor: str = _EXEC["executor"],
     address: str | None = _EXEC["address"],
     workers: int | None = _EXEC["workers"],
@@ -164,8 +170,8 @@ def evaluate(
             data, out, split=split, planners=items, limit=limit, min_hardness=min_hardness,
             compare=compare, weights_dir=weights_dir, corner_cutting=corner_cutting,
             device=device, precision=precision, batch_size=batch_size, n_examples=examples,
-            seed=seed, progress=progress, log=lambda s: typer.echo(s, err=True),
-            executor=ex, chunk_tasks=chunk_tasks)
+            seed=seed, progress=progress, safeguard=safeguard,
+            log=lambda s: typer.echo(s, err=True), executor=ex, chunk_tasks=chunk_tasks)
     _report(files)
 
 
@@ -327,6 +333,7 @@ def evaluate_suite(
     seed: int = typer.Option(0, "--seed", help="Benchmark seed (same seed: same tasks)."),
     threads: int | None = typer.Option(None, "--threads", help="torch CPU threads."),
     progress: bool = typer.Option(True, "--progress/--no-progress", help="Progress bars."),
+    safeguard: bool = typer.Option(True, "--safeguard/--no-safeguard", help=_SAFEGUARD_HELP),
     executor: str = _EXEC["executor"],
     address: str | None = _EXEC["address"],
     workers: int | None = _EXEC["workers"],
@@ -351,7 +358,8 @@ def evaluate_suite(
             movingai_tasks_per_class=movingai_tasks, planners=_split_list(planners),
             weights_dir=weights_dir, corner_cutting=corner_cutting,
             precision=precision, batch_size=batch_size, seed=seed, progress=progress,
-            log=lambda s: typer.echo(s, err=True), executor=ex, chunk_tasks=chunk_tasks)
+            safeguard=safeguard, log=lambda s: typer.echo(s, err=True), executor=ex,
+            chunk_tasks=chunk_tasks)
     _report(files)
 
 

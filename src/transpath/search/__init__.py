@@ -204,11 +204,16 @@ def _kernel_args(algorithm: str, weight: float) -> tuple[int, int, str | None, f
             weight if algorithm == "focal_search" else 1.0)
 
 
+_NO_BUDGET = np.zeros(0, np.int64)
+
+
 def _run_batch(algorithm: str, ugrids: np.ndarray, gidx: np.ndarray, flat_s: np.ndarray,
                flat_t: np.ndarray, maps: np.ndarray, weight: float, cf_floor: float,
-               corner_cutting: bool, return_expanded: bool, reopen: bool) -> list[SearchResult]:
+               corner_cutting: bool, return_expanded: bool, reopen: bool,
+               budgets: np.ndarray = _NO_BUDGET) -> list[SearchResult]:
     """Run one same-shape batch: task i on ``ugrids[gidx[i]]`` ((G, H, W) bool);
-    ``maps`` (N, H*W) or (1, 1); ``flat_s``/``flat_t`` flat cell indices."""
+    ``maps`` (N, H*W) or (1, 1); ``flat_s``/``flat_t`` flat cell indices; ``budgets``
+    (N,) int64 expansion limits of the best-first algorithms, or size 0."""
     g_, h, w = ugrids.shape
     hw = h * w
     flat = ugrids.reshape(g_, hw)
@@ -249,7 +254,7 @@ def _run_batch(algorithm: str, ugrids: np.ndarray, gidx: np.ndarray, flat_s: np.
             float(cf_floor), cc, bool(reopen), bool(return_expanded), g, hval, cnt, parent,
             state, path, _WORKSPACE.heap(hw, 4 if qmode == K.Q_GBFS else 3),
             _WORKSPACE.heap(hw, 3, 1) if focal else _NO_HEAP,
-            _WORKSPACE.heap(hw, 4, 2) if focal else _NO_HEAP4, moves)
+            _WORKSPACE.heap(hw, 4, 2) if focal else _NO_HEAP4, moves, budgets)
     cells = np.empty((len(paths), 2), np.int64)  # every path's (row, col) in one pass
     np.divmod(paths, w, out=(cells[:, 0], cells[:, 1]))
     expanded = ([e.reshape(h, w) for e in expd] if return_expanded
@@ -817,7 +822,8 @@ def search_batch(algorithm: str, grids: np.ndarray | Sequence[np.ndarray], start
                  goals: np.ndarray, maps: np.ndarray | Sequence[np.ndarray] | None = None, *,
                  weight: float | None = None, cf_floor: float = CF_FLOOR,
                  corner_cutting: bool = True, return_expanded: bool = False,
-                 reopen: bool | None = None) -> list[SearchResult]:
+                 reopen: bool | None = None,
+                 budgets: Sequence[int] | np.ndarray | None = None) -> list[SearchResult]:
     """Run one algorithm on N tasks with one compiled call per grid shape.
 
     ``algorithm``: one of :data:`ALGORITHMS` (or an alias). ``grids``: (N, H, W) bool
@@ -827,8 +833,11 @@ def search_batch(algorithm: str, grids: np.ndarray | Sequence[np.ndarray], start
     gbfs; ignored
     otherwise). ``weight``/``reopen``: None = the algorithm's default (weight 1 for
     astar, 2 for the alias wastar and for focal_search); a weight given to an algorithm
-    that has none (gbfs, astar_heuristic, wastar_cf, astar_costmap, theta_star) is refused. Returns one
-    :class:`SearchResult` per task, in order.
+    that has none (gbfs, astar_heuristic, wastar_cf, astar_costmap, theta_star) is refused.
+    ``budgets``: per-task expansion limits (N ints >= 1; best-first algorithms only, not
+    jps, jps_plus or theta_star): a search that expands that many nodes without reaching
+    its goal stops and reports no path (``found`` False, its expansions so far). Returns
+    one :class:`SearchResult` per task, in order.
     """
     name = _ALIASES.get(algorithm, algorithm)
     if name not in _SPECS:
@@ -854,6 +863,16 @@ def search_batch(algorithm: str, grids: np.ndarray | Sequence[np.ndarray], start
         return []
     if kind is not None and maps is not None and len(maps) != n:
         raise TranspathError(f"maps: expected {n} maps (one per task), got {len(maps)}")
+    budget_arr = None
+    if budgets is not None:
+        if name in ("jps", "jps_plus", "theta_star"):
+            raise TranspathError(f"budgets: {algorithm!r} takes no expansion budget")
+        budget_arr = np.asarray(budgets)
+        if (budget_arr.shape != (n,) or not np.issubdtype(budget_arr.dtype, np.integer)
+                or (budget_arr < 1).any()):
+            raise TranspathError(f"budgets: expected {n} integers >= 1, got shape "
+                                 f"{budget_arr.shape}, dtype {budget_arr.dtype}")
+        budget_arr = budget_arr.astype(np.int64)
     results: list[SearchResult | None] = [None] * n
     for shape, (tasks, ug, gidx) in _group_grids(grids, n).items():
         check_search_memory(*shape, TABLE_BYTES_PER_CELL if name == "jps_plus" else 0)
@@ -874,7 +893,8 @@ def search_batch(algorithm: str, grids: np.ndarray | Sequence[np.ndarray], start
             for j, part in enumerate(parts):
                 sub_maps[j] = part
         m = _check_maps_3d(sub_maps, (len(tasks), *shape), kind)
-        res = _run_batch(name, ug, gidx, s, t, m, wt, floor, corner_cutting, return_expanded, ro)
+        res = _run_batch(name, ug, gidx, s, t, m, wt, floor, corner_cutting, return_expanded, ro,
+                         _NO_BUDGET if budget_arr is None else budget_arr[tasks])
         for j, i in enumerate(tasks):
             results[int(i)] = res[j]
     return results  # type: ignore[return-value]

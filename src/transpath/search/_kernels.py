@@ -486,7 +486,8 @@ def _best_first_kernel(QM: int, HM: int):
     different variant at the same time, and then load its code."""
 
     def best_first(moves, H, W, s, t, qmode_arg, hmode_arg, hweight, fw, hmap, score, cf_floor,
-                   reopen, g, hval, cnt, parent, state, expanded, path_out, ka, kb, kc):
+                   reopen, g, hval, cnt, parent, state, expanded, path_out, ka, kb, kc,
+                   budget=0):
         """Generic best-first search from ``s`` to ``t`` (flat indices) on a grid given by
         its legal moves (``moves``, :func:`legal_moves`: the move rule is in there).
 
@@ -500,7 +501,8 @@ def _best_first_kernel(QM: int, HM: int):
         array of size H*W to mark, or of size 0. Heaps: ``ka`` (main / OPEN: 3 words,
         4 for Q_GBFS), ``kb`` (focal: open, not in FOCAL; 3 words) and ``kc`` (focal:
         FOCAL; 4 words), uint64 arrays of :func:`heap_capacity` rows (the last two only
-        for Q_FOCAL).
+        for Q_FOCAL). ``budget`` > 0: give up (not found) once that many nodes were
+        expanded without reaching ``t`` (the learned planners' safeguard; 0: no limit).
         Returns (found, cost, expansions, path_len); the path is in ``path_out``.
         """
         qmode = QM if QM >= 0 else qmode_arg
@@ -558,7 +560,7 @@ def _best_first_kernel(QM: int, HM: int):
                     if is_live(state, g, x, gw, op):
                         n = x
                         break
-            if n < 0:
+            if n < 0 or (budget > 0 and expansions >= budget):
                 break
             state[_u(n)] = closed
             expansions += 1
@@ -686,13 +688,14 @@ def _batch_kernel(QM: int, HM: int):
 
     def best_first_batch(grids, gidx, H, W, starts, goals, qmode, hmode, hweight, fw, hmaps,
                          scores, cf_floor, cc, reopen, want_expanded, g, hval, cnt, parent,
-                         state, path_tmp, ka, kb, kc, moves):
+                         state, path_tmp, ka, kb, kc, moves, budgets):
         """Run :func:`best_first` on N tasks: task i searches ``grids[gidx[i]]`` ((G, H*W)).
 
         ``hmaps``/``scores``: (N, H*W), or (1, 1) when unused. Work buffers as for
         :func:`best_first` (at least H*W cells; ``state`` a stamp array; ``kb``/``kc`` of
         one row unless Q_FOCAL) and ``moves`` ((G, H*W) uint8, overwritten with each
-        grid's legal moves): passed in so that repeated batches reuse memory. Returns
+        grid's legal moves): passed in so that repeated batches reuse memory. ``budgets``:
+        (N,) int64 expansion limits (:func:`best_first`'s ``budget``), or size 0. Returns
         (found, cost, expansions, offsets, paths, expanded) with task i's path in
         ``paths[offsets[i]:offsets[i + 1]]``."""
         N = gidx.shape[0]
@@ -705,6 +708,7 @@ def _batch_kernel(QM: int, HM: int):
         expanded = np.zeros((N, HW if want_expanded else 0), np.bool_)
         use_h = hmaps.shape[1] == HW
         use_s = scores.shape[1] == HW
+        use_b = budgets.shape[0] == N
         for j in range(grids.shape[0]):
             legal_moves(grids[j], H, W, cc, moves[j])
         total = 0
@@ -714,7 +718,7 @@ def _batch_kernel(QM: int, HM: int):
             fd, cst, ex, plen = kernel(
                 moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
                 cf_floor, reopen, g, hval, cnt, parent, state, expanded[i], path_tmp,
-                ka, kb, kc)
+                ka, kb, kc, budgets[i] if use_b else np.int64(0))
             found[i] = fd
             cost[i] = cst
             exps[i] = ex

@@ -1,0 +1,93 @@
+"""The learned planners' safeguard: an expansion budget, then A*.
+
+Learned guidance can be wrong on a map unlike any the network saw; then a learned search
+can expand many times more nodes than A*. The safeguard (on by default,
+``Planner(..., safeguard=False)`` turns it off) bounds that:
+
+1. the learned search runs with an expansion budget ``B``
+   (:func:`transpath.search.search_batch`'s ``budgets``);
+2. if it expands ``B`` nodes without reaching the goal, it stops and A* plans the task
+   from scratch.
+
+The result then carries A*'s path and cost (optimal), ``fallback=True``, and the
+expansions of both searches (``B`` + A*'s): a task never costs more than ``B`` plus A*'s
+expansions, and the report counts everything that was spent.
+
+The budget is ``B = max(MIN_BUDGET, factor * X)``, per planner (:data:`RULES`), with ``X``:
+
+* ``"octile"``: the octile distance from start to goal (cells);
+* ``"estimate"``: the larger of that distance and the network's own estimate of the
+  path (:func:`path_estimate`): the summed PPM of the free cells for the PPM planners
+  (the expected number of path cells), the predicted h*(start) for A*+HL.
+
+The rules were chosen by simulation from per-task expansions on the generalisation
+suite and the TMP test split (``benchmarks/safeguard_sim.py``; docs/results, session 10):
+a budget that trips where the learned search is merely slower than hoped costs ``B`` +
+A* on tasks where the learned search alone would have beaten A*, so each planner gets
+the tightest rule that left its in-distribution numbers unchanged. WA*+CF, whose cf map
+can send the search into dead ends that cost 5-17x A*'s expansions on mazes and rooms,
+has the tightest; neural-astar and the oracle planners have none.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+#: the smallest budget (expansions)
+MIN_BUDGET = 64
+SQRT2 = float(np.sqrt(2.0))
+
+
+@dataclass(frozen=True)
+class BudgetRule:
+    """``B = max(MIN_BUDGET, factor * X)``, ``X`` by ``basis`` ('octile' or 'estimate')."""
+
+    basis: str
+    factor: float
+
+
+#: planner base name -> its budget rule (measured: see the module docstring)
+RULES: dict[str, BudgetRule] = {
+    "wastar-cf": BudgetRule("octile", 32.0),
+    "gbfs-ppm": BudgetRule("estimate", 8.0),
+    "focal-ppm": BudgetRule("estimate", 32.0),
+    "astar-hl": BudgetRule("estimate", 128.0),
+}
+
+
+def octile_distance(starts: np.ndarray, goals: np.ndarray) -> np.ndarray:
+    """Octile distances of (N, 2) (row, col) starts and goals: (N,) float64."""
+    d = np.abs(np.asarray(starts, np.int64) - np.asarray(goals, np.int64))
+    lo = d.min(axis=1)
+    return d.max(axis=1) + (SQRT2 - 1.0) * lo
+
+
+def path_estimate(mode: str, grid: np.ndarray, start: Sequence[int],
+                  pmap: np.ndarray) -> float:
+    """The network's estimate of one task's path length: for ``mode`` 'ppm' the summed
+    PPM over the free cells of ``grid`` ((H, W) bool, True = blocked), for 'h' the
+    predicted h* at ``start`` (row, col); 0 for other modes (no estimate)."""
+    if mode == "ppm":
+        return float(np.asarray(pmap, np.float64)[~grid].sum())
+    if mode == "h":
+        return float(pmap[int(start[0]), int(start[1])])
+    return 0.0
+
+
+def budgets(planner: str, mode: str, grids: Sequence[np.ndarray], starts: np.ndarray,
+            goals: np.ndarray, maps: Sequence[np.ndarray]) -> np.ndarray | None:
+    """Per-task expansion budgets ((N,) int64) of the learned planner ``planner`` (a base
+    name of :data:`RULES`; None for a planner without a rule)."""
+    rule = RULES.get(planner)
+    if rule is None:
+        return None
+    x = octile_distance(starts, goals)
+    if rule.basis == "estimate":
+        est = np.array([path_estimate(mode, g, s, m)
+                        for g, s, m in zip(grids, starts, maps, strict=True)])
+        x = np.maximum(x, est)
+    b = np.maximum(float(MIN_BUDGET), rule.factor * x)
+    return np.minimum(b, float(2**62)).astype(np.int64)

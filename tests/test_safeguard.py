@@ -1,0 +1,96 @@
+"""The learned planners' safeguard (transpath.safeguard): expansion budgets, then A*."""
+
+import numpy as np
+import pytest
+
+from transpath import safeguard
+from transpath.errors import TranspathError
+from transpath.planners import Planner
+from transpath.search import astar, search_batch
+
+
+def _wall_grid():
+    g = np.zeros((64, 64), dtype=bool)
+    g[4:60, 32] = True  # a wall with gaps at the top and bottom
+    return g
+
+
+def test_search_batch_budget_stops_and_matches_unlimited():
+    g = _wall_grid()
+    s, t = np.array([[32, 5]] * 3), np.array([[32, 60]] * 3)
+    full = search_batch("astar", [g] * 3, s, t)
+    n = full[0].expansions
+    capped = search_batch("astar", [g] * 3, s, t, budgets=[10, n, n + 7])
+    assert (capped[0].found, capped[0].expansions) == (False, 10)
+    assert capped[0].cost == np.inf and len(capped[0].path) == 0
+    for r in capped[1:]:  # a budget the search does not exhaust changes nothing
+        assert r.found and r.expansions == n and r.cost == full[0].cost
+        assert np.array_equal(r.path, full[0].path)
+    score = np.random.default_rng(0).random((3, 64, 64))
+    free = search_batch("gbfs", [g] * 3, s, t, score)
+    cap = search_batch("gbfs", [g] * 3, s, t, score, budgets=[5, 5, 10**9])
+    assert [r.expansions for r in cap[:2]] == [5, 5] and not cap[0].found
+    assert cap[2].expansions == free[2].expansions and cap[2].found
+
+
+@pytest.mark.parametrize("budgets,msg", [([0, 5, 5], "integers >= 1"), ([5, 5], "3 integers"),
+                                         ([1.5, 2.0, 3.0], "integers")])
+def test_search_batch_rejects_bad_budgets(budgets, msg):
+    g = _wall_grid()
+    s, t = np.array([[32, 5]] * 3), np.array([[32, 60]] * 3)
+    with pytest.raises(TranspathError, match=msg):
+        search_batch("astar", [g] * 3, s, t, budgets=budgets)
+    with pytest.raises(TranspathError, match="no expansion budget"):
+        search_batch("jps", [g] * 3, s, t, budgets=[5, 5, 5])
+
+
+def test_budget_rules():
+    starts, goals = np.array([[0, 0], [10, 10]]), np.array([[0, 10], [13, 14]])
+    d = safeguard.octile_distance(starts, goals)
+    assert d[0] == pytest.approx(10.0) and d[1] == pytest.approx(4 + 3 * (2 ** 0.5 - 1))
+    g = np.zeros((16, 16), dtype=bool)
+    g[5, :] = True
+    ppm = np.full((16, 16), 0.5, np.float32)
+    assert safeguard.path_estimate("ppm", g, (0, 0), ppm) == pytest.approx(0.5 * 240)
+    h = np.arange(256, dtype=np.float32).reshape(16, 16)
+    assert safeguard.path_estimate("h", g, (2, 3), h) == pytest.approx(35.0)
+    b = safeguard.budgets("gbfs-ppm", "ppm", [g, g], starts, goals, [ppm, ppm])
+    k = safeguard.RULES["gbfs-ppm"].factor
+    assert b.dtype == np.int64 and list(b) == [int(k * 120), int(k * 120)]
+    b = safeguard.budgets("wastar-cf", "cf", [g, g], starts, goals, [ppm, ppm])
+    k = safeguard.RULES["wastar-cf"].factor
+    assert list(b) == [max(safeguard.MIN_BUDGET, int(k * x)) for x in d]
+    assert safeguard.budgets("neural-astar", "cost", [g, g], starts, goals, [ppm, ppm]) is None
+
+
+def test_planner_falls_back_to_astar_on_misleading_guidance():
+    """A cf map that lures WA*+CF into a dead-end pocket: with the safeguard the task costs
+    exactly its budget + A*'s expansions and gets A*'s optimal path; without, the learned
+    search alone pays for the whole pocket (more than twice A*'s expansions here)."""
+    n = 160
+    g = np.zeros((n, n), dtype=bool)
+    g[10:150, 120] = True  # a U open towards the start, closed towards the goal
+    g[10, 10:121] = True
+    g[149, 10:121] = True
+    start, goal = (80, 4), (80, 156)
+    cf = np.full((n, n), 1e-3, np.float32)
+    cf[11:149, 11:120] = 1.0  # "the path runs through the pocket"
+    on = Planner.from_pretrained("wastar-cf", device="cpu")
+    off = Planner.from_pretrained("wastar-cf", device="cpu", safeguard=False)
+    ref = astar(g, start, goal)
+    r_off = off.plan(g, start, goal, cf)
+    r_on = on.plan(g, start, goal, cf)
+    budget = int(safeguard.budgets("wastar-cf", "cf", [g], np.array([start]),
+                                   np.array([goal]), [cf])[0])
+    assert budget < ref.expansions
+    assert not r_off.fallback and r_off.expansions > 2 * ref.expansions
+    assert r_on.fallback and r_on.found
+    assert r_on.expansions == budget + ref.expansions < r_off.expansions
+    assert r_on.cost == pytest.approx(ref.cost)
+    assert np.array_equal(r_on.path, ref.path)
+    # within the budget the safeguard changes nothing (open ground, cf = 1: A*'s order)
+    g2 = np.zeros((64, 64), dtype=bool)
+    good = np.ones((64, 64), np.float32)
+    a, b = on.plan(g2, (3, 2), (60, 50), good), off.plan(g2, (3, 2), (60, 50), good)
+    assert not a.fallback and a.expansions == b.expansions and a.cost == b.cost
+    assert np.array_equal(a.path, b.path)
