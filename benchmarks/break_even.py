@@ -68,7 +68,7 @@ def row(planner: Planner, grid: np.ndarray, s: np.ndarray, g: np.ndarray, n: int
     ref = search_batch("astar", [grid] * n, s, g, corner_cutting=False)
     a_ms = 1000 * (time.process_time() - t0) / n
     t0 = time.perf_counter()
-    maps, _, guide = planner._predict([grid] * n, s, g)
+    maps, _, guide = planner.predict_timed([grid] * n, s, g)
     net_ms = 1000 * (time.perf_counter() - t0) / n
     res = planner.plan_batch([grid] * n, s, g, maps, guide_expansions=guide)
     srch = float(np.mean([r.search_ms for r in res]))

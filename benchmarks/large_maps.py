@@ -6,9 +6,9 @@ corner cutting: A* as the reference, then GBFS+PPM and FS+PPM guided by
 * ``native``: the network on the whole map (what transpath did before the pyramid);
 * ``pyramid``: :mod:`transpath.pyramid` as shipped: the top route is A* on the map's
   block graph;
-* ``pyramid+network``: the pyramid with two descents, the network's top route (checked
-  on the block graph) and the graph's A* route, merged by maximum;
-* ``pyramid-pooled``: session 6's pyramid: both top routes on the pooled grid;
+
+(the variants ``pyramid+network`` and ``pyramid-pooled`` of earlier sessions lost and were
+removed from the product; their numbers are in docs/results)
 
 and prints per map and per class (city, game, ...) the mean expansions and cost ratios
 to A* (%, coarse-route expansions included), the guidance and search ms per task, and
@@ -16,7 +16,7 @@ the peak resident memory of the process. ``native`` is skipped on maps above
 ``--native-max`` cells a side (its attention grows with the square of the cells).
 
     python benchmarks/large_maps.py --threads 1 [--weights W.safetensors] [--maps a,b]
-        [--methods pyramid-pooled,pyramid+network,pyramid]
+        [--methods native,pyramid]
 """
 
 from __future__ import annotations
@@ -31,17 +31,23 @@ import torch
 from transpath.evaluate_movingai import map_class, resolve_scen, scen_tasks
 from transpath.evaluate_ood import resolve_map
 from transpath.planners import Planner
-from transpath.pyramid import PyramidConfig
 from transpath.search import search_batch
 
 DEFAULT_MAPS = ("Berlin_1_256,Boston_0_256,Paris_1_256,AR0011SR,BigGameHunters,brc202d,"
                 "den001d,arena,maze512-32-0,random512-25-0,8room_000")
 
 
+class NativePlanner(Planner):
+    """The PPM network run on the whole map, as on 64x64 maps (not shipped)."""
+
+    def uses_pyramid(self, shape: tuple[int, int]) -> bool:
+        return False
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--maps", default=DEFAULT_MAPS)
-    ap.add_argument("--methods", default="native,pyramid-pooled,pyramid+network,pyramid")
+    ap.add_argument("--methods", default="native,pyramid")
     ap.add_argument("--weights", default=None, help="PPM weights (default: shipped)")
     ap.add_argument("--buckets", type=int, default=2)
     ap.add_argument("--per-bucket", type=int, default=10)
@@ -49,21 +55,16 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=1)
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
-    configs = {"pyramid": PyramidConfig(),
-               "pyramid+network": PyramidConfig(top_routes=("network", "astar")),
-               "pyramid-pooled": PyramidConfig(top_routes=("network", "astar"),
-                                               top_graph="pooled")}
-    bad = [m for m in args.methods.split(",") if m != "native" and m not in configs]
+    bad = [m for m in args.methods.split(",") if m not in ("native", "pyramid")]
     if bad:
-        raise SystemExit(f"--methods: unknown {bad}; choose from native, {', '.join(configs)}")
+        raise SystemExit(f"--methods: unknown {bad}; choose from native, pyramid")
     methods = args.methods.split(",")
     planners = {}
     for m in methods:
         for name in ("gbfs-ppm", "focal-ppm"):
-            planners[(m, name)] = Planner.from_pretrained(
-                name, args.weights, precision="bf16", corner_cutting=False,
-                large_maps="native" if m == "native" else "pyramid",
-                pyramid=configs.get(m))
+            cls = NativePlanner if m == "native" else Planner
+            planners[(m, name)] = cls.from_pretrained(
+                name, args.weights, precision="bf16", corner_cutting=False)
     rows: dict[tuple[str, str, str], list[tuple[float, float, float, float]]] = {}
     print(f"weights: {planners[(methods[0], 'gbfs-ppm')].weights_source}; "
           f"{args.threads} torch thread(s)")
@@ -88,7 +89,7 @@ def main() -> None:
                 p = planners[(m, pname)]
                 if maps is None:  # one guidance for both searches
                     t0 = time.perf_counter()
-                    maps, _, guide = p._predict([grid] * len(tasks), s, g)
+                    maps, _, guide = p.predict_timed([grid] * len(tasks), s, g)
                     net = (time.perf_counter() - t0) / len(tasks)
                 t0 = time.perf_counter()
                 res = p.plan_batch([grid] * len(tasks), s, g, maps, guide_expansions=guide)

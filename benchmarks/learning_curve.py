@@ -22,7 +22,6 @@ from pathlib import Path
 import numpy as np
 
 PLANNERS = {"ppm": ["gbfs-ppm", "focal-ppm"], "cf": ["wastar-cf"], "h": ["astar-hl"],
-            "multi": ["gbfs-ppm", "focal-ppm", "wastar-cf", "astar-hl"],
             "field": ["wastar-cf", "astar-hl"], "cost": ["neural-astar"]}
 
 

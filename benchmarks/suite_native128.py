@@ -18,6 +18,14 @@ from transpath.evaluate_suite import family_tasks
 from transpath.planners import Planner
 
 
+class NativePlanner(Planner):
+    """The PPM network run on the whole map, as on 64x64 maps (the product guides maps
+    larger than one tile through the pyramid; this variant lost, docs/results)."""
+
+    def uses_pyramid(self, shape: tuple[int, int]) -> bool:
+        return False
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--weights", default=None, help="ppm .safetensors (default: shipped)")
@@ -32,8 +40,8 @@ def main() -> None:
     planners = {"astar": Planner("astar")}
     for name in ("gbfs-ppm", "focal-ppm"):
         for how in ("pyramid", "native"):
-            planners[f"{name} {how}"] = Planner.from_pretrained(name, args.weights,
-                                                                 large_maps=how)
+            cls = NativePlanner if how == "native" else Planner
+            planners[f"{name} {how}"] = cls.from_pretrained(name, args.weights)
     rows = []
     totals: dict[str, list[float]] = {k: [] for k in planners}
     costs: dict[str, list[float]] = {k: [] for k in planners}

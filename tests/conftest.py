@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -22,6 +23,39 @@ def require_shared(*parts: str) -> Path:
     if not p.exists():
         pytest.skip(f"shared data not found: {p} (set TRANSPATH_SHARED_DATA)")
     return p
+
+
+def grid_graph(grid: np.ndarray, cc: bool):  # -> scipy.sparse.csr_matrix
+    """Independent reference: the explicit 8-connected graph of ``grid`` (edges from
+    ``transpath.grid.can_move`` under the rule ``cc``), as a scipy sparse matrix."""
+    from scipy.sparse import csr_matrix
+
+    from transpath.grid import MOVES, SQRT2, can_move
+
+    h, w = grid.shape
+    rows, cols, vals = [], [], []
+    for r in range(h):
+        for c in range(w):
+            if grid[r, c]:
+                continue
+            for dr, dc in MOVES:
+                b = (r + int(dr), c + int(dc))
+                if can_move(grid, (r, c), b, cc):
+                    rows.append(r * w + c)
+                    cols.append(b[0] * w + b[1])
+                    vals.append(SQRT2 if dr and dc else 1.0)
+    return csr_matrix((vals, (rows, cols)), shape=(h * w, h * w))
+
+
+def scipy_dist(grid: np.ndarray, source, cc: bool) -> np.ndarray:
+    """Independent reference: scipy's Dijkstra from ``source`` on :func:`grid_graph`;
+    (H, W) float64, inf where unreachable or blocked."""
+    from scipy.sparse.csgraph import dijkstra
+
+    h, w = grid.shape
+    d = dijkstra(grid_graph(grid, cc), indices=source[0] * w + source[1])
+    d[grid.reshape(-1)] = np.inf
+    return d.reshape(h, w)
 
 
 @pytest.fixture(scope="session")

@@ -90,6 +90,26 @@ def test_scen_default_forbids_corner_cutting(squeeze: Path, tmp_path: Path) -> N
     assert row["found"] is True and row["cost"] == pytest.approx(2**0.5)
 
 
+@pytest.mark.parametrize("algorithm", ["astar", "wastar", "focal", "gbfs", "dijkstra", "theta",
+                                       "jps", "jps_plus"])
+def test_algorithm_is_a_deprecated_alias_of_planner(algorithm: str) -> None:
+    """``--algorithm X`` and ``--planner X`` print the same rows, those of
+    :func:`transpath.search.solve`."""
+    extra = ["--weight", "3"] if algorithm in ("wastar", "focal") else []
+    a = _run("example", "--algorithm", algorithm, "--json", *extra)
+    p = _run("example", "--planner", algorithm, "--json", *extra)
+    assert a.exit_code == p.exit_code == 0, (a.output, p.output)
+    assert a.stdout == p.stdout
+    grid = read_map(example_map())
+    for row, e in zip(_json_lines(p.stdout), read_scen(example_scen()), strict=True):
+        r = solve_task(grid, e.start, e.goal, algorithm, corner_cutting=False,
+                       weight=3.0 if extra else None)
+        assert (row["cost"], row["expansions"], row["path_len"], row["scanned"]) == (
+            r.cost, r.expansions, len(r.path), r.scanned)
+    both = _run("example", "--algorithm", algorithm, "--planner", "astar")
+    assert isinstance(both.exception, TranspathError) and "not both" in str(both.exception)
+
+
 @pytest.mark.parametrize("algorithm", ["astar", "wastar", "focal", "gbfs", "dijkstra", "theta"])
 def test_every_algorithm_on_example(algorithm: str) -> None:
     grid = read_map(example_map())

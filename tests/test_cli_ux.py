@@ -173,18 +173,27 @@ def test_evaluate_ood_skips_a_degenerate_map_up_front(tmp_path):
                            progress=False)
 
 
-def test_license_file_is_there():
+def test_license_file_matches_the_declared_license():
+    import tomllib
+
     root = Path(__file__).resolve().parents[1]
-    text = (root / "LICENSE").read_text()
-    assert text.startswith("MIT License")
+    declared = tomllib.loads((root / "pyproject.toml").read_text())["project"]["license"]
+    assert (root / "LICENSE").read_text().startswith(f"{declared['text']} License")
 
 
 def test_warmup_compiles_the_batch_kernels():
+    from transpath.search import ALGORITHMS, search_batch, warmup
     from transpath.search import _kernels as K
-    from transpath.search import warmup
 
     warmup()
-    assert all(b.signatures for b in K._BATCHES.values()) and K.theta_star_batch.signatures
+    kernels = [*K._BATCHES.values(), K.theta_star_batch]
+    before = [len(k.signatures) for k in kernels]
+    grid = np.zeros((5, 6), bool)
+    maps = np.ones((1, 5, 6))
+    for name in ALGORITHMS:  # every batch kernel a search can call: none compiles again
+        search_batch(name, grid[None], np.array([[0, 0]]), np.array([[4, 5]]), maps,
+                     return_expanded=True)
+    assert [len(k.signatures) for k in kernels] == before and all(before)
 
 
 def test_help_is_readable_at_80_columns():

@@ -8,6 +8,7 @@ import pytest
 import torch
 
 from transpath.errors import TranspathError
+from transpath.grid import path_cost
 from transpath.model import make_input
 from transpath.planners import Planner, load_planner_model
 
@@ -71,10 +72,18 @@ def test_planner_engines_agree_with_torch(engine, ppm_model):
     p = Planner("gbfs-ppm", ppm_model, precision="fp32", engine=engine)
     got = p.predict(g, s, t)
     assert got.shape == ref.shape and np.abs(got - ref).max() < 2e-3
-    # the planned paths agree with torch's on the same tasks
+    # on torch's maps the engine planner's searches are torch's, path for path; on its own
+    # (within 2e-3) every path is valid and of the reported cost
     res_t = Planner("gbfs-ppm", ppm_model, precision="fp32").plan_batch(g, s, t)
+    same = p.plan_batch(g, s, t, [r.predicted for r in res_t])
+    for a, b in zip(res_t, same, strict=True):
+        assert (a.found, a.cost, a.expansions) == (b.found, b.cost, b.expansions)
+        np.testing.assert_array_equal(a.path, b.path)
     res_e = p.plan_batch(g, s, t)
     assert [r.found for r in res_t] == [r.found for r in res_e]
+    for grid, r in zip(g, res_e, strict=True):
+        if r.found:
+            assert path_cost(grid, r.path, True) == pytest.approx(r.cost)
     if engine == "openvino":  # bf16 on OpenVINO, as the planners' bf16 on torch
         b = Planner("gbfs-ppm", ppm_model, precision="bf16", engine=engine).predict(g, s, t)
         assert np.abs(b - ref).max() < 0.1

@@ -11,9 +11,14 @@ import pytest
 import transpath
 
 
-def test_every_exported_name_resolves() -> None:
+def test_every_exported_name_is_its_home_module_object() -> None:
+    from importlib import import_module
+
     for name in transpath.__all__:
-        assert getattr(transpath, name) is not None, name
+        home = transpath._LAZY.get(name)
+        if home is not None:  # the lazy names: the very object of the module named
+            assert getattr(transpath, name) is getattr(import_module(home), name), name
+    assert sorted(dir(transpath)) == sorted(transpath.__all__)
     with pytest.raises(AttributeError, match="no attribute 'nope'"):
         transpath.nope  # noqa: B018
 

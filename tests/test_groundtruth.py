@@ -6,40 +6,17 @@ import math
 
 import numpy as np
 import pytest
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra as sp_dijkstra
 
-from conftest import require_shared
+from conftest import require_shared, scipy_dist
 from transpath.data import groundtruth as G
 from transpath.errors import TranspathError
-from transpath.grid import SQRT2, can_move, octile, octile_map
+from transpath.grid import can_move, octile, octile_map
 from transpath.search import _kernels as K
 from transpath.search import line_of_sight
 
 
 def random_grid(rng: np.random.Generator, h: int = 14, w: int = 17, p: float = 0.3) -> np.ndarray:
     return rng.random((h, w)) < p
-
-
-def scipy_dist(grid: np.ndarray, source: tuple[int, int], cc: bool) -> np.ndarray:
-    """Independent reference: scipy's Dijkstra on the explicit 8-connected graph."""
-    h, w = grid.shape
-    rows, cols, vals = [], [], []
-    for r in range(h):
-        for c in range(w):
-            if grid[r, c]:
-                continue
-            for dr in (-1, 0, 1):
-                for dc in (-1, 0, 1):
-                    if (dr or dc) and can_move(grid, (r, c), (r + dr, c + dc), cc) \
-                            if 0 <= r + dr < h and 0 <= c + dc < w else False:
-                        rows.append(r * w + c)
-                        cols.append((r + dr) * w + c + dc)
-                        vals.append(SQRT2 if dr and dc else 1.0)
-    m = csr_matrix((vals, (rows, cols)), shape=(h * w, h * w))
-    d = sp_dijkstra(m, indices=source[0] * w + source[1])
-    d[grid.reshape(-1)] = np.inf
-    return d.reshape(h, w)
 
 
 def free_cell(grid: np.ndarray, rng: np.random.Generator) -> tuple[int, int]:
@@ -91,7 +68,7 @@ def test_anyangle_field_bounds_and_truncation(cc: bool) -> None:
         # truncation at a limit is exact below it
         limit = float(np.median(aa[fin]))
         h, w = grid.shape
-        tr = K.theta_field(G._flat(grid), h, w, src[0] * w + src[1], cc, limit)
+        tr = K.theta_field(G.flat_grid(grid), h, w, src[0] * w + src[1], cc, limit)
         tr = tr.reshape(h, w)
         below = aa <= limit
         np.testing.assert_array_equal(tr[below], aa[below])
@@ -121,7 +98,7 @@ def test_ppm_is_one_on_theta_path_and_valid(cc: bool) -> None:
         grid = random_grid(rng, 24, 24, 0.25)
         (s, t, _), = G.sample_tasks(grid, 1, rng, corner_cutting=cc, min_component=8)
         h, w = grid.shape
-        cost, flat_verts = K.theta_route(G._flat(grid), h, w, s[0] * w + s[1], t[0] * w + t[1], cc)
+        cost, flat_verts = K.theta_route(G.flat_grid(grid), h, w, s[0] * w + s[1], t[0] * w + t[1], cc)
         verts = [divmod(int(v), w) for v in flat_verts]
         assert verts[0] == s and verts[-1] == t
         length = sum(math.dist(a, b) for a, b in zip(verts, verts[1:], strict=False))
@@ -169,7 +146,7 @@ def test_sample_tasks_rule(cc: bool) -> None:
     rng = np.random.default_rng(7)
     for _ in range(10):
         grid = random_grid(rng, 20, 20, 0.35)
-        labels, sizes = G.components(G._flat(grid), 20, 20, cc)
+        labels, sizes = G.components(G.flat_grid(grid), 20, 20, cc)
         for s, t, dist in G.sample_tasks(grid, 5, rng, corner_cutting=cc, min_component=10):
             assert not grid[s] and not grid[t] and s != t
             comp = sizes[labels[t[0] * 20 + t[1]]]

@@ -96,8 +96,73 @@ def test_planner_names_and_bounds():
     assert planner_spec("wastar-w2").name == "wastar"
 
 
-@pytest.mark.parametrize("name", ["dijkstra", "oracle-astar", "gbfs-ppm-w3", "focal-ppm-w0.5",
-                                  "oracle-wastar", "oracle-neural-astar", "neural-astar-w2", ""])
+def test_planner_name_grammar():
+    from transpath.algorithms import PlannerName
+
+    p = PlannerName.parse("official-gbfs-ppm")
+    assert (p.label, p.spec.name, p.weights) == ("official-gbfs-ppm", "gbfs-ppm", "official")
+    assert PlannerName.parse("gbfs-ppm@official").label == "official-gbfs-ppm"
+    f = PlannerName.parse("focal-ppm-w4@runs/cnn.safetensors")
+    assert (f.label, f.spec.weight, f.weights) == ("focal-ppm-w4@cnn", 4.0, "runs/cnn.safetensors")
+    g = PlannerName.parse("focal-ppm", weight=3, weights="x.safetensors")
+    assert (g.label, g.spec.bound, g.weights) == ("focal-ppm-w3", 3.0, "x.safetensors")
+    assert PlannerName.parse(" wastar-w2 ").label == "wastar"
+    assert PlannerName.parse("focal", weight=3).spec.algorithm == "focal_search"
+    for bad, msg in (("official-astar-hl", "official weights exist only"),
+                     ("official-oracle-gbfs-ppm", "uses no network"),
+                     ("astar@x.safetensors", "uses no network"),
+                     ("gbfs-ppm@", "nothing after"),
+                     ("official-gbfs-ppm@x.safetensors", "official weights"),
+                     ("gbfs-ppm@x.safetensors", "drop --weights"),
+                     ("", "empty planner name")):
+        with pytest.raises(TranspathError, match=msg):
+            PlannerName.parse(bad, weights="y.safetensors" if "drop" in msg else None)
+    with pytest.raises(TranspathError, match="uses no network"):
+        PlannerName.parse("astar", weights="official")
+
+
+@pytest.mark.parametrize("name", ["dijkstra", "astar", "wastar", "focal", "gbfs", "theta",
+                                  "jps", "jps_plus"])
+def test_classic_planners_plan_as_the_solve_algorithms(name, monkeypatch):
+    """Every algorithm of ``transpath solve`` is a planner without a learned map: the same
+    results as :func:`transpath.search.solve`, and the plot's expanded mask comes with the
+    first task's result (each task searched once)."""
+    import transpath.search as S
+    from transpath.assets import example_map, example_scen
+    from transpath.io import read_map, read_scen
+    from transpath.planners import plan_on_grid
+
+    grid = read_map(example_map())
+    tasks = [(e.start, e.goal) for e in read_scen(example_scen())] * 6  # 72: two chunks
+    searched = []
+    real = S.search_batch
+
+    def counting(*a, **k):
+        searched.append(len(a[2]))
+        return real(*a, **k)
+
+    monkeypatch.setattr(S, "search_batch", counting)
+    weight = 3.0 if name in ("wastar", "focal") else None
+    p = Planner(name, corner_cutting=False, weight=weight)
+    res = plan_on_grid(p, grid, tasks, expanded_first=True)
+    assert sum(searched) == len(tasks)
+    assert p.spec.bound == {"wastar": 3.0, "focal": 3.0, "gbfs": None}.get(name, 1.0)
+    for i, ((s, t), r) in enumerate(zip(tasks[:12], res, strict=False)):
+        ref = S.solve(grid, s, t, name, weight=weight, corner_cutting=False,
+                      return_expanded=i == 0)
+        assert (r.found, r.cost, r.expansions, r.scanned) == (
+            ref.found, ref.cost, ref.expansions, ref.scanned), (name, i)
+        np.testing.assert_array_equal(r.path, ref.path)
+        assert r.predicted is None and r.network_ms == 0.0
+        if i == 0:
+            np.testing.assert_array_equal(r.expanded, ref.expanded)
+        else:
+            assert r.expanded is None
+
+
+@pytest.mark.parametrize("name", ["nope", "oracle-astar", "gbfs-ppm-w3", "focal-ppm-w0.5",
+                                  "oracle-wastar", "oracle-neural-astar", "neural-astar-w2", "",
+                                  "astar-w2", "oracle-focal", "oracle-dijkstra", "gbfs-w2"])
 def test_bad_planner_names(name):
     with pytest.raises(TranspathError, match="planner"):
         planner_spec(name)
@@ -153,8 +218,8 @@ def test_weights_in_dir_prefers_the_mode_file_then_the_shared_one(tmp_path):
     assert weights_in_dir(tmp_path, "ppm") is None
     (tmp_path / "cf.safetensors").write_bytes(b"x")
     assert weights_in_dir(tmp_path, "cf").name == "cf.safetensors"
-    (tmp_path / "multi.safetensors").write_bytes(b"x")
-    assert weights_in_dir(tmp_path, "ppm").name == "multi.safetensors"
+    (tmp_path / "multi.safetensors").write_bytes(b"x")  # the removed three-head mode's file
+    assert weights_in_dir(tmp_path, "ppm") is None
     with pytest.raises(TranspathError, match="mode"):
         weights_in_dir(tmp_path, "nope")
 
@@ -188,7 +253,10 @@ def test_learned_planners_valid_paths_and_bounds(weights_dir, name):
         if spec.bound is not None:
             assert r.cost <= spec.bound * opt + 1e-9
         assert r.predicted.shape == g.shape and r.predicted.dtype == np.float32
-        assert r.network_ms > 0 and r.search_ms >= 0
+    # the batch's network and search times are shared equally by its tasks
+    assert results[0].network_ms > 0
+    assert len({(r.network_ms, r.search_ms) for r in results}) == 1
+    assert all(r.network_ms == 0.0 for r in Planner("astar").plan_batch(grids, starts, goals))
 
 
 def test_predict_shapes_ranges_and_padding(weights_dir):

@@ -99,14 +99,8 @@ def test_pyramid_ppm_feeds_the_network_tiles_only_and_batches_tasks():
             out[i] = np.exp(-d / (1.0 + np.hypot(*(t[i] - s[i]))))
         return out
 
-    # levels: 300x200 -> [8, 4, 2, 1], 130x90 -> [4, 2, 1]: one network call per round;
-    # with the network's own top-level route as well, the top level is a round of its own
-    maps, guide = pyramid_ppm(grids, starts, goals, predict,
-                              PyramidConfig(top_routes=("network", "astar")))
-    assert len(calls) == 4
-    assert calls[0][0] == 2  # both tasks' top levels in one batch
-    calls.clear()
-    maps, guide = pyramid_ppm(grids, starts, goals, predict)  # default: A* on the block graph
+    # levels: 300x200 -> [8, 4, 2, 1], 130x90 -> [4, 2, 1]: one network call per round
+    maps, guide = pyramid_ppm(grids, starts, goals, predict)  # the top level: A* on blocks
     assert len(calls) == 3  # no network at the top level
     assert calls[0][0] > 2  # both tasks' windows of the first level below the top, one batch
     assert [m.shape for m in maps] == [(300, 200), (130, 90)]
@@ -164,7 +158,7 @@ def ppm_planners():
 
 
 def test_planner_keeps_its_pyramid_cache_until_cleared(ppm_planners):
-    import transpath.search as S
+    from transpath.search.workspace import WORKSPACE
 
     p = ppm_planners["gbfs-ppm"]
     grid = random_grid(150, 140, seed=8)
@@ -175,13 +169,12 @@ def test_planner_keeps_its_pyramid_cache_until_cleared(ppm_planners):
     assert p._pyramid_cache is cache and len(cache._per_map) == 1
     assert (again.cost, again.expansions) == (first.cost, first.expansions)
     p.clear_cache()
-    assert p._pyramid_cache is None and S._WORKSPACE.cells == 0
+    assert p._pyramid_cache is None and WORKSPACE.cells == 0
     assert p.plan(grid, (0, 0), (149, 139)).expansions == first.expansions
 
 
 def test_planners_use_the_pyramid_on_large_grids(ppm_planners):
     from transpath.grid import path_cost
-    from transpath.planners import Planner
 
     g = random_grid(160, 130, density=0.2, seed=4)
     s, t = (0, 0), (159, 129)
@@ -196,16 +189,13 @@ def test_planners_use_the_pyramid_on_large_grids(ppm_planners):
         assert r.predicted.shape == g.shape and r.predicted.max() == 1.0
         if name == "focal-ppm":
             assert r.cost <= 2 * ref.cost + 1e-9
-        native = Planner(name, p.model, corner_cutting=False, large_maps="native").plan(g, s, t)
-        assert native.found and native.guide_expansions == 0
-    with pytest.raises(TranspathError, match="large_maps"):
-        Planner("astar", large_maps="tiles")
 
 
 def test_search_memory_is_checked_before_allocating(monkeypatch):
     import transpath.search as search
+    import transpath.search.checks as checks
 
-    monkeypatch.setattr(search, "physical_memory", lambda: 200 * 2**20)  # 200 MiB
+    monkeypatch.setattr(checks, "physical_memory", lambda: 200 * 2**20)  # 200 MiB
     g = np.zeros((1200, 1200), bool)  # 1.44M cells x 96 B = 132 MiB > 100 MiB
     with pytest.raises(TranspathError, match=r"grid 1200x1200: a search needs about"):
         search.astar(g, (0, 0), (5, 5))

@@ -17,9 +17,8 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra as csgraph_dijkstra
 
+from conftest import scipy_dist
 from transpath.errors import TranspathError
 from transpath.grid import MOVES, SQRT2, can_move, octile, path_cost
 from transpath.search import (
@@ -65,29 +64,6 @@ def tasks(draw, max_side: int = 12):
 
 
 # ------------------------------------------------------------------ references
-def grid_graph(grid: np.ndarray, cc: bool) -> csr_matrix:
-    """Explicit 8-connected graph of ``grid`` built from ``transpath.grid.can_move``."""
-    h, w = grid.shape
-    rows, cols, vals = [], [], []
-    for r in range(h):
-        for c in range(w):
-            if grid[r, c]:
-                continue
-            for dr, dc in MOVES:
-                b = (r + int(dr), c + int(dc))
-                if can_move(grid, (r, c), b, cc):
-                    rows.append(r * w + c)
-                    cols.append(b[0] * w + b[1])
-                    vals.append(SQRT2 if dr and dc else 1.0)
-    return csr_matrix((vals, (rows, cols)), shape=(h * w, h * w))
-
-
-def scipy_dist(grid: np.ndarray, source, cc: bool) -> np.ndarray:
-    h, w = grid.shape
-    d = csgraph_dijkstra(grid_graph(grid, cc), indices=source[0] * w + source[1])
-    return d.reshape(h, w)
-
-
 @functools.total_ordering
 class Exact:
     """The exact number ``a + b * sqrt(2)`` (``a``, ``b`` rationals): compared exactly

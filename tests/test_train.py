@@ -144,13 +144,22 @@ def test_full_run_writes_checkpoint_logs_snapshots(full_run):
 
 def test_kill_9_then_resume_equals_uninterrupted(full_run, tiny_data, tmp_path):
     run = tmp_path / "killed"
-    # a real process, SIGKILLed right after the checkpoint of step 8 (mid epoch 2)
+    # a real process, SIGKILLed right after the checkpoint of step 8 (mid epoch 2): a
+    # callback after the run's own, which saved in the same hook just before
     code = textwrap.dedent(f"""
+        import os, signal
+        import lightning.pytorch as pl
         import torch; torch.set_num_threads(1)
         from transpath.train import TrainConfig, fit
+
+        class Crash(pl.Callback):
+            def on_train_batch_end(self, trainer, *args):
+                if trainer.global_step >= 8:
+                    os.kill(os.getpid(), signal.SIGKILL)
+
         cfg = TrainConfig(**{tiny_config(checkpoint_every_steps=4).to_dict()!r})
         fit(cfg, {str(run)!r}, data_dir={str(tiny_data)!r}, deterministic=True,
-            _kill_after_step=8)
+            callbacks=[Crash()])
     """)
     p = subprocess.run([sys.executable, "-c", code], env={**os.environ, **ENV},
                        capture_output=True, text=True, timeout=120)

@@ -1,41 +1,262 @@
-"""The names of the search algorithms, in one place (no heavy imports: the CLI reads
-them to build its options before any kernel is compiled).
+"""The vocabulary of transpath in one place: the search algorithms, the planners and the
+grammar of planner names (no heavy imports: the CLI reads it to build its options before
+any kernel is compiled).
 
-* :data:`SOLVE_ALGORITHMS`: what ``transpath solve`` and :func:`transpath.search.solve` run.
-* :data:`ALIASES`: short names :func:`transpath.search.search_batch` also accepts.
-* :data:`DEFAULT_WEIGHT`: the weight of weighted A* and Focal Search (the paper's w = 2).
-
-* :data:`PLANNERS`: the planners (``astar``, ``wastar-cf``, ``gbfs-ppm`` ...), each an
-  algorithm joined to a learned (or ground-truth) map; :mod:`transpath.planners` parses
-  their names (``oracle-`` prefix, ``-w`` suffix) and runs them.
+* :data:`ALGORITHMS`: every search algorithm, one :class:`Algorithm` row each -- its
+  kernel (and the best-first kernel's queue and heuristic modes), the per-cell map it
+  needs, its default weight, whether it takes a weight, whether it re-opens closed
+  nodes, its cost bound. :mod:`transpath.search` runs them from this table.
+* :data:`ALIASES`: the short names :func:`transpath.search.solve` and
+  :func:`transpath.search.search_batch` also accept (``focal``, ``theta``, ``hl``, ``cf``).
+* :data:`PLANNERS`: every planner, an algorithm joined to the per-cell map it searches
+  on (a network's head, its ground truth for ``oracle-``, the goal closeness, or none);
+  :data:`PLANNER_NAMES`: the planners evaluated and offered by default.
+* :func:`planner_spec` (``[oracle-]BASE[-w<weight>]``) and :meth:`PlannerName.parse`
+  (``official-`` prefix and ``@official`` / ``@FILE`` suffix on top): the one parser of
+  planner names, used by the CLI, the evaluations and the web playground.
 """
 
 from __future__ import annotations
 
-#: The algorithms of ``transpath solve``, in the order its help lists them.
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+from transpath.errors import TranspathError
+
+#: Default suboptimality weight of WA* and Focal Search (the paper's w = 2).
+DEFAULT_WEIGHT = 2.0
+
+
+@dataclass(frozen=True)
+class Algorithm:
+    """One search algorithm (a row of :data:`ALGORITHMS`).
+
+    ``kernel``: ``'best_first'`` (the one best-first kernel, with ``queue`` ``'astar'`` /
+    ``'focal'`` / ``'gbfs'`` and ``heuristic`` ``'octile'`` / ``'map'`` / ``'cf'`` /
+    ``'cost'``), ``'theta_star'``, ``'jps'``, ``'jps_plus'`` or ``'dijkstra'``. ``map``:
+    the per-cell map it needs (``'h'``, ``'cf'``, ``'cost'``, ``'score'``) or None.
+    ``weight``: its default weight; ``weighted``: it takes another one (A*'s heuristic
+    weight, Focal's bound); ``reopen``: closed nodes re-opened by default; ``bound``:
+    the cost bound as a multiple of the optimal cost (a weighted algorithm's is its
+    weight), None where there is none.
+    """
+
+    name: str
+    kernel: str
+    queue: str | None = None
+    heuristic: str | None = None
+    map: str | None = None
+    weight: float = 1.0
+    weighted: bool = False
+    reopen: bool = False
+    bound: float | None = None
+
+    def bound_for(self, weight: float) -> float | None:
+        """The cost bound when run with ``weight``."""
+        return float(weight) if self.weighted else self.bound
+
+
+_ROWS = (
+    Algorithm("astar", "best_first", "astar", "octile", weighted=True, reopen=True),
+    Algorithm("wastar", "best_first", "astar", "octile", weight=DEFAULT_WEIGHT, weighted=True,
+              reopen=True),
+    Algorithm("astar_heuristic", "best_first", "astar", "map", "h", reopen=True),
+    Algorithm("wastar_cf", "best_first", "astar", "cf", "cf", reopen=True),
+    Algorithm("astar_costmap", "best_first", "astar", "cost", "cost"),
+    Algorithm("focal_search", "best_first", "focal", "octile", "score", weight=DEFAULT_WEIGHT,
+              weighted=True, reopen=True),
+    Algorithm("gbfs", "best_first", "gbfs", "octile", "score"),
+    Algorithm("theta_star", "theta_star", bound=1.0),
+    Algorithm("jps", "jps", bound=1.0),
+    Algorithm("jps_plus", "jps_plus", bound=1.0),
+    Algorithm("dijkstra", "dijkstra", bound=1.0),
+)
+#: Every search algorithm by its :func:`transpath.search.search_batch` name.
+ALGORITHMS: dict[str, Algorithm] = {a.name: a for a in _ROWS}
+#: Short names -> :data:`ALGORITHMS` names.
+ALIASES: dict[str, str] = {"hl": "astar_heuristic", "cf": "wastar_cf", "focal": "focal_search",
+                           "theta": "theta_star"}
+#: The algorithms of ``transpath solve`` (and :func:`transpath.search.solve`), in the
+#: order its help lists them; each is also a planner name.
 SOLVE_ALGORITHMS: tuple[str, ...] = ("astar", "wastar", "focal", "gbfs", "dijkstra", "theta",
                                      "jps", "jps_plus")
-#: Short names -> :func:`transpath.search.search_batch` algorithm names.
-ALIASES: dict[str, str] = {"wastar": "astar", "hl": "astar_heuristic", "cf": "wastar_cf",
-                           "focal": "focal_search", "theta": "theta_star"}
-#: Default suboptimality weight of WA* and Focal Search.
-DEFAULT_WEIGHT = 2.0
-#: Planner base name -> (search_batch algorithm, map mode, default weight, weighted (its
-#: bound is the weight), fixed cost bound or None).
-PLANNERS: dict[str, tuple[str, str | None, float, bool, float | None]] = {
-    "astar": ("astar", None, 1.0, False, 1.0),
-    "jps": ("jps", None, 1.0, False, 1.0),
-    "wastar": ("astar", None, DEFAULT_WEIGHT, True, None),
-    "wastar-cf": ("wastar_cf", "cf", 1.0, False, None),
-    "focal-ppm": ("focal_search", "ppm", DEFAULT_WEIGHT, True, None),
-    "gbfs-ppm": ("gbfs", "ppm", 1.0, False, None),
-    "astar-hl": ("astar_heuristic", "h", 1.0, False, None),
-    "neural-astar": ("astar_costmap", "cost", 1.0, False, None),
+
+
+def algorithm(name: str) -> Algorithm:
+    """The :class:`Algorithm` of a name or alias; :class:`TranspathError` if unknown."""
+    row = ALGORITHMS.get(ALIASES.get(name, name)) if isinstance(name, str) else None
+    if row is None:
+        raise TranspathError(f"algorithm: unknown {name!r}; choose from {', '.join(ALGORITHMS)}")
+    return row
+
+
+#: The per-cell maps a network predicts (one head each); the first three have a ground
+#: truth (``oracle-`` planners). ``'goal'`` (the negated octile distance to the goal,
+#: :func:`transpath.search.goal_closeness`) is computed, no network.
+NETWORK_MAPS: tuple[str, ...] = ("ppm", "cf", "h", "cost")
+ORACLE_MAPS: tuple[str, ...] = ("ppm", "cf", "h")
+
+
+@dataclass(frozen=True)
+class PlannerKind:
+    """A planner base name's meaning (a row of :data:`PLANNERS`): the algorithm and the
+    per-cell map it searches on (:data:`NETWORK_MAPS`, ``'goal'`` or None); ``listed``:
+    among :data:`PLANNER_NAMES` (evaluated and offered by default); ``weighted``: takes a
+    ``-w<weight>`` (None: where its algorithm does; ``astar`` is plain A*, weighted A*
+    is ``wastar``)."""
+
+    algorithm: str
+    map: str | None = None
+    listed: bool = True
+    weighted: bool | None = None
+
+    @property
+    def takes_weight(self) -> bool:
+        """Whether the planner takes a weight."""
+        return ALGORITHMS[self.algorithm].weighted if self.weighted is None else self.weighted
+
+
+#: Planner base name -> its :class:`PlannerKind`.
+PLANNERS: dict[str, PlannerKind] = {
+    "astar": PlannerKind("astar", weighted=False),
+    "jps": PlannerKind("jps"),
+    "wastar": PlannerKind("wastar"),
+    "wastar-cf": PlannerKind("wastar_cf", "cf"),
+    "focal-ppm": PlannerKind("focal_search", "ppm"),
+    "gbfs-ppm": PlannerKind("gbfs", "ppm"),
+    "astar-hl": PlannerKind("astar_heuristic", "h"),
+    "neural-astar": PlannerKind("astar_costmap", "cost"),
+    # the other classic algorithms of ``transpath solve`` (focal / gbfs on goal closeness)
+    "focal": PlannerKind("focal_search", "goal", listed=False),
+    "gbfs": PlannerKind("gbfs", "goal", listed=False),
+    "dijkstra": PlannerKind("dijkstra", listed=False),
+    "theta": PlannerKind("theta_star", listed=False),
+    "jps_plus": PlannerKind("jps_plus", listed=False),
 }
-#: Map modes without a ground truth (no ``oracle-`` planner).
-NO_ORACLE_MODES: tuple[str | None, ...] = (None, "cost")
-#: Every planner name, in the order of the paper's tables (oracle rows last).
+#: Every listed planner name, in the order of the paper's tables (oracle rows last).
 PLANNER_NAMES: tuple[str, ...] = (
-    *PLANNERS,
-    *(f"oracle-{k}" for k, v in PLANNERS.items() if v[1] not in NO_ORACLE_MODES),
+    *(k for k, v in PLANNERS.items() if v.listed),
+    *(f"oracle-{k}" for k, v in PLANNERS.items() if v.listed and v.map in ORACLE_MAPS),
 )
+#: Learned planners that have official TransPath weights (``weights="official"``).
+OFFICIAL_PLANNERS: tuple[str, ...] = ("wastar-cf", "focal-ppm", "gbfs-ppm")
+#: The weighted planners (they take a ``-w<weight>`` suffix).
+WEIGHTED_PLANNERS: tuple[str, ...] = tuple(k for k, v in PLANNERS.items() if v.takes_weight)
+
+
+@dataclass(frozen=True)
+class PlannerSpec:
+    """What a planner name means.
+
+    ``algorithm``: the :data:`ALGORITHMS` name; ``mode``: the per-cell map it needs
+    (``'ppm'``, ``'cf'``, ``'h'``, ``'cost'``, ``'goal'``) or None; ``oracle``: the map is
+    ground truth rather than a prediction; ``weight``: the search weight (weighted A*,
+    Focal Search); ``bound``: the guaranteed cost bound as a multiple of the optimal
+    cost, or None where the algorithm has none; ``weighted``: the name takes a weight
+    (the bound is then the weight).
+    """
+
+    name: str
+    algorithm: str
+    mode: str | None
+    oracle: bool
+    weight: float
+    bound: float | None
+    weighted: bool = False
+
+    @property
+    def learned(self) -> bool:
+        """Whether the planner needs a network."""
+        return self.mode in NETWORK_MAPS and not self.oracle
+
+    @property
+    def base(self) -> str:
+        """The name without the ``oracle-`` prefix and the ``-w`` suffix."""
+        return re.sub(r"-w[0-9.]+$", "", self.name.removeprefix("oracle-"))
+
+
+def planner_spec(name: str, weight: float | None = None) -> PlannerSpec:
+    """Parse a planner name ``[oracle-]BASE[-w<weight>]`` into a :class:`PlannerSpec`.
+
+    ``weight`` overrides the weight of a weighted planner (``wastar``, ``focal-ppm``,
+    their oracle, ``focal``); the returned spec's name then carries the ``-w`` suffix
+    unless the weight is the default. Raises :class:`TranspathError` for an unknown name.
+    """
+    if not isinstance(name, str):
+        raise TranspathError(f"planner: expected a name, got {name!r}")
+    oracle = name.startswith("oracle-")
+    rest = name.removeprefix("oracle-")
+    m = re.fullmatch(r"(.+?)-w([0-9]+(?:\.[0-9]+)?)", rest)
+    suffix_w = None
+    if m and m.group(1) in PLANNERS:
+        rest, suffix_w = m.group(1), float(m.group(2))
+    kind = PLANNERS.get(rest)
+    if kind is None or (oracle and (kind.map not in ORACLE_MAPS or not kind.listed)):
+        choices = ", ".join(PLANNER_NAMES)
+        raise TranspathError(f"planner: unknown name {name!r}; choose from {choices} "
+                             "(wastar / focal-ppm take a -w<weight> suffix, e.g. focal-ppm-w4)")
+    alg = ALGORITHMS[kind.algorithm]
+    weighted = kind.takes_weight
+    if suffix_w is not None and weight is not None and suffix_w != float(weight):
+        raise TranspathError(f"planner {name!r}: weight {weight:g} contradicts the name")
+    w = suffix_w if suffix_w is not None else (alg.weight if weight is None else float(weight))
+    if (suffix_w is not None or weight is not None) and not weighted and w != alg.weight:
+        raise TranspathError(f"planner {name!r}: only wastar and focal-ppm take a weight")
+    if not (math.isfinite(w) and w >= 1.0):
+        raise TranspathError(f"planner {name!r}: weight must be a number >= 1, got {w:g}")
+    canonical = ("oracle-" if oracle else "") + rest
+    if weighted and w != alg.weight:
+        canonical += f"-w{w:g}"
+    return PlannerSpec(canonical, alg.name, kind.map, oracle, w, alg.bound_for(w), weighted)
+
+
+@dataclass(frozen=True)
+class PlannerName:
+    """A planner as the command line and the evaluations name it: ``label`` (the row's
+    name: ``gbfs-ppm``, ``official-gbfs-ppm``, ``focal-ppm@cnn``), ``spec`` and
+    ``weights`` (None: the shipped or a folder's default, ``'official'``, or a file)."""
+
+    label: str
+    spec: PlannerSpec
+    weights: str | None
+
+    @classmethod
+    def parse(cls, text: str, *, weight: float | None = None,
+              weights: str | Path | None = None, option: str = "planner") -> PlannerName:
+        """Parse ``[official-]NAME`` or ``NAME@official`` / ``NAME@FILE`` (``NAME`` as in
+        :func:`planner_spec`; ``weight`` as there). ``weights``: the weights given apart
+        (``--weights``), None, ``'official'`` or a file. ``option`` names the argument in
+        errors. Raises :class:`TranspathError` for an unknown or contradictory name."""
+        if not isinstance(text, str):
+            raise TranspathError(f"{option}: expected a name, got {text!r}")
+        item = text.strip()
+        if not item:
+            raise TranspathError(f"{option}: empty planner name")
+        given = None if weights is None else str(weights)
+        name, sep, suffix = item.partition("@")
+        if sep:
+            if not suffix:
+                raise TranspathError(f"{option} {item!r}: nothing after '@'")
+            if given is not None:
+                raise TranspathError(f"{option} {item!r}: names its weights; drop --weights")
+            given = suffix
+        official = name.startswith("official-")
+        if official:
+            if given not in (None, "official"):
+                raise TranspathError(f"planner {item!r} uses the official weights; drop --weights")
+            name, given = name.removeprefix("official-"), "official"
+        spec = planner_spec(name, weight)
+        if given is not None and not spec.learned:
+            if sep:
+                raise TranspathError(f"{option} {item!r}: planner {spec.name} uses no network")
+            raise TranspathError(f"planner {spec.name!r} uses no network; drop --weights")
+        if given == "official":
+            if spec.base not in OFFICIAL_PLANNERS:
+                raise TranspathError(f"planner official-{spec.name}: official weights exist "
+                                     f"only for {', '.join(OFFICIAL_PLANNERS)}")
+            return cls(f"official-{spec.name}", spec, "official")
+        if given is not None and sep:
+            return cls(f"{spec.name}@{Path(given).stem}", spec, given)
+        return cls(spec.name, spec, given)

@@ -57,6 +57,7 @@ from transpath.planners import (
     PLANNER_NAMES,
     REL_TOL,
     Planner,
+    PlannerName,
     PlannerSpec,
     PlanResult,
     ground_truth_map,
@@ -249,8 +250,8 @@ def _pick_examples(hardness: np.ndarray, k: int) -> list[int]:
 
 
 def _net_key(p: Planner) -> tuple:
-    """Planners with the same key share one network pass (the mode too: one 'multi'
-    network serves three planners with different heads)."""
+    """Planners with the same key share one network pass (the mode too: one 'field'
+    network serves two planners with different heads)."""
     return (id(p.model), p.mode, p.precision, str(p.device), p.channels_last)
 
 
@@ -283,7 +284,7 @@ def _plan_batch_all(batch: Sequence[Any], planners: Mapping[str, Planner], ref: 
         if p.spec.learned:
             k = _net_key(p)
             if k not in preds:
-                preds[k] = p._predict(glist, st, gl)
+                preds[k] = p.predict_timed(glist, st, gl)
             maps, spent, guide = preds[k]
         elif p.spec.oracle:
             if p.mode not in gts:
@@ -445,25 +446,10 @@ def evaluate_groups(groups: Sequence[tuple[str, Sequence[Any]]],
 
 
 def parse_planner_label(item: str) -> tuple[str, str, str | None]:
-    """``NAME[@WEIGHTS]`` -> (label, planner name, weights or None); see the module docstring."""
-    item = item.strip()
-    if not item:
-        raise TranspathError("--planners: empty planner name")
-    if item.startswith("official-"):
-        name = item.removeprefix("official-")
-        planner_spec(name)
-        return item, name, "official"
-    name, sep, weights = item.partition("@")
-    spec = planner_spec(name)
-    if not sep:
-        return spec.name, name, None
-    if not weights:
-        raise TranspathError(f"--planners {item!r}: nothing after '@'")
-    if not spec.learned:
-        raise TranspathError(f"--planners {item!r}: planner {spec.name} uses no network")
-    if weights == "official":
-        return f"official-{spec.name}", name, "official"
-    return f"{spec.name}@{Path(weights).stem}", name, weights
+    """``NAME[@WEIGHTS]`` -> (label, planner name, weights or None); see the module docstring
+    (the grammar is :meth:`transpath.algorithms.PlannerName.parse`)."""
+    parsed = PlannerName.parse(item, option="--planners")
+    return parsed.label, parsed.spec.name, parsed.weights
 
 
 def default_planner_labels(compare: str | None = None) -> list[str]:

@@ -38,17 +38,17 @@ Cell = tuple[int, int]
 def validate_grid(grid: np.ndarray, name: str = "grid") -> np.ndarray:
     """Check and normalize a grid: returns a C-contiguous 2-D ``bool`` array.
 
-    Accepts any 2-D array whose values are 0/1 (or bool); raises ``ValueError``
-    naming ``name`` otherwise.
+    Accepts any 2-D array whose values are 0/1 (or bool); raises
+    :class:`~transpath.errors.TranspathError` (a ``ValueError``) naming ``name`` otherwise.
     """
     if (type(grid) is np.ndarray and grid.dtype == np.bool_ and grid.ndim == 2
             and grid.size and grid.flags.c_contiguous):
         return grid  # the common case, checked without copies (per-call overhead)
     arr = np.asarray(grid)
     if arr.ndim != 2:
-        raise ValueError(f"{name}: expected a 2-D array, got shape {arr.shape}")
+        raise TranspathError(f"{name}: expected a 2-D array, got shape {arr.shape}")
     if arr.shape[0] == 0 or arr.shape[1] == 0:
-        raise ValueError(f"{name}: empty grid of shape {arr.shape}")
+        raise TranspathError(f"{name}: empty grid of shape {arr.shape}")
     return as_bool_cells(arr, name)
 
 
@@ -60,8 +60,6 @@ def as_bool_cells(arr: np.ndarray, name: str = "grid") -> np.ndarray:
     otherwise. The one 0/1 check behind :func:`validate_grid`, the batched searches
     and the network's input encoding.
     """
-    from transpath.errors import TranspathError
-
     a = np.asarray(arr)
     if a.dtype != np.bool_:
         if not np.issubdtype(a.dtype, np.number):
@@ -81,12 +79,15 @@ def _is_integral(v: object) -> bool:
     return isinstance(v, (float, np.floating)) and bool(np.isfinite(v)) and float(v).is_integer()
 
 
-def validate_cell(grid: np.ndarray, cell: Sequence[int], name: str) -> Cell:
-    """Check that ``cell`` = (row, col) is two integers, lies inside ``grid`` and is free.
+def validate_cell(grid: np.ndarray, cell: Sequence[int], name: str, *,
+                  free: bool = True) -> Cell:
+    """Check that ``cell`` = (row, col) is two integers, lies inside ``grid`` and (with
+    ``free``, the default) is free: the one check of a single cell.
 
     Fractional values (``(0.5, 0.0)``) are refused, not truncated.
 
-    Returns it as a tuple of Python ints; raises ``ValueError`` naming ``name``.
+    Returns it as a tuple of Python ints; raises :class:`~transpath.errors.TranspathError`
+    (a ``ValueError``) naming ``name``.
     """
     if type(cell) is tuple and len(cell) == 2 and type(cell[0]) is int and type(cell[1]) is int:
         r, c = cell  # the common case without the generic checks (per-call overhead)
@@ -94,15 +95,16 @@ def validate_cell(grid: np.ndarray, cell: Sequence[int], name: str) -> Cell:
         try:
             vals = list(cell)
         except TypeError:
-            raise ValueError(f"{name}: expected (row, col), got {cell!r}") from None
+            raise TranspathError(f"{name}: expected (row, col), got {cell!r}") from None
         if len(vals) != 2 or not all(_is_integral(v) for v in vals):
-            raise ValueError(f"{name}: expected (row, col) as two integers, got {cell!r}")
+            raise TranspathError(f"{name}: expected (row, col) as two integers, got {cell!r}")
         r, c = int(vals[0]), int(vals[1])
     h, w = grid.shape
     if not (0 <= r < h and 0 <= c < w):
-        raise ValueError(f"{name} {(r, c)} is out of bounds for a grid of shape {grid.shape}")
-    if grid[r, c]:
-        raise ValueError(f"{name} {(r, c)} is a blocked cell")
+        raise TranspathError(f"{name} {(r, c)} is out of bounds for a grid of shape "
+                             f"{grid.shape}")
+    if free and grid[r, c]:
+        raise TranspathError(f"{name} {(r, c)} is a blocked cell")
     return r, c
 
 
@@ -110,18 +112,19 @@ def validate_cell_map(arr: np.ndarray, shape: tuple[int, int], name: str,
                       *, low: float | None = 0.0, high: float | None = None) -> np.ndarray:
     """Check a per-cell array (heuristic, cf, PPM): shape, finite, within [low, high].
 
-    Returns a C-contiguous float64 copy-or-view. Raises ``ValueError`` naming ``name``.
+    Returns a C-contiguous float64 copy-or-view. Raises
+    :class:`~transpath.errors.TranspathError` (a ``ValueError``) naming ``name``.
     """
     a = np.asarray(arr)
     if a.shape != tuple(shape):
-        raise ValueError(f"{name}: expected shape {tuple(shape)}, got {a.shape}")
+        raise TranspathError(f"{name}: expected shape {tuple(shape)}, got {a.shape}")
     a = np.ascontiguousarray(a, dtype=np.float64)
     if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name}: contains NaN or infinite values")
+        raise TranspathError(f"{name}: contains NaN or infinite values")
     if low is not None and a.min() < low:
-        raise ValueError(f"{name}: contains values below {low} (min {a.min():g})")
+        raise TranspathError(f"{name}: contains values below {low} (min {a.min():g})")
     if high is not None and a.max() > high:
-        raise ValueError(f"{name}: contains values above {high} (max {a.max():g})")
+        raise TranspathError(f"{name}: contains values above {high} (max {a.max():g})")
     return a
 
 
@@ -158,19 +161,20 @@ def can_move(grid: np.ndarray, a: Cell, b: Cell, corner_cutting: bool) -> bool:
 def path_cost(grid: np.ndarray, path: np.ndarray, corner_cutting: bool) -> float:
     """Cost of an 8-connected path given as (K, 2) (row, col) cells.
 
-    Raises ``ValueError`` if a step is not a legal move or a cell is blocked.
+    Raises :class:`~transpath.errors.TranspathError` if a step is not a legal move or a
+    cell is blocked.
     """
     p = np.asarray(path, dtype=np.int64)
     if p.ndim != 2 or p.shape[1] != 2 or len(p) == 0:
-        raise ValueError(f"path: expected a non-empty (K, 2) array, got shape {p.shape}")
+        raise TranspathError(f"path: expected a non-empty (K, 2) array, got shape {p.shape}")
     if grid[p[0, 0], p[0, 1]]:
-        raise ValueError(f"path: first cell {tuple(p[0])} is blocked")
+        raise TranspathError(f"path: first cell {tuple(p[0])} is blocked")
     total = 0.0
     for i in range(1, len(p)):
         a = (int(p[i - 1, 0]), int(p[i - 1, 1]))
         b = (int(p[i, 0]), int(p[i, 1]))
         if not can_move(grid, a, b, corner_cutting):
-            raise ValueError(f"path: illegal step {i}: {a} -> {b}")
+            raise TranspathError(f"path: illegal step {i}: {a} -> {b}")
         total += SQRT2 if (a[0] != b[0] and a[1] != b[1]) else 1.0
     return total
 

@@ -4,14 +4,14 @@ A grid goes in as a 2-channel image, one map of per-cell values in [0, 1] comes 
 
     input (B, 2, H, W) float32
       channel 0: the map, 1.0 = blocked, 0.0 = free
-      channel 1: one-hot start + goal ('ppm', 'multi') or goal only ('cf', 'h')
+      channel 1: one-hot start + goal ('ppm', 'cost') or goal only ('cf', 'h', 'field')
     -> Encoder: stem conv, then per level [ResNet block, stride-2 downsample]
     -> + learned linear map of a fixed (y, x, 1-y, 1-x) coordinate grid
     -> SpatialTransformer: GroupNorm, 1x1 conv, transformer blocks, 1x1 conv, residual
     -> + a second learned coordinate embedding
     -> Decoder: per level [ResNet block, x2 nearest upsample + conv] (+ U-Net skip)
     -> GroupNorm, SiLU, 3x3 conv, tanh;  output = (tanh + 1) / 2 in [0, 1]
-    output (B, C, H, W), indexed (row, col) like the grid; C = 1, or 3 for 'multi'
+    output (B, C, H, W), indexed (row, col) like the grid; C = 1, or 2 for 'field'
 
 What the output means depends on ``mode``:
 
@@ -21,9 +21,9 @@ What the output means depends on ``mode``:
 * ``'cost'``: Neural A*'s per-cell guidance cost in [0, 1] (start + goal input), added to
   g at every step of the search (:mod:`transpath.neural_astar`, the ``neural-astar``
   planner); it has no ground truth and is trained through differentiable A*;
-* ``'multi'``: one network, three heads (channels ppm, cf, h) from one forward pass
-  on the start + goal input; ``'field'``: two heads (cf, h) on the goal-only input.
-  In both the ``h`` head is a residual over the octile distance, (h*(n) -
+* ``'field'``: one network, two heads (channels cf, h) from one forward pass on the
+  goal-only input (one prediction serves every start). Its ``h`` head is a residual
+  over the octile distance, (h*(n) -
   octile(n, goal)) / :func:`residual_scale` >= 0, so that h = octile +
   residual_scale * output is never below the consistent octile bound (residuals
   above the scale saturate at 1). See :data:`MODE_HEADS`.
@@ -68,7 +68,6 @@ HEADS = ("ppm", "cf", "h")
 #: The output channels (heads) of a network of each mode, in order.
 MODE_HEADS: dict[str, tuple[str, ...]] = {
     "ppm": ("ppm",), "cf": ("cf",), "h": ("h",),
-    "multi": ("ppm", "cf", "h"),  # start + goal input
     "field": ("cf", "h"),         # goal-only input: one prediction serves every start
     "cost": ("cost",),            # Neural A*'s guidance cost map (start + goal input); no
                                   # ground truth: learned through differentiable A*
@@ -92,6 +91,23 @@ def uses_start(mode: str) -> bool:
     """Whether the input of a ``mode`` network marks the start (a PPM or cost head)."""
     names = heads(mode)
     return "ppm" in names or "cost" in names
+
+
+def native_bf16(device: str = "cpu") -> bool:
+    """Whether ``device`` computes bf16 natively: CUDA with bf16 support, or a CPU with
+    AVX512-BF16 or AMX. The one probe behind ``precision='auto'``, of the planners'
+    inference (:func:`transpath.planners.resolve_precision`) and of training alike."""
+    if str(device).startswith("cuda"):
+        return bool(torch.cuda.is_available() and torch.cuda.is_bf16_supported())
+    cpu = getattr(torch, "cpu", None)
+    for probe in ("_is_avx512_bf16_supported", "_is_amx_tile_supported"):
+        fn = getattr(cpu, probe, None)
+        try:
+            if fn is not None and fn():
+                return True
+        except Exception:  # private probes may change between torch versions
+            continue
+    return False
 
 
 def h_is_residual(mode: str) -> bool:
@@ -551,9 +567,9 @@ def make_input(
 
     ``grids``: bool (B, H, W) or (H, W), True = blocked. ``goals`` and ``starts``:
     int (B, 2) or (2,) cells as (row, col). Channel 0 is the map (1.0 = blocked);
-    channel 1 holds one-hot start + goal for ``mode='ppm'``, ``'multi'`` or ``'cost'``
+    channel 1 holds one-hot start + goal for ``mode='ppm'`` or ``'cost'``
     (``starts`` required) or
-    the goal only for ``'cf'`` and ``'h'`` (``starts`` ignored). Start and goal must
+    the goal only for ``'cf'``, ``'h'`` and ``'field'`` (``starts`` ignored). Start and goal must
     lie inside the grid on free cells (a cell that is both holds 1.0); raises
     :class:`TranspathError` otherwise.
     """

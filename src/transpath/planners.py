@@ -16,12 +16,21 @@ name                   search                                   per-cell map bou
 ``neural-astar``       Neural A*: A*, g summing move + cost     cost         --
                        map per cell, f = g + octile
 ``oracle-<learned>``   the same search on the **ground-truth** map (cf, PPM, h*)
+``focal``, ``gbfs``    Focal Search (w = 2), GBFS on the goal   goal         2x, --
+                       closeness (the negated octile distance;  closeness
+                       no network)
+``dijkstra``           a full single-source Dijkstra            --           1x
+``theta``              Theta* (any-angle; turning points)       --           1x
+``jps_plus``           JPS on a jump table built once per map   --           1x
 =====================  =======================================  ===========  ========
 
-``wastar``, ``focal-ppm`` and ``oracle-focal-ppm`` take a ``-w<weight>`` suffix
-(``focal-ppm-w4`` is Focal Search with w = 4, the paper's ablation); the bound is
-then that weight. Grids are 2-D ``bool`` arrays indexed (row, col), True = blocked;
-start and goal are (row, col) cells.
+The last four rows are the other classic algorithms of ``transpath solve`` (not among
+:data:`PLANNER_NAMES`, the planners evaluated by default). ``wastar``, ``focal-ppm``,
+``oracle-focal-ppm`` and ``focal`` take a ``-w<weight>`` suffix (``focal-ppm-w4`` is
+Focal Search with w = 4, the paper's ablation); the bound is then that weight. Names,
+weights and the ``official-`` / ``@FILE`` forms are parsed by
+:mod:`transpath.algorithms` (:func:`planner_spec`, :class:`PlannerName`). Grids are 2-D
+``bool`` arrays indexed (row, col), True = blocked; start and goal are (row, col) cells.
 
 Networks (:class:`transpath.model.TransPathNet`) run once per batch of tasks (on
 CUDA when available, else the CPU), the compiled search once per task through
@@ -36,8 +45,6 @@ their PPM is the training target (values below 0.95 set to 0).
 from __future__ import annotations
 
 import contextlib
-import math
-import re
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -47,88 +54,23 @@ from typing import Any
 
 import numpy as np
 
-from transpath.algorithms import NO_ORACLE_MODES, PLANNER_NAMES, PLANNERS
+from transpath.algorithms import (  # noqa: F401 - the names' vocabulary, re-exported
+    OFFICIAL_PLANNERS,
+    ORACLE_MAPS,
+    PLANNER_NAMES,
+    PlannerName,
+    PlannerSpec,
+    planner_spec,
+)
 from transpath.errors import TranspathError, UnreachableGoalError
 from transpath.search import SearchResult
 
-#: Learned planners that have official TransPath weights (``weights="official"``).
-OFFICIAL_PLANNERS: tuple[str, ...] = ("wastar-cf", "focal-ppm", "gbfs-ppm")
 #: Shipped weights file name (in ``transpath/pretrained/``) per network mode: ``cf`` and
 #: ``h`` come from one goal-only network with both heads (``--mode field``).
 WEIGHTS_FILES: dict[str, str] = {"ppm": "ppm.safetensors", "cf": "field.safetensors",
                                  "h": "field.safetensors", "cost": "neural_astar.safetensors"}
-#: How PPM planners guide on grids larger than one network tile (see :class:`Planner`).
-LARGE_MAP_METHODS: tuple[str, ...] = ("pyramid", "native")
 #: Relative tolerance of "optimal found" and bound checks.
 REL_TOL = 1e-6
-
-
-@dataclass(frozen=True)
-class PlannerSpec:
-    """What a planner name means.
-
-    ``algorithm``: the :func:`transpath.search.search_batch` name; ``mode``: the
-    per-cell map it needs (``'ppm'``, ``'cf'``, ``'h'``) or None; ``oracle``: the map
-    is ground truth rather than a prediction; ``weight``: the search weight
-    (weighted A*, Focal Search); ``bound``: the guaranteed cost bound as a multiple
-    of the optimal cost, or None where the algorithm has none.
-    """
-
-    name: str
-    algorithm: str
-    mode: str | None
-    oracle: bool
-    weight: float
-    bound: float | None
-
-    @property
-    def learned(self) -> bool:
-        """Whether the planner needs a network."""
-        return self.mode is not None and not self.oracle
-
-    @property
-    def base(self) -> str:
-        """The name without the ``oracle-`` prefix and the ``-w`` suffix."""
-        return re.sub(r"-w[0-9.]+$", "", self.name.removeprefix("oracle-"))
-
-
-
-
-def _fmt_weight(w: float) -> str:
-    return f"{w:g}"
-
-
-def planner_spec(name: str, weight: float | None = None) -> PlannerSpec:
-    """Parse a planner name (see the module docstring) into a :class:`PlannerSpec`.
-
-    ``weight`` overrides the weight of ``wastar`` / ``focal-ppm`` (and their
-    oracle); the returned spec's name then carries the ``-w`` suffix unless the
-    weight is the default. Raises :class:`TranspathError` for an unknown name.
-    """
-    if not isinstance(name, str):
-        raise TranspathError(f"planner: expected a name, got {name!r}")
-    oracle = name.startswith("oracle-")
-    rest = name.removeprefix("oracle-")
-    m = re.fullmatch(r"(.+?)-w([0-9]+(?:\.[0-9]+)?)", rest)
-    suffix_w = None
-    if m and m.group(1) in PLANNERS:
-        rest, suffix_w = m.group(1), float(m.group(2))
-    if rest not in PLANNERS or (oracle and PLANNERS[rest][1] in NO_ORACLE_MODES):
-        choices = ", ".join(PLANNER_NAMES)
-        raise TranspathError(f"planner: unknown name {name!r}; choose from {choices} "
-                             "(wastar / focal-ppm take a -w<weight> suffix, e.g. focal-ppm-w4)")
-    algorithm, mode, w_default, weighted, fixed_bound = PLANNERS[rest]
-    if suffix_w is not None and weight is not None and suffix_w != float(weight):
-        raise TranspathError(f"planner {name!r}: weight {weight:g} contradicts the name")
-    w = suffix_w if suffix_w is not None else (w_default if weight is None else float(weight))
-    if (suffix_w is not None or weight is not None) and not weighted and w != w_default:
-        raise TranspathError(f"planner {name!r}: only wastar and focal-ppm take a weight")
-    if not (math.isfinite(w) and w >= 1.0):
-        raise TranspathError(f"planner {name!r}: weight must be a number >= 1, got {w:g}")
-    canonical = ("oracle-" if oracle else "") + rest
-    if weighted and w != w_default:
-        canonical += f"-w{_fmt_weight(w)}"
-    return PlannerSpec(canonical, algorithm, mode, oracle, w, w if weighted else fixed_bound)
 
 
 @dataclass(frozen=True)
@@ -158,11 +100,10 @@ class PlanResult(SearchResult):
 
 def weights_in_dir(folder: str | Path, mode: str) -> Path | None:
     """The weights file a folder holds for ``mode``: ``{mode}.safetensors``, else the
-    shipped layout's file (``field.safetensors`` for cf and h), else
-    ``multi.safetensors``; None when there is none."""
+    shipped layout's file (``field.safetensors`` for cf and h); None when there is none."""
     if mode not in WEIGHTS_FILES:
         raise TranspathError(f"mode: expected one of {', '.join(WEIGHTS_FILES)}, got {mode!r}")
-    for name in dict.fromkeys((f"{mode}.safetensors", WEIGHTS_FILES[mode], "multi.safetensors")):
+    for name in dict.fromkeys((f"{mode}.safetensors", WEIGHTS_FILES[mode])):
         p = Path(folder) / name
         if p.is_file():
             return p
@@ -280,8 +221,9 @@ def _check_device(device: str) -> None:
         raise TranspathError(f"--device {device}: CUDA is not available on this machine")
 
 
-#: Accepted ``precision`` values; ``'auto'`` picks bf16 where the hardware supports it.
-PRECISIONS: tuple[str, ...] = ("fp32", "bf16", "auto")
+#: Accepted ``precision`` values of the networks' inference; ``'auto'`` picks bf16 where
+#: the hardware computes it natively (:func:`transpath.model.native_bf16`).
+INFERENCE_PRECISIONS: tuple[str, ...] = ("fp32", "bf16", "auto")
 
 
 def resolve_precision(precision: str, device: str | None = None) -> str:
@@ -294,25 +236,14 @@ def resolve_precision(precision: str, device: str | None = None) -> str:
     on 128 test tasks with the official weights (benchmarks/planner_inference.py);
     fp32 is the exact reference.
     """
-    import torch
+    from transpath.model import native_bf16
 
-    if precision not in PRECISIONS:
-        raise TranspathError(f"precision: expected one of {', '.join(PRECISIONS)}, "
+    if precision not in INFERENCE_PRECISIONS:
+        raise TranspathError(f"precision: expected one of {', '.join(INFERENCE_PRECISIONS)}, "
                              f"got {precision!r}")
     if precision != "auto":
         return precision
-    dev = str(device or _default_device())
-    if dev.startswith("cuda"):
-        return "bf16" if torch.cuda.is_available() and torch.cuda.is_bf16_supported() else "fp32"
-    cpu = getattr(torch, "cpu", None)
-    for probe in ("_is_avx512_bf16_supported", "_is_amx_tile_supported"):
-        fn = getattr(cpu, probe, None)
-        try:
-            if fn is not None and fn():
-                return "bf16"
-        except Exception:  # private probes may change between torch versions
-            continue
-    return "fp32"
+    return "bf16" if native_bf16(str(device or _default_device())) else "fp32"
 
 
 def _as_cells(a: Any, n: int, name: str) -> np.ndarray:
@@ -323,6 +254,17 @@ def _as_cells(a: Any, n: int, name: str) -> np.ndarray:
         raise TranspathError(f"{name}: expected ({n}, 2) integer (row, col) cells, got shape "
                              f"{arr.shape} dtype {arr.dtype}")
     return arr.astype(np.int64)
+
+
+def _expanded_flags(return_expanded: bool | Sequence[bool], n: int) -> np.ndarray:
+    """``return_expanded`` as one flag per task."""
+    if isinstance(return_expanded, (bool, np.bool_)):
+        return np.full(n, bool(return_expanded))
+    flags = np.asarray(return_expanded, dtype=bool)
+    if flags.shape != (n,):
+        raise TranspathError(f"return_expanded: expected a flag or {n} flags, got shape "
+                             f"{flags.shape}")
+    return flags
 
 
 def _as_grids(grids: Any) -> list[np.ndarray]:
@@ -377,10 +319,8 @@ class Planner:
     one call never holds more cells than ``batch_size`` 64x64 grids).
     ``channels_last``: run the network in channels-last memory format (None: on the
     CPU only, where it is ~1.4x faster; benchmarks/planner_inference.py).
-    ``large_maps``: how PPM planners (focal-ppm, gbfs-ppm) guide on grids larger than
-    ``pyramid.tile`` (64) on a side: ``'pyramid'`` (default; :mod:`transpath.pyramid`,
-    every network input 64x64, bounded memory) or ``'native'`` (the network on the
-    whole grid, as on 64x64 maps; its attention grows with the square of the cells).
+    PPM planners (focal-ppm, gbfs-ppm) guide grids larger than ``pyramid.tile`` (64) on
+    a side through :mod:`transpath.pyramid` (every network input 64x64, bounded memory);
     ``pyramid``: a :class:`~transpath.pyramid.PyramidConfig` (None: the defaults).
     ``engine``: ``'torch'`` (default), ``'openvino'`` or ``'onnxruntime'``
     (:mod:`transpath.engines`; CPU only, the network exported to ONNX on first use).
@@ -394,18 +334,13 @@ class Planner:
                  channels_last: bool | None = None,
                  weights_source: str | None = None,
                  weights_metadata: dict[str, Any] | None = None,
-                 large_maps: str = "pyramid", pyramid: Any = None, engine: str = "torch",
-                 safeguard: bool = True):
+                 pyramid: Any = None, engine: str = "torch", safeguard: bool = True):
         from transpath.engines import check_engine
 
         self.spec = planner_spec(name, weight)
         self.safeguard = bool(safeguard)
         self.engine = check_engine(engine)
         self._runner: Any = None
-        if large_maps not in LARGE_MAP_METHODS:
-            raise TranspathError(f"large_maps: expected one of {', '.join(LARGE_MAP_METHODS)}, "
-                                 f"got {large_maps!r}")
-        self.large_maps = large_maps
         from transpath.pyramid import PyramidConfig
 
         self.pyramid = pyramid if pyramid is not None else PyramidConfig()
@@ -415,7 +350,7 @@ class Planner:
         self.corner_cutting = bool(corner_cutting)
         self.precision = resolve_precision(precision) if precision == "auto" else precision
         if self.precision not in ("fp32", "bf16"):
-            raise TranspathError(f"precision: expected one of {', '.join(PRECISIONS)}, "
+            raise TranspathError(f"precision: expected one of {', '.join(INFERENCE_PRECISIONS)}, "
                                  f"got {precision!r}")
         self.batch_size = int(batch_size)
         self.weights_source = weights_source
@@ -519,7 +454,7 @@ class Planner:
         n, h, w = grids.shape
         div = int(self.model.config.divisor)  # type: ignore[union-attr]
         net_mode = self.model.config.mode  # type: ignore[union-attr]
-        multi = h_is_residual(net_mode)  # the h head is a residual over octile
+        residual = h_is_residual(net_mode)  # the h head is a residual over octile
         channel = heads(net_mode).index(self.mode)
         ph, pw = -(-h // div) * div, -(-w // div) * div
         if (ph, pw) != (h, w):
@@ -529,7 +464,7 @@ class Planner:
             padded = grids
         out = np.empty((n, h, w), dtype=np.float32)
         seconds = 0.0
-        scale = (residual_scale if multi else h_scale)(ph, pw) if self.mode == "h" else 1.0
+        scale = (residual_scale if residual else h_scale)(ph, pw) if self.mode == "h" else 1.0
         # keep a call's activations bounded: at most batch_size 64x64 grids' worth of cells
         step = max(1, min(self.batch_size, (self.batch_size * 64 * 64) // (ph * pw)))
         check_network_memory(self.model.config, ph, pw, step)  # type: ignore[union-attr]
@@ -551,7 +486,7 @@ class Planner:
             seconds += time.perf_counter() - t0
             if self.mode == "h":
                 y = y * scale
-                if multi:  # a residual over the octile distance
+                if residual:  # a residual over the octile distance
                     y += np.stack([octile_map((h, w), g) for g in goals[lo:hi]])
             out[lo:hi] = y
         return out, seconds
@@ -568,12 +503,12 @@ class Planner:
         """Whether this planner guides a grid of ``shape`` with :mod:`transpath.pyramid`."""
         from transpath.pyramid import needs_pyramid
 
-        return (self.large_maps == "pyramid" and self.mode == "ppm"
-                and needs_pyramid(shape, self.pyramid.tile))
+        return self.mode == "ppm" and needs_pyramid(shape, self.pyramid.tile)
 
-    def _predict(self, glist: list[np.ndarray], starts: np.ndarray, goals: np.ndarray
-                 ) -> tuple[list[np.ndarray], float, np.ndarray]:
-        """(maps, network seconds, guide expansions per task) for N tasks."""
+    def predict_timed(self, glist: list[np.ndarray], starts: np.ndarray, goals: np.ndarray
+                      ) -> tuple[list[np.ndarray], float, np.ndarray]:
+        """(maps, network seconds, guide expansions per task) for N tasks: ``glist`` a list
+        of validated grids, ``starts``/``goals`` (N, 2) int64 (see :meth:`predict`)."""
         from transpath.pyramid import PyramidCache, pyramid_ppm
 
         groups: dict[tuple[int, int], list[int]] = {}
@@ -625,7 +560,7 @@ class Planner:
         n = len(glist)
         s = _as_cells(starts, n, "starts")
         t = _as_cells(goals, n, "goals")
-        maps, _, _ = self._predict(glist, s, t)
+        maps, _, _ = self.predict_timed(glist, s, t)
         if isinstance(grids, np.ndarray):
             return np.stack(maps) if maps else np.zeros((0, *grids.shape[1:]), np.float32)
         return maps
@@ -640,8 +575,8 @@ class Planner:
         """
         from transpath.data.groundtruth import task_ground_truth
 
-        if self.mode is None:
-            raise TranspathError(f"planner {self.name!r} uses no per-cell map")
+        if self.mode not in ORACLE_MAPS:
+            raise TranspathError(f"planner {self.name!r} uses no map with a ground truth")
         glist = _as_grids(grids)
         n = len(glist)
         s = _as_cells(starts, n, "starts")
@@ -661,7 +596,7 @@ class Planner:
     # ------------------------------------------------------------------ planning
     def plan_batch(self, grids: np.ndarray | Sequence[np.ndarray], starts: np.ndarray,
                    goals: np.ndarray, maps: np.ndarray | Sequence[np.ndarray] | None = None, *,
-                   return_expanded: bool = False,
+                   return_expanded: bool | Sequence[bool] = False,
                    guide_expansions: Sequence[int] | None = None) -> list[PlanResult]:
         """Plan N tasks: the network once per batch, then the compiled search per task.
 
@@ -670,10 +605,12 @@ class Planner:
         per-task maps in the planner's domain (PPM, cf, or h* in cost units) used
         instead of the network's prediction (learned planners) or of the computed
         ground truth (oracle planners); ``guide_expansions``: the coarse-route expansions
-        that produced those maps (added to each result's expansions). Returns one
-        :class:`PlanResult` per task.
+        that produced those maps (added to each result's expansions). ``return_expanded``:
+        fill each result's expanded mask, or, given one flag per task, only those
+        tasks'. Returns one :class:`PlanResult` per task (``predicted``: None for the
+        goal-closeness planners ``focal`` and ``gbfs``, whose map is not learned).
         """
-        from transpath.search import chunk_ranges, search_batch
+        from transpath.search import chunk_ranges, goal_closeness
 
         glist = _as_grids(grids)
         n = len(glist)
@@ -681,6 +618,7 @@ class Planner:
             return []
         s = _as_cells(starts, n, "starts")
         t = _as_cells(goals, n, "goals")
+        want = _expanded_flags(return_expanded, n)
         net_s = 0.0
         guide = np.zeros(n, dtype=np.int64)
         if guide_expansions is not None:
@@ -688,14 +626,17 @@ class Planner:
                 raise TranspathError(f"guide_expansions: expected {n} counts, got "
                                      f"{len(guide_expansions)}")
             guide = np.asarray(guide_expansions, dtype=np.int64)
+        shown = self.mode != "goal"  # a computed map is not returned as a prediction
         if self.mode is None:
             mlist = None
         elif maps is not None:
             if len(maps) != n:
                 raise TranspathError(f"maps: expected {n} maps, got {len(maps)}")
             mlist = [np.asarray(m, dtype=np.float32) for m in maps]
+        elif self.mode == "goal":
+            mlist = [goal_closeness(g.shape, t[i]) for i, g in enumerate(glist)]
         elif self.spec.learned:
-            mlist, net_s, guide = self._predict(glist, s, t)
+            mlist, net_s, guide = self.predict_timed(glist, s, t)
         else:  # an unreachable goal: no path found, as with the other planners
             mlist = self.ground_truth(glist, s, t, unreachable_ok=True)
         t0 = time.process_time()
@@ -706,34 +647,52 @@ class Planner:
             budgets = safeguard_budgets(self.spec.base, self.spec.mode, glist, s, t, mlist)
         res = []
         for lo, hi in chunk_ranges([g.size for g in glist], SEARCH_CHUNK_CELLS):
-            res += search_batch(self.spec.algorithm, glist[lo:hi], s[lo:hi], t[lo:hi],
-                                None if mlist is None else mlist[lo:hi],
-                                weight=self.spec.weight if self.spec.algorithm in (
-                                    "astar", "focal_search") else None,
-                                corner_cutting=self.corner_cutting,
-                                return_expanded=return_expanded,
-                                budgets=None if budgets is None else budgets[lo:hi])
+            res += self._search(self.spec.algorithm, glist[lo:hi], s[lo:hi], t[lo:hi],
+                                None if mlist is None else mlist[lo:hi], want[lo:hi],
+                                self.spec.weight if self.spec.weighted else None,
+                                None if budgets is None else budgets[lo:hi])
         fallback = np.zeros(n, dtype=bool)
         if budgets is not None:  # over budget (or no path): A* from scratch, both counted
             fallback = np.array([not r.found for r in res])
             if fallback.any():
                 idx = np.flatnonzero(fallback)
-                redo = search_batch("astar", [glist[i] for i in idx], s[idx], t[idx],
-                                    corner_cutting=self.corner_cutting,
-                                    return_expanded=return_expanded)
+                redo = self._search("astar", [glist[i] for i in idx], s[idx], t[idx], None,
+                                    want[idx])
                 for i, a in zip(idx, redo, strict=True):
                     b = res[i]
-                    exp = (a.expanded | b.expanded) if return_expanded else None
+                    exp = (a.expanded | b.expanded) if want[i] else None
                     res[i] = SearchResult(a.found, a.path, a.cost, a.expansions + b.expansions,
                                           exp)
         search_s = time.process_time() - t0
         net_ms = 1000.0 * net_s / n
         search_ms = 1000.0 * search_s / n
         return [PlanResult(r.found, r.path, r.cost, r.expansions + int(guide[i]), r.expanded,
-                           scanned=r.scanned, predicted=None if mlist is None else mlist[i],
+                           scanned=r.scanned,
+                           predicted=None if mlist is None or not shown else mlist[i],
                            network_ms=net_ms, search_ms=search_ms,
                            guide_expansions=int(guide[i]), fallback=bool(fallback[i]))
                 for i, r in enumerate(res)]
+
+    def _search(self, algorithm: str, glist: list[np.ndarray], s: np.ndarray, t: np.ndarray,
+                mlist: list[np.ndarray] | None, want: np.ndarray, weight: float | None = None,
+                budgets: np.ndarray | None = None) -> list[SearchResult]:
+        """The compiled search of these tasks, one call per run of tasks that want (or
+        not) their expanded mask; ``budgets``: the safeguard's expansion limits or None."""
+        from transpath.search import search_batch
+
+        out: list[SearchResult] = []
+        a, n = 0, len(glist)
+        while a < n:
+            b = a + 1
+            while b < n and want[b] == want[a]:
+                b += 1
+            out += search_batch(algorithm, glist[a:b], s[a:b], t[a:b],
+                                None if mlist is None else mlist[a:b], weight=weight,
+                                corner_cutting=self.corner_cutting,
+                                return_expanded=bool(want[a]),
+                                budgets=None if budgets is None else budgets[a:b])
+            a = b
+        return out
 
     def plan(self, grid: np.ndarray, start: Sequence[int], goal: Sequence[int],
              map: np.ndarray | None = None, *, return_expanded: bool = False) -> PlanResult:
@@ -758,18 +717,12 @@ SEARCH_CHUNK_CELLS = 1 << 22
 def resolve_planner(name: str, weights: str | Path | None = None, *,
                     corner_cutting: bool = True, device: str | None = None,
                     **kwargs: Any) -> Planner:
-    """The planner a CLI option names: ``name`` as in :data:`PLANNER_NAMES` (``-w``
-    suffixes and an ``official-`` prefix allowed, the latter meaning
-    ``weights='official'``), ``weights`` None / ``'official'`` / a file path."""
-    if name.startswith("official-"):
-        if weights not in (None, "official"):
-            raise TranspathError(f"planner {name!r} uses the official weights; drop --weights")
-        name, weights = name.removeprefix("official-"), "official"
-        if planner_spec(name).base not in OFFICIAL_PLANNERS or planner_spec(name).oracle:
-            raise TranspathError(f"planner official-{name}: official weights exist only for "
-                                 f"{', '.join(OFFICIAL_PLANNERS)}")
-    return Planner.from_pretrained(name, weights, device=device, corner_cutting=corner_cutting,
-                                   **kwargs)
+    """The planner a CLI option names: ``name`` as :meth:`PlannerName.parse` reads it
+    (``-w`` suffixes, an ``official-`` prefix meaning ``weights='official'``, a
+    ``@FILE`` suffix), ``weights`` None / ``'official'`` / a file path."""
+    parsed = PlannerName.parse(name, weight=kwargs.pop("weight", None), weights=weights)
+    return Planner.from_pretrained(parsed.spec.name, parsed.weights, device=device,
+                                   corner_cutting=corner_cutting, **kwargs)
 
 
 _PLANNERS: dict[tuple[str, str | None, bool, str], Planner] = {}
@@ -813,12 +766,9 @@ def plan_on_grid(planner: Planner, grid: np.ndarray, tasks: Sequence[tuple[Seque
         part = tasks[lo:lo + chunk]
         starts = np.array([tuple(s) for s, _ in part], dtype=np.int64).reshape(-1, 2)
         goals = np.array([tuple(t) for _, t in part], dtype=np.int64).reshape(-1, 2)
-        res = planner.plan_batch([g] * len(part), starts, goals)
+        want = [expanded_first and lo + i == 0 for i in range(len(part))]
+        res = planner.plan_batch([g] * len(part), starts, goals, return_expanded=want)
         out += [r if lo + i == 0 else replace(r, predicted=None) for i, r in enumerate(res)]
-    if expanded_first and out:
-        first = out[0]
-        again = planner.plan(g, tasks[0][0], tasks[0][1], first.predicted, return_expanded=True)
-        out[0] = replace(again, network_ms=first.network_ms)
     return out
 
 

@@ -17,14 +17,10 @@ network input a ``tile x tile`` (64x64) map instead:
    route is therefore A* on the map's :class:`BlockGraph` (HPA*-style): one node per
    connected component of each ``k x k`` block, an edge where a legal move joins two
    components, so a route through it exists in the map. Its expansions count as the
-   method's. ``top_routes`` may add the network's own route (GBFS on its PPM of the
-   pooled map, padded to ``tile x tile``), checked on the graph (the best route through
-   the blocks within one block of it; a route that does not exist drops that descent);
-   when it is within ``astar_margin`` (5%) of A*'s, the A* descent stops there, otherwise
-   each route is refined level by level on its own (steps 3-4) and the full-resolution
-   PPMs are merged by maximum. Measured (docs/results, session 7): the A* route alone
-   expands fewer nodes at a lower cost than both, and both descents on the pooled grid
-   (``top_graph="pooled"``, session 6) did worst on city maps (Paris 62% of A*).
+   method's; no network runs at the top level. (Measured and removed, docs/results
+   sessions 6-7: adding the network's own top route, checked on the graph and merged by
+   maximum, expanded more nodes at a higher cost; both routes on the pooled grid did
+   worst on city maps, Paris 62% of A*.)
 3. **Each finer level.** Windows of ``tile x tile`` cells are placed every ``step`` (32)
    cells along the coarser route, mapped to this level (each coarse cell -> its free
    cell nearest the block centre). A window's local start and goal are the route points
@@ -73,13 +69,6 @@ from transpath.errors import TranspathError
 #: float PPM in [0, 1].
 Predict = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
-#: How the top level's coarse route is found: GBFS on the network's PPM of the pooled map,
-#: or A* on the pooled map (no network).
-TOP_ROUTES: tuple[str, ...] = ("network", "astar")
-#: The graph of the top level's A* route and of the check of the network's route: the
-#: components of the map's ``k x k`` blocks (:class:`BlockGraph`, exact connectivity), or
-#: the pooled grid itself.
-TOP_GRAPHS: tuple[str, ...] = ("blocks", "pooled")
 #: Pool thresholds tried in order when a coarser one disconnects start and goal.
 RELAXED_THRESHOLDS: tuple[float, ...] = (0.5, 0.75, 1.0 - 1e-9)
 
@@ -95,18 +84,9 @@ class PyramidConfig:
     pool_threshold: float = 0.25
     corridor_threshold: float = 0.5
     corridor_dilation: int = 1
-    top_routes: tuple[str, ...] = ("astar",)
-    share_cells: int = 4  # descents share a window whose box and ends agree to this grid
-    astar_margin: float = 0.05  # the A* descent goes on only if the network's route is longer
     outside_levels: int = 8  # outside the corridor the PPM is rounded down to this many levels
-    top_graph: str = "blocks"  # top-level A* route / route check: "blocks" or "pooled" (TOP_GRAPHS)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "top_routes", tuple(self.top_routes))
-        bad = [r for r in self.top_routes if r not in TOP_ROUTES]
-        if bad or not self.top_routes:
-            raise TranspathError(f"pyramid: top_routes must be some of {', '.join(TOP_ROUTES)}, "
-                                 f"got {list(self.top_routes)}")
         if self.tile < 8 or self.tile % 8:
             raise TranspathError(f"pyramid: tile must be a multiple of 8, >= 8, got {self.tile}")
         if not 1 <= self.step <= self.tile:
@@ -117,12 +97,10 @@ class PyramidConfig:
             raise TranspathError("pyramid: pool_threshold must be in [0, 1)")
         if not 0.0 <= self.background < 1.0:
             raise TranspathError("pyramid: background must be in [0, 1)")
-        if self.top_graph not in TOP_GRAPHS:
-            raise TranspathError(f"pyramid: top_graph must be one of {', '.join(TOP_GRAPHS)}, "
-                                 f"got {self.top_graph!r}")
-        if self.share_cells < 1:
-            raise TranspathError("pyramid: share_cells must be >= 1")
 
+#: Windows of one level whose box and ends agree to within this many cells share one
+#: network input (short routes give near-identical windows).
+SHARE_CELLS = 4
 
 
 @dataclass
@@ -131,8 +109,7 @@ class _Task:
     start: tuple[int, int]
     goal: tuple[int, int]
     levels: list[int]
-    top: str = "network"  # how the top level's route is found (TOP_ROUTES)
-    owner: int = 0  # the input task this descent guides
+    owner: int = 0  # the task's index in its group
     level: int = 0  # index into levels of the next level to compute
     ppm: np.ndarray | None = None  # the last computed level's stitched PPM
     route: list[tuple[int, int]] | None = None  # the last computed level's route
@@ -143,8 +120,6 @@ class _Task:
     # the end, those of the full-resolution level
     boxes: list[tuple[int, int]] | None = None
     map_key: bytes = b""  # the grid's content key in the PyramidCache
-    route_cost: float = math.inf  # the top level's route cost (on the pooled grid)
-    dropped: bool = False  # an A* descent not needed (its route agreed with the network's)
 
 
 def needs_pyramid(shape: tuple[int, int], tile: int = 64) -> bool:
@@ -292,21 +267,14 @@ class BlockGraph:
     cells: np.ndarray
     edges: object  # scipy.sparse.csr_matrix
 
-    def route(self, start: tuple[int, int], goal: tuple[int, int],
-              blocks: np.ndarray | None = None
+    def route(self, start: tuple[int, int], goal: tuple[int, int]
               ) -> tuple[list[tuple[int, int]] | None, int, float]:
-        """A* from ``start``'s component to ``goal``'s (cells of the map), through
-        components whose block is True in ``blocks`` ((ceil(H/k), ceil(W/k)) bool; None:
-        all). Returns (the components' cells from start to goal, or None when they do
-        not connect; the components expanded; the route's cost)."""
+        """A* from ``start``'s component to ``goal``'s (cells of the map). Returns (the
+        components' cells from start to goal, or None when they do not connect; the
+        components expanded; the route's cost)."""
         import heapq
 
         s, g = int(self.labels[start]), int(self.labels[goal])
-        keep = None
-        if blocks is not None:
-            b = self.cells // self.k
-            keep = blocks[b[:, 0], b[:, 1]]
-            keep[[s, g]] = True
         indptr, indices, weights = self.edges.indptr, self.edges.indices, self.edges.data
         cells = self.cells
 
@@ -329,8 +297,6 @@ class BlockGraph:
                 break
             for e in range(indptr[v], indptr[v + 1]):
                 u = int(indices[e])
-                if keep is not None and not keep[u]:
-                    continue
                 du = d + float(weights[e])
                 if du < best.get(u, math.inf):
                     best[u] = du
@@ -416,15 +382,13 @@ def _corridor_in_boxes(ppm: np.ndarray, threshold: float, dilation: int, levels:
 
 
 def _route(grid: np.ndarray, start: tuple[int, int], goal: tuple[int, int],
-           ppm: np.ndarray | None, corner_cutting: bool
-           ) -> tuple[list[tuple[int, int]] | None, int, float]:
-    """GBFS on ``ppm`` (A* when None): the route, its expansions and its cost."""
-    from transpath.search import astar, gbfs
+           ppm: np.ndarray, corner_cutting: bool) -> tuple[list[tuple[int, int]] | None, int]:
+    """GBFS on ``ppm``: the route (None if not found) and its expansions."""
+    from transpath.search import gbfs
 
-    r = (astar(grid, start, goal, corner_cutting=corner_cutting) if ppm is None
-         else gbfs(grid, start, goal, ppm, corner_cutting=corner_cutting))
+    r = gbfs(grid, start, goal, ppm, corner_cutting=corner_cutting)
     route = [(int(a), int(b)) for a, b in r.path] if r.found else None
-    return route, int(r.expansions), float(r.cost)
+    return route, int(r.expansions)
 
 
 def _refine_route(task: _Task, g: np.ndarray, f: int) -> list[tuple[int, int]]:
@@ -437,22 +401,6 @@ def _refine_route(task: _Task, g: np.ndarray, f: int) -> list[tuple[int, int]]:
     assert task.route is not None
     mid = [_block_cell(g, r, c, f) for r, c in task.route[1:-1]]
     return [cs, *[p for p in mid if p is not None], cg]
-
-
-def _drop_agreeing_descents(done: Sequence[_Task], margin: float) -> None:
-    """After the top level: stop each A* descent whose route the network's already matches
-    (network route cost <= (1 + margin) x A*'s), and each network descent whose route
-    does not exist in the map (cost inf: only a block graph's check says so)."""
-    net = {t.owner: t for t in done if t.top == "network" and t.level == 1}
-    for t in done:
-        if t.top == "astar" and t.level == 1 and t.owner in net:
-            n = net[t.owner]
-            if n.route_cost <= (1.0 + margin) * t.route_cost:
-                t.dropped = True
-                t.level = len(t.levels)
-            elif math.isinf(n.route_cost) and math.isfinite(t.route_cost):
-                n.dropped = True
-                n.level = len(n.levels)
 
 
 _Input = tuple[np.ndarray, tuple[int, int], tuple[int, int]]  # (window, local start, goal)
@@ -471,23 +419,16 @@ def _plan_level(task: _Task, g: np.ndarray, cfg: PyramidConfig, inputs: list[_In
                 ) -> tuple[_Placed, _Background | None]:
     """Queue the network inputs of a task's next level on its level grid ``g``; returns
     where their outputs go and the background (None at the top level)."""
-    t = cfg.tile
     k = task.levels[task.level]
-    h, w = g.shape
-    if task.ppm is None:  # the top level: the whole pooled map in one tile (A*: none)
-        if task.top == "astar":
-            return [], None
-        pad = np.ones((t, t), dtype=bool)
-        pad[:h, :w] = g
-        inputs.append((pad, *_coarse_cells(task, k)))
-        return [(len(inputs) - 1, 0, 0)], None
+    if task.ppm is None:  # the top level: no network (its route is the block graph's)
+        return [], None
     f = task.levels[task.level - 1] // k
     bg = (task.ppm, f, cfg.background)  # the background, computed in the windows only
     placed: _Placed = []
-    q = cfg.share_cells
+    q = SHARE_CELLS
     for sub, a0, a1, r0, c0 in route_windows(g, _refine_route(task, g, f), cfg):
-        # where a task's two descents run together their windows nearly coincide: one
-        # network input serves both (same box and ends to within share_cells cells)
+        # near-identical windows (same box and ends to within SHARE_CELLS cells) share one
+        # network input
         key = (task.owner, task.level, r0 // q, c0 // q, *(v // q for v in a0 + a1))
         if key not in shared:
             shared[key] = (len(inputs), r0, c0)
@@ -503,8 +444,8 @@ def _stitch(g: np.ndarray, placed: _Placed, bg: _Background | None, out: np.ndar
     work grows with the number of windows, not with the map's area (below the top level
     the array comes from ``pool``)."""
     h, w = g.shape
-    if bg is None:  # top level: the one tile, or nothing (an A* descent)
-        return out[placed[0][0]][:h, :w].copy() if placed else np.zeros((h, w), np.float32)
+    if bg is None:  # top level: no network output, the route is marked later
+        return np.zeros((h, w), np.float32)
     coarse, f, weight = bg
     ppm = pool.take((h, w))
     for i, r0, c0 in placed:
@@ -527,24 +468,13 @@ def _on_level(cells: Sequence[tuple[int, int]], k: int) -> list[tuple[int, int]]
     return out
 
 
-def _top_route_on_blocks(task: _Task, g: np.ndarray, graph: BlockGraph,
-                         route: list[tuple[int, int]] | None) -> list[tuple[int, int]] | None:
-    """The top level's route through the block graph: A*'s (``route`` None; the best
-    through all blocks) or the network's made exact (the best through the blocks within
-    one block of its pooled ``route``; route_cost = inf when they do not connect)."""
-    from scipy import ndimage
-
-    mask = None
-    if route is not None:
-        mask = np.zeros(g.shape, dtype=bool)
-        rc = np.asarray(route)
-        mask[rc[:, 0], rc[:, 1]] = True
-        mask = ndimage.binary_dilation(mask, structure=np.ones((3, 3), bool))
-    cells, exps, cost = graph.route(task.start, task.goal, mask)
+def _top_route(task: _Task, graph: BlockGraph) -> list[tuple[int, int]] | None:
+    """The top level's route: A* through the block graph (None when start and goal do not
+    connect); the next level's route is the same, on its grid."""
+    cells, exps, _ = graph.route(task.start, task.goal)
     task.guide_expansions += exps
-    task.route_cost = cost
     if cells is None:
-        return route
+        return None
     task.next_route = _on_level(cells, task.levels[1])
     return _on_level(cells, graph.k)
 
@@ -554,25 +484,23 @@ def _advance(task: _Task, g: np.ndarray, ppm: np.ndarray, corner_cutting: bool,
              boxes: list[tuple[int, int]] | None = None) -> None:
     """Store a level's PPM (``boxes``: the windows written in it when it came from
     ``pool``; the coarser level's array goes back there); above the full resolution, find
-    the route the next level refines (GBFS on the PPM; A* on an A* descent's top level; at
-    the top level through ``graph`` when given)."""
+    the route the next level refines (at the top level A* through ``graph``, marked in
+    the PPM as the guidance; below it GBFS on the PPM)."""
     k = task.levels[task.level]
     if k > 1:
         cs, cg = _coarse_cells(task, k)
-        top_astar = task.top == "astar" and task.level == 0
-        route, exps, cost = (None, 0, math.inf) if top_astar and graph is not None else \
-            _route(g, cs, cg, None if top_astar else ppm, corner_cutting)
-        task.guide_expansions += exps
-        if task.level == 0:
-            task.route_cost = cost
-            if graph is not None:
-                route = _top_route_on_blocks(task, g, graph, route)
+        top = task.level == 0
+        if top:
+            route = _top_route(task, graph) if graph is not None else None
+        else:
+            route, exps = _route(g, cs, cg, ppm, corner_cutting)
+            task.guide_expansions += exps
         if route is None:  # keep the coarser route, or a straight line
             f = task.levels[task.level - 1] // k if task.route is not None else 1
             route = ([(r * f + f // 2, c * f + f // 2) for r, c in task.route]
                      if task.route is not None else [cs, cg])
         task.route = route
-        if top_astar:  # the route is the guidance
+        if top:  # the route is the guidance
             rc = np.array(route)
             ppm[rc[:, 0], rc[:, 1]] = 1.0
     if pool is not None and task.ppm is not None and task.boxes is not None:
@@ -582,26 +510,13 @@ def _advance(task: _Task, g: np.ndarray, ppm: np.ndarray, corner_cutting: bool,
     task.level += 1
 
 
-def _merge(tasks: Sequence[_Task], cfg: PyramidConfig) -> tuple[list[np.ndarray], np.ndarray]:
-    """One score map per input task (the maximum over its descents) and its expansions."""
-    n = len(tasks) // len(cfg.top_routes)
-    merged: list[np.ndarray | None] = [None] * n
-    boxes: list[list[tuple[int, int]] | None] = [[] for _ in range(n)]
-    guide = np.zeros(n, dtype=np.int64)
-    for task in tasks:
-        guide[task.owner] += task.guide_expansions
-        if task.dropped:
-            continue
-        m = merged[task.owner]
-        merged[task.owner] = task.ppm if m is None else np.maximum(m, task.ppm)  # type: ignore[arg-type]
-        b = boxes[task.owner]
-        if task.boxes is None or b is None:  # a descent without windows: score everywhere
-            boxes[task.owner] = None
-        else:
-            b.extend(task.boxes)
-    maps = [corridor_score(m, cfg.corridor_threshold, cfg.corridor_dilation,  # type: ignore[arg-type]
-                           cfg.outside_levels, b, cfg.tile) for m, b in zip(merged, boxes, strict=True)]
-    return maps, guide
+def _scores(tasks: Sequence[_Task], cfg: PyramidConfig) -> tuple[list[np.ndarray], np.ndarray]:
+    """Each task's score map (:func:`corridor_score` of its full-resolution PPM, in its
+    windows only) and its coarse-route expansions."""
+    maps = [corridor_score(t.ppm, cfg.corridor_threshold, cfg.corridor_dilation,  # type: ignore[arg-type]
+                           cfg.outside_levels, None if t.boxes is None else list(t.boxes),
+                           cfg.tile) for t in tasks]
+    return maps, np.array([t.guide_expansions for t in tasks], dtype=np.int64)
 
 
 def pyramid_ppm(grids: Sequence[np.ndarray], starts: np.ndarray, goals: np.ndarray,
@@ -639,11 +554,11 @@ def pyramid_ppm(grids: Sequence[np.ndarray], starts: np.ndarray, goals: np.ndarr
     guide = np.zeros(len(glist), dtype=np.int64)
     for lo, hi in chunk_ranges([g.size for g in glist], GROUP_CELLS):
         tasks = [_Task(glist[i], (int(st[i][0]), int(st[i][1])), (int(gl[i][0]), int(gl[i][1])),
-                       pyramid_levels(glist[i].shape, cfg.tile), top, i - lo,
+                       pyramid_levels(glist[i].shape, cfg.tile), i - lo,
                        map_key=keys[id(glist[i])])
-                 for i in range(lo, hi) for top in cfg.top_routes]
+                 for i in range(lo, hi)]
         _descend(tasks, predict, cfg, cache, corner_cutting, rule)
-        m, exps = _merge(tasks, cfg)
+        m, exps = _scores(tasks, cfg)
         for task in tasks:  # the full-resolution PPMs are in the score maps now
             if task.ppm is not None and task.boxes is not None:
                 cache.pool.give(task.ppm, task.boxes)
@@ -680,11 +595,10 @@ def _descend(tasks: list[_Task], predict: Predict, cfg: PyramidConfig, cache: Py
             boxes = [(r0, c0) for _, r0, c0 in placed] if bg is not None else None
             graph = None
             k = task.levels[task.level]
-            if task.level == 0 and k > 1 and cfg.top_graph == "blocks":
+            if task.level == 0 and k > 1:
                 graph = cache.graph(task.map_key, task.grid, k, rule)
             _advance(task, g, _stitch(g, placed, bg, out, cfg.tile, cache.pool), corner_cutting,
                      graph, cache.pool, boxes)
-        _drop_agreeing_descents(todo, cfg.astar_margin)
 
 
 #: Map cells guided together (:func:`pyramid_ppm`): more tasks go in groups, so that the

@@ -1,8 +1,8 @@
 """``transpath solve``: plan on a MovingAI map, for one task or a whole ``.scen`` file.
 
-Orchestration only: reading files (:mod:`transpath.io`), calling the search engine
-(:mod:`transpath.search`), printing a table or JSON Lines, drawing a plot
-(:mod:`transpath.plot`).
+Orchestration only: reading files (:mod:`transpath.io`), planning the tasks with one
+:class:`~transpath.planners.Planner` (the classic algorithms are planners without a
+learned map), printing a table or JSON Lines, drawing a plot (:mod:`transpath.plot`).
 """
 
 from __future__ import annotations
@@ -15,19 +15,26 @@ from pathlib import Path
 import numpy as np
 import typer
 
-from transpath.algorithms import DEFAULT_WEIGHT, NO_ORACLE_MODES, PLANNERS, SOLVE_ALGORITHMS
+from transpath.algorithms import (
+    DEFAULT_WEIGHT,
+    NETWORK_MAPS,
+    ORACLE_MAPS,
+    PLANNERS,
+    SOLVE_ALGORITHMS,
+    PlannerName,
+)
 from transpath.errors import TranspathError
 from transpath.grid import validate_cell
 from transpath.io import ScenEntry, read_map, read_scen
 from transpath.io.atomic import check_writable_file
 
-#: Search algorithms offered by ``transpath solve`` (:data:`transpath.search.SOLVE_ALGORITHMS`).
+#: The classic algorithms of ``--algorithm`` (deprecated: each is a ``--planner`` name).
 Algorithm = Enum("Algorithm", {name: name for name in SOLVE_ALGORITHMS}, type=str)
 
 #: The planners of ``--planner`` by kind (from :data:`transpath.algorithms.PLANNERS`).
-LEARNED_PLANNERS = tuple(k for k, v in PLANNERS.items() if v[1] is not None)
-CLASSIC_PLANNERS = tuple(k for k, v in PLANNERS.items() if v[1] is None)
-ORACLE_BASES = tuple(k for k in LEARNED_PLANNERS if PLANNERS[k][1] not in NO_ORACLE_MODES)
+LEARNED_PLANNERS = tuple(k for k, v in PLANNERS.items() if v.map in NETWORK_MAPS)
+CLASSIC_PLANNERS = tuple(k for k, v in PLANNERS.items() if v.map not in NETWORK_MAPS)
+ORACLE_BASES = tuple(k for k in LEARNED_PLANNERS if PLANNERS[k].map in ORACLE_MAPS)
 #: Relative tolerance of a scen match (see :meth:`ScenEntry.matches`).
 MATCH_REL_TOL = 1e-4
 #: The keys of one ``--json`` line, in order.
@@ -46,13 +53,6 @@ def _parse_cell(text: str, option: str) -> tuple[int, int]:
         return int(parts[0]), int(parts[1])
     except ValueError:
         raise TranspathError(f"{option}: expected R,C (row,col integers), got {text!r}") from None
-
-
-def _check_cell(grid: np.ndarray, cell: tuple[int, int], what: str) -> tuple[int, int]:
-    try:
-        return validate_cell(grid, cell, what)
-    except ValueError as e:
-        raise TranspathError(str(e)) from None
 
 
 def _resolve(arg: str, kind: str) -> tuple[Path, str | None]:
@@ -103,16 +103,22 @@ def _tasks_from_scen(scen_path: Path, grid: np.ndarray, map_path: Path,
     return entries
 
 
-def _weight_for(algorithm: Algorithm, weight: float | None) -> float | None:
-    if weight is None:
-        return None
-    if algorithm in (Algorithm.wastar, Algorithm.focal):
-        if not (math.isfinite(weight) and weight >= 1.0):
+def _parse_planner(name: str, weight: float | None, weights: str | None) -> PlannerName:
+    """``--planner`` (or ``--algorithm``) with ``--weight`` and ``--weights``, checked."""
+    parsed = PlannerName.parse(name)
+    if weight is not None:
+        if not parsed.spec.weighted:
+            if weight == parsed.spec.weight:
+                weight = None
+            else:
+                raise TranspathError(f"--weight applies to wastar and focal (and focal-ppm) "
+                                     f"only, not {parsed.spec.name}")
+        elif not (math.isfinite(weight) and weight >= 1.0):
             raise TranspathError(f"--weight: must be a number >= 1, got {weight}")
-        return weight
-    if algorithm is Algorithm.astar and weight == 1.0:
-        return None
-    raise TranspathError(f"--weight applies to wastar and focal only, not {algorithm.value}")
+    if weights is not None and not parsed.spec.learned:
+        raise TranspathError(f"--weights applies to --planner with a network, not "
+                             f"{parsed.spec.name}")
+    return PlannerName.parse(name, weight=weight, weights=weights)
 
 
 # --- the command -------------------------------------------------------------
@@ -130,9 +136,10 @@ def solve(
     goal: str | None = typer.Option(None, "--goal", metavar="R,C", help="Goal cell as row,col."),
     limit: int | None = typer.Option(None, "--limit", min=1, metavar="N",
                                      help="Solve only the first N tasks of the scen file."),
-    algorithm: Algorithm = typer.Option(
-        Algorithm.astar, "--algorithm", "-a", case_sensitive=False,
-        help="Search algorithm (each is described above)."),
+    algorithm: Algorithm | None = typer.Option(
+        None, "--algorithm", "-a", case_sensitive=False,
+        help="Deprecated, the same as --planner: a classic search algorithm (each is "
+             "described above)."),
     weight: float | None = typer.Option(
         None, "--weight", "-w", help=f"Weight of wastar / focal (default {DEFAULT_WEIGHT})."),
     corner_cutting: bool | None = typer.Option(
@@ -152,10 +159,10 @@ def solve(
         help="Draw the map, expanded cells, path, start and goal (first task with a scen)."),
     planner: str | None = typer.Option(
         None, "--planner", metavar="NAME",
-        help="Plan with a learned planner instead of --algorithm: "
-             f"{', '.join(LEARNED_PLANNERS)} (or {', '.join(CLASSIC_PLANNERS)}, and "
-             f"oracle-<learned> on the ground truth for {', '.join(ORACLE_BASES)}); "
-             "see transpath.planners."),
+        help="What plans (default astar): a classic algorithm, "
+             f"{', '.join(CLASSIC_PLANNERS)} (each is described above), a learned planner, "
+             f"{', '.join(LEARNED_PLANNERS)}, or oracle-<learned> on the ground truth for "
+             f"{', '.join(ORACLE_BASES)}; see transpath.planners."),
     weights: str | None = typer.Option(
         None, "--weights", metavar="FILE|official",
         help="Network of --planner: a .safetensors file, or 'official' (the official "
@@ -164,8 +171,9 @@ def solve(
 ) -> None:
     """Find paths on a MovingAI map: one --start/--goal task or the tasks of a .scen file.
 
-    Algorithms: astar; wastar (weighted A*, f = g + w*h); focal (Focal Search,
-    FOCAL = open nodes with f <= w*f_min); gbfs (greedy best-first); dijkstra
+    Classic planners (--planner, or the deprecated --algorithm): astar; wastar
+    (weighted A*, f = g + w*h); focal (Focal Search, FOCAL = open nodes with
+    f <= w*f_min); gbfs (greedy best-first); dijkstra
     (cost = distance to the goal, expansions = cells settled by a full
     single-source search); theta (Theta*, any-angle: the path lists turning
     points, cost is its Euclidean length); jps (Jump Point Search: optimal, A*'s
@@ -173,7 +181,8 @@ def solve(
     apart); jps_plus (JPS+: jps on a jump table built once for the map, faster
     for a .scen file of many tasks). Without a learned model, focal and
     gbfs use the negated octile distance to the goal as their secondary score:
-    gbfs is then plain greedy search.
+    gbfs is then plain greedy search. The learned planners (focal-ppm, gbfs-ppm, ...)
+    are listed under --planner.
 
     Expansions: nodes taken off the open list and expanded (see the README).
 
@@ -192,8 +201,9 @@ def solve(
     from rich.console import Console
 
     map_path, example = _resolve(map_arg, "MAP")
-    scen = _check_options(scen, start, goal, limit, example, planner, weights, algorithm)
-    w = weight if planner is not None else _weight_for(algorithm, weight)
+    scen = _check_options(scen, start, goal, limit, example, planner, algorithm)
+    name = _parse_planner(planner or getattr(algorithm, "value", None) or "astar", weight,
+                          weights)
     if plot is not None:
         _check_plot_path(plot)
     grid = read_map(map_path)
@@ -213,28 +223,20 @@ def solve(
         err.print(f"warning: the scen tasks name map {entries[0].map!r}, "
                   f"solving them on {map_path}")
 
-    lp = None
-    if planner is not None:
-        from transpath.planners import plan_on_grid, resolve_planner
+    from transpath.planners import Planner, plan_on_grid
 
-        lp = resolve_planner(planner, weights, corner_cutting=corner_cutting, weight=w)
-        results = plan_on_grid(lp, grid, tasks, expanded_first=plot is not None)
-        algorithm = lp.name  # type: ignore[assignment]  # the label of tables and plots
-    else:
-        from transpath.search import solve as solve_algorithm
-
-        results = [solve_algorithm(grid, s, t, algorithm, weight=w, corner_cutting=corner_cutting,
-                                   return_expanded=plot is not None and i == 0)
-                   for i, (s, t) in enumerate(tasks)]
+    lp = Planner.from_pretrained(name.spec.name, name.weights, corner_cutting=corner_cutting)
+    results = plan_on_grid(lp, grid, tasks, expanded_first=plot is not None)
+    label = lp.name  # the label of tables and plots
 
     rows = _rows(tasks, results, entries)
     if json_out:
         for row in rows:
             typer.echo(json.dumps({k: row[k] for k in JSON_KEYS}))
     else:
-        _print_table(out, rows, entries, algorithm, corner_cutting, map_path)
+        _print_table(out, rows, entries, label, corner_cutting, map_path)
     if plot is not None:
-        _write_plot(plot, grid, tasks[0], results[0], rows[0], algorithm, map_path, lp)
+        _write_plot(plot, grid, tasks[0], results[0], rows[0], label, map_path, lp)
         note.print(f"plot written to {plot}")
     n_unfound = sum(not row["found"] for row in rows)
     if n_unfound:
@@ -244,8 +246,8 @@ def solve(
 
 
 def _check_options(scen: str | None, start: str | None, goal: str | None, limit: int | None,
-                   example: str | None, planner: str | None, weights: str | None,
-                   algorithm: Algorithm) -> str | None:
+                   example: str | None, planner: str | None,
+                   algorithm: Algorithm | None) -> str | None:
     """Refuse contradictory options in one line; returns the scen to solve (a built-in
     example map brings its own)."""
     if (start is None) != (goal is None):
@@ -258,9 +260,7 @@ def _check_options(scen: str | None, start: str | None, goal: str | None, limit:
         scen = example  # a built-in example comes with its own scen file
     if limit is not None and scen is None:
         raise TranspathError("--limit applies to --scen only")
-    if planner is None and weights is not None:
-        raise TranspathError("--weights applies to --planner only")
-    if planner is not None and algorithm is not Algorithm.astar:
+    if planner is not None and algorithm is not None:
         raise TranspathError("give either --planner or --algorithm, not both")
     return scen
 
@@ -274,8 +274,8 @@ def _load_tasks(grid: np.ndarray, map_path: Path, scen: str | None, start: str |
         entries = _tasks_from_scen(scen_path, grid, map_path, limit)
         return entries, [(e.start, e.goal) for e in entries]
     assert start is not None and goal is not None
-    s = _check_cell(grid, _parse_cell(start, "--start"), "--start")
-    t = _check_cell(grid, _parse_cell(goal, "--goal"), "--goal")
+    s = validate_cell(grid, _parse_cell(start, "--start"), "--start")
+    t = validate_cell(grid, _parse_cell(goal, "--goal"), "--goal")
     return None, [(s, t)]
 
 
@@ -298,19 +298,18 @@ def _rows(tasks: list, results: list, entries: list[ScenEntry] | None) -> list[d
 
 
 def _write_plot(plot: Path, grid: np.ndarray, task: tuple, result: object, row: dict,
-                algorithm: object, map_path: Path, lp: object | None) -> None:
+                label: str, map_path: Path, lp: object) -> None:
     """--plot: the first task's search, with the planner's map as the overlay."""
     from transpath.plot import plot_search, save_figure
 
-    label = getattr(algorithm, "value", algorithm)
     title = f"{label} on {map_path.name}: " + (
         f"cost {row['cost']:.4f}, {row['expansions']} expansions"
         if row["found"] else f"no path, {row['expansions']} expansions")
     overlay, overlay_label, overlay_range = None, "overlay", None
-    if lp is not None:
+    mode = lp.mode  # type: ignore[attr-defined]
+    if mode in NETWORK_MAPS:
         from transpath.planners import overlay_map
 
-        mode = lp.mode  # type: ignore[attr-defined]
         overlay = overlay_map(result, mode)
         kind = "ground-truth" if lp.spec.oracle else "predicted"  # type: ignore[attr-defined]
         overlay_label = f"{kind} " + {"ppm": "PPM (path probability)", "cf": "cf = h / h*",
@@ -322,13 +321,12 @@ def _write_plot(plot: Path, grid: np.ndarray, task: tuple, result: object, row: 
     save_figure(fig, plot)
 
 
-def _print_table(out, rows: list[dict], entries: list[ScenEntry] | None, algorithm: Algorithm,
+def _print_table(out, rows: list[dict], entries: list[ScenEntry] | None, label: str,
                  corner_cutting: bool, map_path: Path) -> None:
     from rich import box
     from rich.table import Table
 
     rule = "allowed" if corner_cutting else "forbidden"
-    label = getattr(algorithm, "value", algorithm)  # a planner name with --planner
     table = Table(title=f"{label} on {map_path.name} (corner cutting {rule})",
                   box=box.SIMPLE_HEAD, title_justify="left")
     scans = any(row["scanned"] is not None for row in rows)

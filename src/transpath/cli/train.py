@@ -25,8 +25,8 @@ from transpath.errors import TranspathError
 #: ``--devices``) or are internal (``hard_min_hardness``, ``checkpoint_every_steps``);
 #: a test asserts that every field is accounted for.
 CONFIG_OPTIONS: dict[str, tuple[type, str, str]] = {
-    "mode": (str, "--mode", "What to learn: ppm | cf | h | multi (ppm + cf + h heads in one "
-             "network) | field (cf + h heads, goal-only input) | cost (Neural A*'s cost map; "
+    "mode": (str, "--mode", "What to learn: ppm | cf | h | field (cf + h heads in one "
+             "network, goal-only input) | cost (Neural A*'s cost map; "
              "needs --objective diff-astar) (default: ppm)."),
     "objective": (str, "--objective", "direct (fit the ground truth) | diff-astar (Neural A*: "
                   "through differentiable A*, L1 between its expanded cells and an optimal "
@@ -101,8 +101,8 @@ def train(
     resume: bool = typer.Option(False, "--resume", help="Continue the run in --out from its "
                                 "last checkpoint (also after a crash or kill -9)."),
     head_weights: str | None = typer.Option(
-        None, "--head-weights", help="multi mode: loss weights of the ppm, cf and h heads, "
-        "comma-separated (default: 1,1,1)."),
+        None, "--head-weights", help="field mode: loss weights of the ppm, cf and h heads "
+        "(ppm unused), comma-separated (default: 1,1,1)."),
     extra_data: list[Path] | None = typer.Option(
         None, "--extra-data", help="Another dataset folder whose training split is added "
         "(repeatable; e.g. one built with --source diverse)."),

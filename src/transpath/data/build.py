@@ -46,7 +46,7 @@ from transpath.errors import TranspathError
 from transpath.executor import Executor, LocalExecutor
 from transpath.io.atomic import atomic_path, atomic_write_bytes
 from transpath.io.download import sha256_file
-from transpath.search import _kernels as K
+from transpath.search import fields as F
 
 FORMAT_VERSION = 2  # 2: PPM normalised by min(Theta*, best field route)
 SPLITS = ("train", "val", "test")
@@ -280,12 +280,12 @@ def build_chunk(config: BuildConfig, split: str, first_base: int,
             else:
                 grid = make_variant(q, variants[j, v]) if v else tile(q)
             maps[m] = grid
-            flat = G._flat(grid)
+            flat = G.flat_grid(grid)
             for (sr, sc), (gr, gc), dist in G.sample_tasks(
                     grid, config.tasks_per_map, rng, corner_cutting=cc,
                     min_component=config.min_component):
                 si, gi = sr * MAP_SIZE + sc, gr * MAP_SIZE + gc
-                ppm, theta_cost, _ = G._ppm_flat(flat, MAP_SIZE, MAP_SIZE, si, gi,
+                ppm, theta_cost, _ = G.ppm_flat(flat, MAP_SIZE, MAP_SIZE, si, gi,
                                                  config.ppm_costs, cc, G.PPM_THRESHOLD, dist)
                 nz = np.flatnonzero(ppm)
                 cost = float(dist[si])
@@ -535,4 +535,4 @@ def _check_disk(out: Path, config: BuildConfig) -> None:
 def _worker_init() -> None:
     """Keep worker processes single-threaded (the pool provides the parallelism)."""
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-    K.distance_field  # noqa: B018 - import the kernels (numba cache) up front
+    F.distance_field  # noqa: B018 - import the kernels (numba cache) up front

@@ -22,13 +22,12 @@ from transpath.data.build import FORMAT_VERSION, MANIFEST, SPLITS, TASK_DTYPE
 from transpath.data.tmp import N_VARIANTS
 from transpath.errors import TranspathError
 from transpath.grid import octile_map
-from transpath.search import _kernels as K
+from transpath.search import fields as F
 
 #: The heads (target channels) of each mode; the same table as transpath.model.MODE_HEADS
 #: (a test asserts they agree).
 MODE_HEADS: dict[str, tuple[str, ...]] = {
-    "ppm": ("ppm",), "cf": ("cf",), "h": ("h",), "multi": ("ppm", "cf", "h"),
-    "field": ("cf", "h"), "cost": ("cost",),
+    "ppm": ("ppm",), "cf": ("cf",), "h": ("h",), "field": ("cf", "h"), "cost": ("cost",),
 }
 MODES = tuple(MODE_HEADS)
 #: What :class:`TorchTaskDataset` returns as ``y``: the heads' targets, or the search
@@ -97,12 +96,12 @@ class Task:
     def hstar(self) -> np.ndarray:
         h, w = self.grid.shape
         g = self.goal[0] * w + self.goal[1]
-        return K.distance_field(G._flat(self.grid), h, w, g, self.corner_cutting).reshape(h, w)
+        return F.distance_field(G.flat_grid(self.grid), h, w, g, self.corner_cutting).reshape(h, w)
 
     @cached_property
     def cf(self) -> np.ndarray:
         h, w = self.grid.shape
-        return G._cf_flat(self.hstar.reshape(-1), h, w, self.goal[0] * w + self.goal[1]).reshape(h, w)
+        return G.cf_flat(self.hstar.reshape(-1), h, w, self.goal[0] * w + self.goal[1]).reshape(h, w)
 
     @cached_property
     def ppm(self) -> np.ndarray:
@@ -181,14 +180,12 @@ class TorchTaskDataset:
     """A ``torch.utils.data.Dataset`` of (x, y) training pairs, worker-safe.
 
     ``x`` float32 (2, H, W): channel 0 = 1.0 where blocked; channel 1 = 1.0 at start
-    and goal (modes with a PPM head: ``ppm``, ``multi``) or at the goal only (``cf``,
+    and goal (modes with a start: ``ppm``, ``cost``) or at the goal only (``cf``,
     ``h``, ``field``). ``y``
     float32 (1, H, W): the PPM target (values >= 0.95, else 0), cf, or h*/h_scale(H, W)
-    clipped to [0, 1] (1 on unreachable free cells, 0 on blocked ones); for ``multi``
-    (3, H, W): PPM, cf and the residual (h* - octile)/residual_scale(H, W) clipped to
-    [0, 1] (1 on
-    unreachable free cells, 0 on blocked ones), see :mod:`transpath.model`; for
-    ``field`` (2, H, W): cf and that residual.
+    clipped to [0, 1] (1 on unreachable free cells, 0 on blocked ones); for ``field``
+    (2, H, W): cf and the residual (h* - octile)/residual_scale(H, W) clipped to
+    [0, 1] (1 on unreachable free cells, 0 on blocked ones), see :mod:`transpath.model`.
     ``source`` is a dataset folder or an open :class:`TaskDataset`; memory maps are
     (re)opened lazily in each worker process. ``min_hardness`` keeps only tasks
     with hardness >= it. ``ppm_floor`` (in [0.95, 1)) rescales the stored PPM values
@@ -269,7 +266,7 @@ class TorchTaskDataset:
         names = MODE_HEADS[self.mode]
         if self.target == "path":
             return self._path_arrays(x, grid, t)
-        residual = "h" in names and self.mode != "h"  # the h head of a multi-head network
+        residual = "h" in names and self.mode != "h"  # the h head of a two-head network
         y = np.zeros((len(names), h, w), dtype=np.float32)
         if "ppm" in names:
             x[1, int(t["start"][0]), int(t["start"][1])] = 1.0
@@ -280,9 +277,9 @@ class TorchTaskDataset:
             y[names.index("ppm")].reshape(-1)[ds.ppm_index[off:off + cnt].astype(np.int64)] = v
         if "cf" in names or "h" in names:
             flat = np.ascontiguousarray(grid, dtype=bool).reshape(-1)
-            dist = K.distance_field(flat, h, w, gr * w + gc, self.corner_cutting)
+            dist = F.distance_field(flat, h, w, gr * w + gc, self.corner_cutting)
             if "cf" in names:
-                y[names.index("cf")] = G._cf_flat(dist, h, w, gr * w + gc).reshape(h, w)
+                y[names.index("cf")] = G.cf_flat(dist, h, w, gr * w + gc).reshape(h, w)
             if "h" in names:
                 base = octile_map((h, w), (gr, gc)).reshape(-1) if residual else 0.0
                 scale = self._rscale if residual else self._scale
@@ -300,7 +297,7 @@ class TorchTaskDataset:
         if "cost" in MODE_HEADS[self.mode] or "ppm" in MODE_HEADS[self.mode]:
             x[1, sr, sc] = 1.0
         flat = np.ascontiguousarray(grid, dtype=bool).reshape(-1)
-        dist = K.distance_field(flat, h, w, gr * w + gc, self.corner_cutting).reshape(h, w)
+        dist = F.distance_field(flat, h, w, gr * w + gc, self.corner_cutting).reshape(h, w)
         cells = path_from_distances(grid.astype(bool), dist, (gr, gc), (sr, sc),
                                     self.corner_cutting)
         y = np.zeros((3, h, w), dtype=np.float32)

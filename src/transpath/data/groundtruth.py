@@ -36,7 +36,7 @@ import numpy as np
 
 from transpath.errors import TranspathError, UnreachableGoalError
 from transpath.grid import octile, octile_map, validate_cell, validate_grid
-from transpath.search import _kernels as K
+from transpath.search import fields as F
 
 #: Selectable PPM cost definitions (see the module docstring).
 PPM_COSTS: tuple[str, ...] = ("soft-8conn", "soft-theta", "theta", "theta-over-8conn", "8conn")
@@ -76,7 +76,8 @@ class TaskGroundTruth:
 # (used by the builder and the torch dataset: no validation, flat C arrays)
 
 
-def _flat(grid: np.ndarray) -> np.ndarray:
+def flat_grid(grid: np.ndarray) -> np.ndarray:
+    """A grid as the kernels take it: flat, C-contiguous bool."""
     return np.ascontiguousarray(grid, dtype=bool).reshape(-1)
 
 
@@ -92,7 +93,8 @@ def _path_mask(verts: np.ndarray, h: int, w: int) -> np.ndarray:
     return mask
 
 
-def _cf_flat(dist_g: np.ndarray, h: int, w: int, goal: int) -> np.ndarray:
+def cf_flat(dist_g: np.ndarray, h: int, w: int, goal: int) -> np.ndarray:
+    """The flat cf map (octile / h*) of an (H*W,) distance field to flat cell ``goal``."""
     octl = octile_map((h, w), divmod(goal, w)).reshape(-1)
     cf = np.zeros(h * w, dtype=np.float32)
     ok = np.isfinite(dist_g) & (dist_g > 0)
@@ -112,12 +114,12 @@ _PPM_SPEC: dict[str, tuple[str, str, float]] = {
 }
 
 
-def _ppm_flat(blocked: np.ndarray, h: int, w: int, s: int, g: int, costs: str, cc: bool,
-              threshold: float, dist_g8: np.ndarray | None = None
-              ) -> tuple[np.ndarray, float, np.ndarray]:
+def ppm_flat(blocked: np.ndarray, h: int, w: int, s: int, g: int, costs: str, cc: bool,
+             threshold: float, dist_g8: np.ndarray | None = None
+             ) -> tuple[np.ndarray, float, np.ndarray]:
     """Flat float32 PPM, the Theta* cost c(s, g) (inf if unreachable), theta-cell mask."""
     num_kind, field_kind, power = _PPM_SPEC[costs]
-    theta_cost, verts = K.theta_route(blocked, h, w, s, g, cc)
+    theta_cost, verts = F.theta_route(blocked, h, w, s, g, cc)
     mask = np.zeros(h * w, dtype=np.bool_)
     if not math.isfinite(theta_cost):
         return np.zeros(h * w, dtype=np.float32), theta_cost, mask
@@ -125,11 +127,11 @@ def _ppm_flat(blocked: np.ndarray, h: int, w: int, s: int, g: int, costs: str, c
         # Cells with c(s,n) or c(n,g) above `limit` fall below the threshold anyway;
         # the truncated fields are exact up to it (cells are settled in cost order).
         limit = theta_cost / threshold ** (1.0 / power) * (1 + 1e-6) if threshold > 0 else np.inf
-        d_s = K.theta_field(blocked, h, w, s, cc, limit)
-        d_g = K.theta_field(blocked, h, w, g, cc, limit)
+        d_s = F.theta_field(blocked, h, w, s, cc, limit)
+        d_g = F.theta_field(blocked, h, w, g, cc, limit)
     else:
-        d_g = dist_g8 if dist_g8 is not None else K.distance_field(blocked, h, w, g, cc)
-        d_s = K.distance_field(blocked, h, w, s, cc)
+        d_g = dist_g8 if dist_g8 is not None else F.distance_field(blocked, h, w, g, cc)
+        d_s = F.distance_field(blocked, h, w, s, cc)
     num = theta_cost if num_kind == "theta" else float(d_g[s])
     if num_kind == "theta":
         # Theta* is not optimal: some cell may have c(s,n) + c(n,g) below the Theta*
@@ -141,7 +143,7 @@ def _ppm_flat(blocked: np.ndarray, h: int, w: int, s: int, g: int, costs: str, c
         if finite.size:
             num = min(num, float(finite.min()))
     out = np.empty(h * w, dtype=np.float64)
-    K.ppm_ratio(num, d_s, d_g, out)
+    F.ppm_ratio(num, d_s, d_g, out)
     if power != 1.0:
         out **= power
     if threshold > 0:
@@ -159,7 +161,7 @@ def hstar_map(grid: np.ndarray, goal: Sequence[int], *, corner_cutting: bool = T
     g = validate_grid(grid)
     gr, gc = validate_cell(g, goal, "goal")
     h, w = g.shape
-    return K.distance_field(_flat(g), h, w, gr * w + gc, corner_cutting).reshape(h, w)
+    return F.distance_field(flat_grid(g), h, w, gr * w + gc, corner_cutting).reshape(h, w)
 
 
 def anyangle_distance(grid: np.ndarray, source: Sequence[int], *,
@@ -171,7 +173,7 @@ def anyangle_distance(grid: np.ndarray, source: Sequence[int], *,
     g = validate_grid(grid)
     sr, sc = validate_cell(g, source, "source")
     h, w = g.shape
-    return K.theta_field(_flat(g), h, w, sr * w + sc, corner_cutting, np.inf).reshape(h, w)
+    return F.theta_field(flat_grid(g), h, w, sr * w + sc, corner_cutting, np.inf).reshape(h, w)
 
 
 def theta_path_mask(grid: np.ndarray, start: Sequence[int], goal: Sequence[int], *,
@@ -181,7 +183,7 @@ def theta_path_mask(grid: np.ndarray, start: Sequence[int], goal: Sequence[int],
     s = validate_cell(g, start, "start")
     t = validate_cell(g, goal, "goal")
     h, w = g.shape
-    _, verts = K.theta_route(_flat(g), h, w, s[0] * w + s[1], t[0] * w + t[1], corner_cutting)
+    _, verts = F.theta_route(flat_grid(g), h, w, s[0] * w + s[1], t[0] * w + t[1], corner_cutting)
     return _path_mask(verts, h, w).reshape(h, w)
 
 
@@ -193,8 +195,8 @@ def cf_map(grid: np.ndarray, goal: Sequence[int], *, corner_cutting: bool = True
     g = validate_grid(grid)
     gr, gc = validate_cell(g, goal, "goal")
     h, w = g.shape
-    dist = K.distance_field(_flat(g), h, w, gr * w + gc, corner_cutting)
-    return _cf_flat(dist, h, w, gr * w + gc).reshape(h, w)
+    dist = F.distance_field(flat_grid(g), h, w, gr * w + gc, corner_cutting)
+    return cf_flat(dist, h, w, gr * w + gc).reshape(h, w)
 
 
 def ppm_map(grid: np.ndarray, start: Sequence[int], goal: Sequence[int], *,
@@ -211,7 +213,7 @@ def ppm_map(grid: np.ndarray, start: Sequence[int], goal: Sequence[int], *,
     s = validate_cell(g, start, "start")
     t = validate_cell(g, goal, "goal")
     h, w = g.shape
-    out, _, _ = _ppm_flat(_flat(g), h, w, s[0] * w + s[1], t[0] * w + t[1], ppm_costs,
+    out, _, _ = ppm_flat(flat_grid(g), h, w, s[0] * w + s[1], t[0] * w + t[1], ppm_costs,
                           corner_cutting, float(threshold))
     return out.reshape(h, w)
 
@@ -229,18 +231,18 @@ def task_ground_truth(grid: np.ndarray, start: Sequence[int], goal: Sequence[int
     s = validate_cell(g, start, "start")
     t = validate_cell(g, goal, "goal")
     h, w = g.shape
-    b = _flat(g)
+    b = flat_grid(g)
     si, gi = s[0] * w + s[1], t[0] * w + t[1]
-    dist = K.distance_field(b, h, w, gi, corner_cutting)
+    dist = F.distance_field(b, h, w, gi, corner_cutting)
     cost = float(dist[si])
     if not math.isfinite(cost):
         raise UnreachableGoalError(f"goal {t} is not reachable from start {s}")
-    ppm, theta_cost, mask = _ppm_flat(b, h, w, si, gi, ppm_costs, corner_cutting,
+    ppm, theta_cost, mask = ppm_flat(b, h, w, si, gi, ppm_costs, corner_cutting,
                                       PPM_THRESHOLD, dist)
     o = octile(s, t)
     return TaskGroundTruth(
         hstar=dist.reshape(h, w),
-        cf=_cf_flat(dist, h, w, gi).reshape(h, w),
+        cf=cf_flat(dist, h, w, gi).reshape(h, w),
         ppm=ppm.reshape(h, w),
         theta_cells=mask.reshape(h, w),
         optimal_cost=cost,
@@ -317,14 +319,14 @@ def sample_tasks(grid: np.ndarray, n: int, rng: np.random.Generator, *,
     """
     g = validate_grid(grid)
     h, w = g.shape
-    b = _flat(g)
+    b = flat_grid(g)
     goals = goal_candidates(b, h, w, corner_cutting, min_component)
     if goals.size == 0:
         raise TranspathError("grid: no two connected free cells to place a task on")
     out = []
     for _ in range(n):
         gi = int(goals[rng.integers(goals.size)])
-        dist = K.distance_field(b, h, w, gi, corner_cutting)
+        dist = F.distance_field(b, h, w, gi, corner_cutting)
         cand = start_candidates(dist, gi)
         si = int(cand[rng.integers(cand.size)])
         out.append((divmod(si, w), divmod(gi, w), dist))

@@ -9,7 +9,7 @@ What it does (the paper's recipe, made fault tolerant):
 
 * **Loss**: L2 for ``ppm`` and ``cf``, L1 for ``h`` (``positive_weight`` > 1 weighs
   the cells with a target > 0 more, for the sparse PPM; 1 = the plain loss). Mode
-  ``multi`` trains the three heads of one network at once: the sum of the three
+  ``field`` trains the two heads (cf, h) of one network at once: the sum of the two
   losses weighted by ``head_weights``. ``mask_blocked`` averages the loss over free
   cells only (blocked cells have a trivial target).
 * **Target**: ``ppm_floor`` (e.g. 0.95) rescales the PPM target's band of near-optimal
@@ -57,9 +57,9 @@ warm starts, export) and ``fit`` (the schedule and the entry point).
 from transpath.train.callbacks import LineProgress, RunCheckpoint
 from transpath.train.config import (
     CHECKPOINT_NAME,
-    PRECISIONS,
     RUNTIME_FIELDS,
     TRAIN_CONFIG_NAME,
+    TRAIN_PRECISIONS,
     VAL_HISTORY_NAME,
     VAL_METRICS_NAME,
     TrainConfig,
@@ -80,7 +80,7 @@ from transpath.train.rundir import (
 )
 
 __all__ = [
-    "CHECKPOINT_NAME", "PRECISIONS", "RUNTIME_FIELDS", "TRAIN_CONFIG_NAME", "VAL_HISTORY_NAME",
+    "CHECKPOINT_NAME", "TRAIN_PRECISIONS", "RUNTIME_FIELDS", "TRAIN_CONFIG_NAME", "VAL_HISTORY_NAME",
     "VAL_METRICS_NAME", "EpochSampler", "FitResult", "LineProgress", "ResumableLoader",
     "RunCheckpoint", "TaskDataModule", "TrainConfig", "TransPathModule", "check_data_dir",
     "export_run", "fit", "load_checkpoint", "load_init_weights", "measure_speed", "plan_epochs",

@@ -18,7 +18,7 @@ import torch
 from transpath.io.atomic import atomic_write_text
 from transpath.train.config import CHECKPOINT_NAME, VAL_HISTORY_NAME, VAL_METRICS_NAME
 from transpath.train.module import TransPathModule
-from transpath.train.rundir import _write_snapshot
+from transpath.train.rundir import write_snapshot
 
 # Checkpointing, time limit, progress
 
@@ -35,8 +35,6 @@ class RunCheckpoint(pl.Callback):
     time, after each epoch's validation, and -- then training stops -- when
     ``max_minutes`` (this session) runs out, on SIGTERM, or on a first Ctrl-C (a second
     one aborts at once). Writes ``val_metrics.json`` after each validation.
-    ``kill_after_step`` (tests only): SIGKILL this process right after the checkpoint
-    saved at that step, as a crash would.
     """
 
     def __init__(
@@ -45,13 +43,11 @@ class RunCheckpoint(pl.Callback):
         every_minutes: float = 5.0,
         every_steps: int | None = None,
         max_minutes: float | None = None,
-        kill_after_step: int | None = None,
     ):
         self.run_dir = Path(run_dir)
         self.every_s = every_minutes * 60.0
         self.every_steps = every_steps
         self.max_s = None if max_minutes is None else max_minutes * 60.0
-        self.kill_after_step = kill_after_step
         self.stop_reason: str | None = None  # 'time' | 'signal'
         self._interrupted = False
         self._old_sigint: Any = None
@@ -106,12 +102,10 @@ class RunCheckpoint(pl.Callback):
             _fsync_file(tmp)
             os.replace(tmp, final)
             assert isinstance(pl_module, TransPathModule)
-            _write_snapshot(self.run_dir, pl_module, trainer.global_step, self.val_metrics)
+            write_snapshot(self.run_dir, pl_module, trainer.global_step, self.val_metrics)
         trainer.strategy.barrier("transpath_checkpoint")
         self._last_save = time.perf_counter()
         self.last_saved_step = trainer.global_step
-        if self.kill_after_step is not None and trainer.global_step >= self.kill_after_step:
-            os.kill(os.getpid(), signal.SIGKILL)
 
     @staticmethod
     def _at_epoch_end(trainer: pl.Trainer) -> bool:

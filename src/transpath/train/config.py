@@ -14,7 +14,7 @@ CHECKPOINT_NAME = "last.ckpt"
 TRAIN_CONFIG_NAME = "train_config.json"
 VAL_METRICS_NAME = "val_metrics.json"
 VAL_HISTORY_NAME = "val_history.jsonl"
-PRECISIONS = ("auto", "32-true", "bf16-mixed", "16-mixed")
+TRAIN_PRECISIONS = ("auto", "32-true", "bf16-mixed", "16-mixed")
 #: Training objectives: the heads' ground truth, or through differentiable A* (Neural A*).
 OBJECTIVES = ("direct", "diff-astar")
 #: The modes ``objective='diff-astar'`` trains.
@@ -139,9 +139,9 @@ class TrainConfig:
             raise TranspathError(
                 f"train config: positive_weight must be > 0, got {self.positive_weight}"
             )
-        if self.precision not in PRECISIONS:
+        if self.precision not in TRAIN_PRECISIONS:
             raise TranspathError(
-                f"train config: precision must be one of {PRECISIONS}, got {self.precision!r}"
+                f"train config: precision must be one of {TRAIN_PRECISIONS}, got {self.precision!r}"
             )
         if not self.checkpoint_minutes > 0:
             raise TranspathError(

@@ -19,7 +19,7 @@ from transpath.train.config import TrainConfig
 # Data order
 
 
-def _mix_seed(*parts: int) -> int:
+def mix_seed(*parts: int) -> int:
     """A 63-bit seed derived from integers (numpy SeedSequence)."""
     return int(np.random.SeedSequence([int(p) & 0xFFFFFFFFFFFF for p in parts])
                .generate_state(2, dtype=np.uint32).view(np.uint64)[0] >> np.uint64(1))
@@ -75,7 +75,7 @@ class EpochSampler(Sampler[int]):
 
     def epoch_order(self, epoch: int) -> np.ndarray:
         """All items of ``epoch`` (all ranks), int64 array of length ``total_per_epoch``."""
-        rng = np.random.default_rng(_mix_seed(self.seed, epoch, 0x5A3E))
+        rng = np.random.default_rng(mix_seed(self.seed, epoch, 0x5A3E))
         reps = -(-self.total_per_epoch // self.n_items)
         order = np.concatenate([rng.permutation(self.n_items) for _ in range(reps)])
         return order[: self.total_per_epoch]
@@ -127,7 +127,7 @@ class ResumableLoader(DataLoader):
         self.sampler.load_state_dict(state)  # type: ignore[attr-defined]
 
 
-def _worker_init(_: int) -> None:
+def worker_init(_: int) -> None:
     """DataLoader worker: one thread each, so workers + trainer do not oversubscribe."""
     torch.set_num_threads(1)
     with contextlib.suppress(Exception):
@@ -141,7 +141,7 @@ def _fixed_subset(ds: Dataset, n: int | None, seed: int) -> Dataset:
     size = len(ds)  # type: ignore[arg-type]
     if n is None or size <= n:
         return ds
-    idx = np.sort(np.random.default_rng(_mix_seed(seed, 0xA11)).choice(size, n, replace=False))
+    idx = np.sort(np.random.default_rng(mix_seed(seed, 0xA11)).choice(size, n, replace=False))
     return Subset(ds, idx.tolist())
 
 
@@ -257,7 +257,7 @@ class TaskDataModule(pl.LightningDataModule):
         cuda = self.trainer is not None and self.trainer.strategy.root_device.type == "cuda"
         kw: dict[str, Any] = dict(num_workers=k, pin_memory=cuda)
         if k > 0:
-            kw.update(worker_init_fn=_worker_init, persistent_workers=True, prefetch_factor=4)
+            kw.update(worker_init_fn=worker_init, persistent_workers=True, prefetch_factor=4)
         return kw
 
     def batches_per_epoch(self, world_size: int = 1) -> int:

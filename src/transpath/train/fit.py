@@ -22,17 +22,17 @@ from transpath.train.config import CHECKPOINT_NAME, TrainConfig
 from transpath.train.data import (
     EpochSampler,
     TaskDataModule,
-    _mix_seed,
-    _worker_init,
     check_data_dir,
+    mix_seed,
+    worker_init,
 )
-from transpath.train.module import TransPathModule, _resolve_precision
+from transpath.train.module import TransPathModule, resolve_train_precision
 from transpath.train.rundir import (
-    _prepare_run_dir,
-    _write_run_info,
     load_checkpoint,
     load_init_weights,
+    prepare_run_dir,
     read_run_info,
+    write_run_info,
 )
 
 
@@ -80,7 +80,7 @@ def measure_speed(config: TrainConfig, dataset: Dataset, accelerator: str, preci
     sampler = EpochSampler(len(dataset), (steps + warmup) * config.batch_size,  # type: ignore[arg-type]
                            config.batch_size, config.seed + 1)
     workers = TaskDataModule.auto_workers(config.workers, accelerator == "cuda")
-    kw: dict[str, Any] = {"worker_init_fn": _worker_init} if workers else {}
+    kw: dict[str, Any] = {"worker_init_fn": worker_init} if workers else {}
     loader = DataLoader(dataset, batch_size=config.batch_size, sampler=sampler,
                         num_workers=workers, pin_memory=device.type == "cuda", **kw)
     t0 = 0.0
@@ -121,7 +121,7 @@ def _devices(config: TrainConfig) -> tuple[str, str, bool]:
         accelerator = "cuda" if torch.cuda.is_available() else "cpu"
     if accelerator == "cuda":
         torch.set_float32_matmul_precision("high")  # TF32 for the fp32 parts
-    precision = _resolve_precision(config, accelerator)
+    precision = resolve_train_precision(config, accelerator)
     channels_last = config.channels_last
     if channels_last is None:
         channels_last = accelerator == "cpu" or precision != "32-true"
@@ -200,12 +200,12 @@ def fit(
     val_hard_dataset: Dataset | None = None,
     callbacks: Sequence[pl.Callback] = (),
     deterministic: bool = False,
-    _kill_after_step: int | None = None,
 ) -> FitResult:
     """Train (or resume) a run in ``run_dir``; returns where it stands at the end.
 
     Data comes from a dataset folder (``data_dir``, built by ``transpath data build``)
     or from given datasets yielding ``(x (2,H,W) float32, y (1,H,W) float32)``.
+    ``callbacks`` run after the run's own checkpoint callback (in its hooks' order).
     ``resume=True`` continues ``run_dir/checkpoints/last.ckpt`` with the run's saved
     config (only the fields in :data:`RUNTIME_FIELDS` may differ).
     """
@@ -217,7 +217,7 @@ def fit(
     data_str = str(data_dir) if data_dir is not None else None
     if data_dir is not None:
         check_data_dir(Path(data_dir))
-    config = _prepare_run_dir(run_dir, config, data_str, resume)
+    config = prepare_run_dir(run_dir, config, data_str, resume)
     if resume:  # a clear error for an unreadable checkpoint, before Lightning starts
         load_checkpoint(run_dir / "checkpoints" / CHECKPOINT_NAME)
     if config.threads is not None:
@@ -228,8 +228,8 @@ def fit(
     accelerator, precision, channels_last = _devices(config)
     if not resume:
         extra = _plan_schedule(config, dm, run_dir, accelerator, precision, channels_last)
-        _write_run_info(run_dir, config, data_str, extra)
-    torch.manual_seed(_mix_seed(config.seed, 0x1417))  # weight init depends on the seed only
+        write_run_info(run_dir, config, data_str, extra)
+    torch.manual_seed(mix_seed(config.seed, 0x1417))  # weight init depends on the seed only
     module = TransPathModule(config, channels_last=channels_last)
     module.val_names = dm.val_names
     if config.init_weights and not resume:
@@ -237,7 +237,7 @@ def fit(
 
     progress = config.progress if config.progress is not None else sys.stderr.isatty()
     ckpt_cb = RunCheckpoint(run_dir, config.checkpoint_minutes, config.checkpoint_every_steps,
-                            config.max_minutes, kill_after_step=_kill_after_step)
+                            config.max_minutes)
     cbs: list[pl.Callback] = [ckpt_cb, *callbacks]
     if not progress:
         cbs.append(LineProgress())

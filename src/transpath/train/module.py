@@ -8,25 +8,22 @@ from typing import Any
 import lightning.pytorch as pl
 import torch
 
-from transpath.model import HEADS, ModelConfig, TransPathNet, heads
+from transpath.model import HEADS, ModelConfig, TransPathNet, heads, native_bf16
 from transpath.train.config import TrainConfig
-from transpath.train.data import TaskDataModule, _mix_seed
+from transpath.train.data import TaskDataModule, mix_seed
 
 # The LightningModule
 
 
-def _resolve_precision(config: TrainConfig, accelerator: str) -> str:
+def resolve_train_precision(config: TrainConfig, accelerator: str) -> str:
+    """Lightning's precision for ``config.precision`` on ``accelerator``: ``'auto'`` =
+    bf16 mixed where :func:`transpath.model.native_bf16` says so, else 16-bit mixed on
+    CUDA and 32-bit on the CPU."""
     if config.precision != "auto":
         return config.precision
-    if accelerator == "cuda":
-        return "bf16-mixed" if torch.cuda.is_bf16_supported() else "16-mixed"
-    try:
-        native_bf16 = bool(torch.cpu._is_avx512_bf16_supported()) or bool(
-            getattr(torch.cpu, "_is_amx_tile_supported", lambda: False)()
-        )
-    except Exception:
-        native_bf16 = False
-    return "bf16-mixed" if native_bf16 else "32-true"
+    if native_bf16(accelerator):
+        return "bf16-mixed"
+    return "16-mixed" if accelerator == "cuda" else "32-true"
 
 
 class TransPathModule(pl.LightningModule):
@@ -99,7 +96,7 @@ class TransPathModule(pl.LightningModule):
 
     def head_errors(self, pred: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
         """Per-cell loss terms (B, C, H, W): L2 for ppm and cf, L1 for h (L2 for the
-        ``multi`` h head, a residual scaled like cf, see :func:`transpath.model.residual_scale`).
+        ``field`` h head, a residual scaled like cf, see :func:`transpath.model.residual_scale`).
 
         The PPM channel's cells with y > 0 are weighted by ``positive_weight``.
         """
@@ -116,7 +113,7 @@ class TransPathModule(pl.LightningModule):
     def loss(self, pred: torch.Tensor, y: torch.Tensor, x: torch.Tensor | None = None
              ) -> torch.Tensor:
         """The training loss: mean per-cell error (over free cells with ``mask_blocked``,
-        which needs the input ``x``), heads summed with ``head_weights`` for ``multi``."""
+        which needs the input ``x``), heads summed with ``head_weights`` for ``field``."""
         err = self.head_errors(pred, y)
         if self.config.mask_blocked and x is not None:
             free = (x[:, 0:1] < 0.5).float()
@@ -176,7 +173,7 @@ class TransPathModule(pl.LightningModule):
 
     def on_train_batch_start(self, batch: Any, batch_idx: int) -> None:
         # dropout masks depend on (seed, step, rank) only -> exact resume
-        torch.manual_seed(_mix_seed(self.config.seed, self.global_step, self.global_rank))
+        torch.manual_seed(mix_seed(self.config.seed, self.global_step, self.global_rank))
 
     def training_step(self, batch: tuple[torch.Tensor, torch.Tensor], batch_idx: int) -> torch.Tensor:
         x, y = batch

@@ -74,8 +74,8 @@ def _run_metadata(module: TransPathModule, step: int, val_metrics: dict[str, flo
     return md
 
 
-def _write_snapshot(run_dir: Path, module: TransPathModule, step: int,
-                    val_metrics: dict[str, float]) -> Path | None:
+def write_snapshot(run_dir: Path, module: TransPathModule, step: int,
+                   val_metrics: dict[str, float]) -> Path | None:
     """``RUN_DIR/snapshots/step_XXXXXXXX.safetensors`` (fp32) for learning curves."""
     try:
         from transpath.weights import save_weights
@@ -100,8 +100,8 @@ def read_run_info(run_dir: Path) -> dict[str, Any]:
         return {}
 
 
-def _prepare_run_dir(run_dir: Path, config: TrainConfig, data_dir: str | None,
-                     resume: bool) -> TrainConfig:
+def prepare_run_dir(run_dir: Path, config: TrainConfig, data_dir: str | None,
+                    resume: bool) -> TrainConfig:
     """Create/check the run folder; returns the config to use (the saved one on resume)."""
     ckpt = run_dir / "checkpoints" / CHECKPOINT_NAME
     info_path = run_dir / TRAIN_CONFIG_NAME
@@ -145,8 +145,9 @@ def _prepare_run_dir(run_dir: Path, config: TrainConfig, data_dir: str | None,
 
 
 
-def _write_run_info(run_dir: Path, config: TrainConfig, data_dir: str | None,
-                    extra: dict[str, Any] | None = None) -> None:
+def write_run_info(run_dir: Path, config: TrainConfig, data_dir: str | None,
+                   extra: dict[str, Any] | None = None) -> None:
+    """Write the run's info (:data:`TRAIN_CONFIG_NAME`): its configs, data folder, ``extra``."""
     info = {"train_config": config.to_dict(), "model_config": config.model_config().to_dict(),
             "data_dir": str(Path(data_dir).resolve()) if data_dir is not None else None,
             **(extra or {})}

@@ -38,7 +38,9 @@ from typing import Any
 
 import numpy as np
 
+from transpath.algorithms import OFFICIAL_PLANNERS, PLANNER_NAMES, PlannerName
 from transpath.errors import TranspathError
+from transpath.grid import validate_cell
 
 #: Largest grid the playground plans on (cells); the learned planners also refuse a
 #: grid whose network pass would not fit in memory.
@@ -94,25 +96,24 @@ OVERLAY_LABELS: dict[str, str] = {"ppm": "path probability (PPM)",
 
 def planner_label(name: str) -> str:
     """Human-readable name of a planner (``official-gbfs-ppm`` -> ``GBFS+PPM (official)``)."""
-    official = name.startswith("official-")
-    base = name.removeprefix("official-")
-    oracle = base.startswith("oracle-")
-    base = base.removeprefix("oracle-")
+    parsed = PlannerName.parse(name)
+    base = parsed.spec.name.removeprefix("oracle-")
     label = LABELS.get(base, base)
-    if oracle:
+    if parsed.spec.oracle:
         label += " (oracle)"
-    if official:
+    if parsed.weights == "official":
         label += " (official)"
     return label
 
 
 def planner_description(name: str) -> str:
     """The page's one-line explanation of a planner."""
-    base = name.removeprefix("official-").removeprefix("oracle-")
+    parsed = PlannerName.parse(name)
+    base = parsed.spec.name.removeprefix("oracle-")
     text = DESCRIPTIONS.get(base, base)
-    if name.removeprefix("official-").startswith("oracle-"):
+    if parsed.spec.oracle:
         text += " " + DESCRIPTIONS["oracle"]
-    if name.startswith("official-"):
+    if parsed.weights == "official":
         text += " " + DESCRIPTIONS["official"]
     return text
 
@@ -199,17 +200,6 @@ def decode_map(enc: dict[str, Any], shape: tuple[int, int]) -> np.ndarray:
     return (enc["lo"] + lv / 255.0 * (enc["hi"] - enc["lo"])).reshape(shape)
 
 
-def check_cell(grid: np.ndarray, cell: Sequence[int], name: str) -> tuple[int, int]:
-    """``cell`` as a (row, col) tuple inside ``grid`` and free, else a :class:`TranspathError`
-    (:func:`transpath.grid.validate_cell`'s message)."""
-    from transpath.grid import validate_cell
-
-    try:
-        return validate_cell(grid, cell, name)
-    except ValueError as e:
-        raise TranspathError(str(e)) from None
-
-
 # --------------------------------------------------------------------------- playground
 @dataclass
 class PlaygroundConfig:
@@ -270,11 +260,9 @@ class Playground:
     # ------------------------------------------------------------------ catalogue
     def planners(self) -> list[dict[str, Any]]:
         """Every planner the playground can run: name, label, kind, and why not if not."""
-        from transpath.planners import OFFICIAL_PLANNERS, PLANNER_NAMES, planner_spec
-
         out = []
         for name in PLANNER_NAMES:
-            spec = planner_spec(name)
+            spec = PlannerName.parse(name).spec
             reason = None
             if spec.learned:
                 reason = self._missing_weights(spec.mode)
@@ -285,7 +273,7 @@ class Playground:
                         "description": planner_description(name)})
         for base in OFFICIAL_PLANNERS:
             name = f"official-{base}"
-            spec = planner_spec(base)
+            spec = PlannerName.parse(name).spec
             reason = self._missing_official(spec.mode)
             out.append({"name": name, "label": planner_label(name), "kind": "official",
                         "map": spec.mode, "available": reason is None, "reason": reason,
@@ -460,18 +448,15 @@ class Playground:
 
     # ------------------------------------------------------------------ planning
     def _planner(self, name: str, corner_cutting: bool) -> Any:
-        from transpath.planners import planner_spec, resolve_planner
+        from transpath.planners import resolve_planner
 
         key = (name, corner_cutting)
         with self._load_lock:
             if key not in self._planners:
-                weights = None
-                base = name.removeprefix("official-")
-                spec = planner_spec(base)
-                if name.startswith("official-"):
-                    weights = "official"
-                elif spec.learned and spec.mode in self.config.weights:
-                    weights = self.config.weights[spec.mode]
+                parsed = PlannerName.parse(name)
+                weights = parsed.weights
+                if weights is None and parsed.spec.learned:
+                    weights = self.config.weights.get(parsed.spec.mode)  # type: ignore[arg-type]
                 self._planners[key] = resolve_planner(
                     name, weights, corner_cutting=corner_cutting, device=self.config.device,
                     precision=self.config.precision)
@@ -548,8 +533,8 @@ class Playground:
             if not known[n]["available"]:
                 raise TranspathError(f"planner {n}: not available ({known[n]['reason']})")
         h, w = grid.shape
-        s = check_cell(grid, start, "start")
-        t = check_cell(grid, goal, "goal")
+        s = validate_cell(grid, start, "start")
+        t = validate_cell(grid, goal, "goal")
         for n in names:
             self.check_budget(n, (h, w), corner_cutting)
         with self._locked():
@@ -575,10 +560,10 @@ class Playground:
     def _plan_one(self, n: str, grid: np.ndarray, s: tuple[int, int], t: tuple[int, int],
                   astar: Any, corner_cutting: bool) -> dict[str, Any]:
         """One planner's result (see :meth:`plan`); the caller holds the lock."""
-        from transpath.planners import REL_TOL, check_network_memory, planner_spec
+        from transpath.planners import REL_TOL, check_network_memory
 
         p = self._planner(n, corner_cutting)
-        mode = planner_spec(n.removeprefix("official-")).mode
+        mode = p.mode
         if p.model is not None:
             check_network_memory(p.model.config, *grid.shape)
         elif mode is not None and not astar.found:
@@ -630,8 +615,8 @@ class Playground:
         entries = []
         with self._locked():
             for i, task in enumerate(tasks):
-                s = check_cell(grid, task.get("start"), f"tasks[{i}].start")
-                t = check_cell(grid, task.get("goal"), f"tasks[{i}].goal")
+                s = validate_cell(grid, task.get("start"), f"tasks[{i}].start")
+                t = validate_cell(grid, task.get("goal"), f"tasks[{i}].goal")
                 r = astar(grid, s, t, corner_cutting=False)
                 if not r.found:
                     raise TranspathError(f"tasks[{i}]: no path from {list(s)} to {list(t)} "

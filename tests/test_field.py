@@ -1,6 +1,6 @@
-"""The three-headed 'multi' network, its targets, loss and planners; the diverse map
-classes; training options (masked loss, hard-task filter, extra data, clipping); the
-PPM normalisation fix."""
+"""The two-headed 'field' network (cf + residual h on the goal-only input), its targets,
+loss and planners; the diverse map classes; training options (masked loss, hard-task
+filter, extra data, clipping); the PPM normalisation fix."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from transpath.data import groundtruth as G
 from transpath.data.diverse import DIVERSE_CLASSES, generate_diverse, generate_diverse_split
 from transpath.errors import TranspathError
 from transpath.grid import octile_map
-from transpath.model import HEADS, build_model, make_input, residual_scale
+from transpath.model import build_model, make_input, residual_scale
 from transpath.planners import Planner
 from transpath.train import TrainConfig, TransPathModule, export_run, fit
 
@@ -30,38 +30,39 @@ def diverse_data(tmp_path_factory: pytest.TempPathFactory):
     return out
 
 
-def test_multi_targets_match_the_single_mode_targets(tiny_data):
-    multi = TorchTaskDataset(tiny_data, "train", "multi")
-    single = {m: TorchTaskDataset(tiny_data, "train", m) for m in ("ppm", "cf", "h")}
+def test_field_targets_match_the_single_mode_targets(tiny_data):
+    field = TorchTaskDataset(tiny_data, "train", "field")
+    single = {m: TorchTaskDataset(tiny_data, "train", m) for m in ("cf", "h")}
     tasks = open_dataset(tiny_data, "train")
     for i in (0, 5, 17):
-        x, y = multi.arrays(i)
-        assert y.shape == (3, 64, 64) and x.shape == (2, 64, 64)
-        xp, yp = single["ppm"].arrays(i)
-        np.testing.assert_array_equal(x, xp)  # start and goal marked, like ppm
-        np.testing.assert_array_equal(y[0], yp[0])
-        np.testing.assert_array_equal(y[1], single["cf"].arrays(i)[1][0])
+        x, y = field.arrays(i)
+        assert y.shape == (2, 64, 64) and x.shape == (2, 64, 64)
+        xc, yc = single["cf"].arrays(i)
+        np.testing.assert_array_equal(x, xc)  # the goal only, like cf
+        np.testing.assert_array_equal(y[0], yc[0])
         t = tasks[i]
         free = np.isfinite(t.hstar)
         resid = (t.hstar - octile_map(t.grid.shape, t.goal)) / residual_scale(64, 64)
-        np.testing.assert_allclose(y[2][free], np.clip(resid[free], 0, 1), atol=1e-6)
-        assert (y[2] >= 0).all() and (y[2] <= 1).all()
-        assert (y[2][t.grid] == 0).all()
+        np.testing.assert_allclose(y[1][free], np.clip(resid[free], 0, 1), atol=1e-6)
+        assert (y[1] >= 0).all() and (y[1] <= 1).all()
+        assert (y[1][t.grid] == 0).all()
+        # the residual h head is not the single h head's target (h* / h_scale)
+        assert not np.allclose(y[1][free], single["h"].arrays(i)[1][0][free])
 
 
-def test_multi_network_and_planners_use_the_right_head():
+def test_field_network_and_planners_use_the_right_head():
     torch.manual_seed(0)
-    model = build_model("compact", "multi", **TINY).eval()
+    model = build_model("compact", "field", **TINY).eval()
     rng = np.random.default_rng(0)
     grid = rng.random((64, 64)) < 0.2
     grid[5, 5] = grid[50, 40] = False
-    x = make_input(grid, (5, 5), (50, 40), "multi")
-    assert x[0, 1, 5, 5] == 1 and x[0, 1, 50, 40] == 1
+    x = make_input(grid, (5, 5), (50, 40), "field")
+    assert x[0, 1, 5, 5] == 0 and x[0, 1, 50, 40] == 1  # the goal only
     with torch.no_grad():
         out = model(x)
-    assert out.shape == (1, len(HEADS), 64, 64)
-    for k, head in enumerate(HEADS):
-        name = {"ppm": "gbfs-ppm", "cf": "wastar-cf", "h": "astar-hl"}[head]
+    assert out.shape == (1, 2, 64, 64)
+    for k, head in enumerate(("cf", "h")):
+        name = {"cf": "wastar-cf", "h": "astar-hl"}[head]
         p = Planner(name, model)
         pred = p.predict(grid[None], np.array([[5, 5]]), np.array([[50, 40]]))[0]
         expected = out[0, k].numpy()
@@ -73,50 +74,52 @@ def test_multi_network_and_planners_use_the_right_head():
         assert r.found
     with pytest.raises(TranspathError, match="needs a 'cf'"):
         Planner("wastar-cf", build_model("compact", "ppm", **TINY))
+    with pytest.raises(TranspathError, match="mode"):
+        build_model("compact", "multi", **TINY)  # measured, removed (docs/training.md)
 
 
-def test_masked_multi_loss_and_head_weights():
-    cfg = TrainConfig(mode="multi", mask_blocked=True, head_weights=(1.0, 2.0, 0.5))
+def test_masked_field_loss_and_head_weights():
+    cfg = TrainConfig(mode="field", mask_blocked=True, head_weights=(1.0, 2.0, 0.5))
     module = TransPathModule(cfg, model_config=cfg.model_config().__class__.preset(
-        "compact", "multi", **TINY))
+        "compact", "field", **TINY))
     x = torch.zeros(2, 2, 8, 8)
     x[:, 0, :4] = 1.0  # top half blocked
-    y = torch.rand(2, 3, 8, 8)
-    pred = torch.rand(2, 3, 8, 8)
+    y = torch.rand(2, 2, 8, 8)
+    pred = torch.rand(2, 2, 8, 8)
     free = x[:, 0:1] < 0.5
     sq = (pred - y).square()
-    per = [(sq[:, k:k + 1][free]).mean() for k in range(3)]
-    expected = per[0] + 2.0 * per[1] + 0.5 * per[2]
+    per = [(sq[:, k:k + 1][free]).mean() for k in range(2)]
+    expected = 2.0 * per[0] + 0.5 * per[1]  # the cf and h weights; ppm's is unused
     assert torch.allclose(module.loss(pred, y, x), expected)
     # errors on blocked cells do not count
     pred2 = pred.clone()
     pred2[:, :, :4] += 0.3
     assert torch.allclose(module.loss(pred2, y, x), expected)
     with pytest.raises(TranspathError, match="head_weights"):
-        TrainConfig(mode="multi", head_weights=(0.0, 0.0, 0.0))
+        TrainConfig(mode="field", head_weights=(0.0, 0.0, 0.0))
     with pytest.raises(TranspathError, match="grad_clip"):
         TrainConfig(grad_clip=0.0)
 
 
-def test_multi_fit_with_extra_data_hard_filter_and_export(tiny_data, diverse_data, tmp_path):
+def test_field_fit_with_extra_data_hard_filter_and_export(tiny_data, diverse_data, tmp_path):
     torch.set_num_threads(1)
-    cfg = TrainConfig(mode="multi", preset="compact", epochs=1, samples_per_epoch=32,
+    cfg = TrainConfig(mode="field", preset="compact", epochs=1, samples_per_epoch=32,
                       batch_size=8, val_samples=16, model_overrides=TINY,
                       precision="32-true", threads=1, workers=0, progress=False,
                       mask_blocked=True, train_min_hardness=1.05, grad_clip=1.0,
                       extra_train_data=(str(diverse_data),))
     res = fit(cfg, tmp_path / "run", data_dir=tiny_data)
     assert res.global_step == 4
-    assert {"val_ppm_mse", "val_cf_mse", "val_h_mse"} <= set(res.val_metrics)
+    assert {"val_cf_mse", "val_h_mse"} <= set(res.val_metrics)
     from transpath.train import TaskDataModule
 
     dm = TaskDataModule(cfg, tiny_data)
     n_hard = sum(int((np.asarray(open_dataset(d, "train").tasks["hardness"]) >= 1.05).sum())
                  for d in (tiny_data, diverse_data))
     assert dm.n_train == n_hard
-    path = export_run(tmp_path / "run", tmp_path / "multi.safetensors")
+    path = export_run(tmp_path / "run", tmp_path / "field.safetensors")
     p = Planner.from_pretrained("astar-hl", weights=path)
-    assert p.model.config.mode == "multi"
+    assert p.model.config.mode == "field"
     t = open_dataset(tiny_data, "test")[0]
     assert p.plan(t.grid, t.start, t.goal).found
 
@@ -173,15 +176,12 @@ def test_mode_tables_agree():
     assert DATA_HEADS == MODE_HEADS
 
 
-def test_field_mode_goal_only_targets_and_planners(tiny_data):
+def test_field_mode_goal_only_input_and_planners(tiny_data):
     field = TorchTaskDataset(tiny_data, "train", "field")
-    multi = TorchTaskDataset(tiny_data, "train", "multi")
     x, y = field.arrays(3)
-    xm, ym = multi.arrays(3)
     assert y.shape == (2, 64, 64)
     t = open_dataset(tiny_data, "train")[3]
     assert x[1].sum() == 1 and x[1][t.goal] == 1  # the goal only
-    np.testing.assert_array_equal(y, ym[1:])  # cf and the residual h, as in multi
     torch.manual_seed(1)
     model = build_model("compact", "field", **TINY).eval()
     with torch.no_grad():
