@@ -406,7 +406,8 @@ def test_plan_batch_searches_large_maps_a_few_at_a_time(monkeypatch):
         g[0, 0] = g[-1, -1] = False
     starts, goals = np.zeros((5, 2), int), np.tile([19, 29], (5, 1))
     maps = [rng.random((20, 30)).astype(np.float32) for _ in range(5)]
-    p = Planner.from_pretrained("gbfs-ppm", corner_cutting=False)
+    # the safeguard off: its A* fallback on these random maps would be a fourth call
+    p = Planner.from_pretrained("gbfs-ppm", corner_cutting=False, safeguard=False)
     whole = p.plan_batch(grids, starts, goals, maps)
     calls = []
     real = S.search_batch

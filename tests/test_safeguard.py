@@ -88,6 +88,11 @@ def test_planner_falls_back_to_astar_on_misleading_guidance():
     assert r_on.expansions == budget + ref.expansions < r_off.expansions
     assert r_on.cost == pytest.approx(ref.cost)
     assert np.array_equal(r_on.path, ref.path)
+    # the plot's expanded mask: both searches' cells; the numbers as without it
+    shown = on.plan(g, start, goal, cf, return_expanded=True)
+    assert (shown.expansions, shown.cost, shown.fallback) == (r_on.expansions, r_on.cost, True)
+    ref_mask = astar(g, start, goal, return_expanded=True).expanded
+    assert (shown.expanded >= ref_mask).all()  # A*'s cells at least (the union)
     # within the budget the safeguard changes nothing (open ground, cf = 1: A*'s order)
     g2 = np.zeros((64, 64), dtype=bool)
     good = np.ones((64, 64), np.float32)
