@@ -229,8 +229,8 @@ def _guided_kernel(QM: int, HM: int):
                     elif reop:
                         todo[um] |= arrive | done[um]
                         done[um] = 0
-                    else:
-                        todo[um] |= arrive
+                    else:  # no re-opening: the directions done stay done
+                        todo[um] |= arrive & ~done[um]
                 elif reop and gm + REOPEN_EPS < g[um]:  # closed, a better g: re-opened
                     todo[um] = arrive | done[um]
                     done[um] = 0
