@@ -235,6 +235,27 @@ def verify(grids, s, g, cc, planners, rows, c_us: float, reps: int) -> list[dict
     return out
 
 
+def summary(results: dict) -> None:
+    """The break-even c (us) of every guided planner at every size, in one table."""
+    sizes = list(results)
+    names = [k for k in results[sizes[0]]["rows"] if k not in ("astar", "jps")]
+    print("\n### Break-even c (us per expansion): vs A* / vs JPS charged per jump point / "
+          "vs JPS charged per scanned cell\n")
+    print("| planner | " + " | ".join(results[s]["label"].split(" (")[0] for s in sizes) + " |")
+    print("|---|" + "---:|" * len(sizes))
+    for name in names:
+        cells = []
+        for s in sizes:
+            rows = results[s]["rows"]
+            if name not in rows:
+                cells.append("")
+                continue
+            r = rows[name]
+            cells.append(" / ".join(fmt_c(break_even(r, rows[b], pc)) for b, pc in
+                                    (("astar", False), ("jps", False), ("jps", True))))
+        print(f"| {name} | " + " | ".join(cells) + " |")
+
+
 def figure(results: dict, out: Path) -> None:
     import matplotlib
 
@@ -339,6 +360,7 @@ def main() -> None:
                   f"{v['expansions']:,.0f} expansions; search alone {v['search_ms']:.3f} ms, "
                   f"predicted {v['predicted_ms']:.3f} ms, measured {v['measured_ms']:.3f} ms "
                   f"({v['measured_ms'] / v['predicted_ms']:.3f}x)")
+    summary(results)
     if args.out:
         args.out.mkdir(parents=True, exist_ok=True)
         (args.out / "break_even_cost.json").write_text(json.dumps(
