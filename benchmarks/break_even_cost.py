@@ -339,7 +339,7 @@ def main() -> None:
         rows = measure(grids, s, g, cc, loaded[cc], args.reps, args.guide_reps,
                        not args.no_jps_variants)
         results[size] = {"label": label, "rows": rows}
-        if args.verify and not results[size].get("verify") and len(results) == 1:
+        if args.verify:
             results[size]["verify"] = verify(grids, s, g, cc, loaded[cc], rows, args.verify,
                                              args.reps)
         print(f"\n### {label} ({time.perf_counter() - t0:.0f} s)\n")
