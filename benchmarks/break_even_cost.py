@@ -26,7 +26,7 @@ that plans on the map again), every search the median of ``--reps`` passes.
 
 ``--verify C``: checks the model with a real busy-wait of C us per expansion inside the
 JPS kernels of :mod:`transpath.search.guided_jps` (plain JPS and GBFS+PPM over jump
-points, at the first size): measured against predicted time. A* and the cell planners
+points, at every size): measured against predicted time. A* and the cell planners
 run the product kernels, which have no such hook: for them the line is the model.
 
     OMP_NUM_THREADS=1 NUMBA_NUM_THREADS=1 taskset -c 0 python benchmarks/break_even_cost.py \
