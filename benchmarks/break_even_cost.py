@@ -57,9 +57,11 @@ ON_JUMP_POINTS = {"gbfs-ppm": "gbfs", "focal-ppm": "focal_search", "wastar-cf": 
 
 
 def cpu_median(fn, reps: int) -> tuple[float, object]:
-    """(median CPU seconds of ``fn()`` over ``reps`` calls, the last result)."""
+    """(median CPU seconds of ``fn()`` over ``reps`` calls after one untimed call (it
+    compiles a kernel's specialisation for these argument types if numba has none), the
+    last result)."""
     times = []
-    out = None
+    out = fn()
     for _ in range(reps):
         gc.collect()
         gc.disable()
@@ -155,6 +157,7 @@ def measure(grids: list[np.ndarray], s: np.ndarray, g: np.ndarray, cc: bool, pla
         t_p, res = cpu_median(lambda p=p, maps=maps, guide=guide: p.plan_batch(
             grids, s, g, maps, guide_expansions=guide), reps)
         row(name, res, guide_ms, t_p)
+        rows[name]["guide_expansions"] = float(np.mean(guide))
         if p.spec.bound is not None and any(
                 r.cost > p.spec.bound * c * (1 + 1e-9) for r, c in zip(res, a_cost, strict=True)):
             raise SystemExit(f"{name}: a cost above its bound")
@@ -311,7 +314,20 @@ def main() -> None:
     ap.add_argument("--verify", type=float, default=0.0, help="busy-wait check at C us")
     ap.add_argument("--no-jps-variants", action="store_true")
     ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument("--plot-from", default="",
+                    help="comma-separated JSON files of earlier runs: only the summary and "
+                         "the figure (into --out), from their sizes")
     args = ap.parse_args()
+    if args.plot_from:
+        results = {}
+        for f in args.plot_from.split(","):
+            results.update({int(k): v for k, v in json.loads(Path(f).read_text()).items()})
+        results = dict(sorted(results.items()))
+        summary(results)
+        if args.out:
+            args.out.mkdir(parents=True, exist_ok=True)
+            figure(results, args.out / "break_even_cost.png")
+        return
     import torch
 
     from transpath.search import warmup
@@ -343,16 +359,18 @@ def main() -> None:
             results[size]["verify"] = verify(grids, s, g, cc, loaded[cc], rows, args.verify,
                                              args.reps)
         print(f"\n### {label} ({time.perf_counter() - t0:.0f} s)\n")
-        print("| planner | expansions | scanned | cost % of A* | guidance ms | search ms | "
-              "c* vs A* (us) | c* vs JPS, per expansion | c* vs JPS, per cell |")
-        print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+        print("| planner | expansions | of which coarse routes | scanned | cost % of A* | "
+              "guidance ms | search ms | c* vs A* (us) | c* vs JPS, per expansion | "
+              "c* vs JPS, per cell |")
+        print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
         for name, r in rows.items():
             sc = "" if r["scanned"] is None else f"{r['scanned']:,.0f}"
             cs = ["", "", ""] if name in ("astar", "jps") else [
                 fmt_c(break_even(r, rows["astar"], False)),
                 fmt_c(break_even(r, rows["jps"], False)),
                 fmt_c(break_even(r, rows["jps"], True))]
-            print(f"| {name} | {r['expansions']:,.0f} | {sc} | {r['cost_pct']:.2f} | "
+            print(f"| {name} | {r['expansions']:,.0f} | {r['guide_expansions']:,.0f} | {sc} | "
+                  f"{r['cost_pct']:.2f} | "
                   f"{r['guide_ms']:.2f} | {r['search_ms']:.3f} | " + " | ".join(cs) + " |",
                   flush=True)
         for v in results[size].get("verify", []):
@@ -363,10 +381,11 @@ def main() -> None:
     summary(results)
     if args.out:
         args.out.mkdir(parents=True, exist_ok=True)
-        (args.out / "break_even_cost.json").write_text(json.dumps(
+        stem = "break_even_cost_" + "_".join(str(k) for k in results)
+        (args.out / f"{stem}.json").write_text(json.dumps(
             {str(k): v for k, v in results.items()}, indent=1))
-        figure(results, args.out / "break_even_cost.png")
-        print(f"\nwrote {args.out / 'break_even_cost.json'}, {args.out / 'break_even_cost.png'}")
+        figure(results, args.out / f"{stem}.png")
+        print(f"\nwrote {args.out / stem}.json and .png")
 
 
 if __name__ == "__main__":
