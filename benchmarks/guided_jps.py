@@ -81,6 +81,7 @@ def main() -> None:
     ap.add_argument("--planners", default=",".join(PLANNERS))
     ap.add_argument("--reps", type=int, default=5)
     ap.add_argument("--guide-reps", type=int, default=1)
+    ap.add_argument("--precision", default="fp32")
     ap.add_argument("--json", type=Path, default=None)
     args = ap.parse_args()
     import torch
@@ -97,14 +98,15 @@ def main() -> None:
     for m in (x for x in args.maps.split(",") if x):
         sets.append((f"{m}, two longest buckets (no corner cutting)",
                      lambda m=m: map_tasks(m, args.per_bucket)))
-    print("CPU ms per task (process time), 1 thread, torch bf16; searches median of "
+    print("CPU ms per task (process time), 1 thread, torch "
+          f"{args.precision}; searches median of "
           f"{args.reps}, guidance best of {args.guide_reps}")
     loaded: dict[bool, dict] = {}
     out = {}
     for label, make in sets:
         grids, s, g, cc = make()
         if cc not in loaded:
-            loaded[cc] = load_planners(cc, names)
+            loaded[cc] = load_planners(cc, names, args.precision)
         t0 = time.perf_counter()
         rows = measure(grids, s, g, cc, loaded[cc], args.reps, args.guide_reps)
         report(f"{label} ({len(grids)} tasks, {time.perf_counter() - t0:.0f} s)", rows)
