@@ -20,7 +20,8 @@ Sizes (as ``benchmarks/break_even.py`` picks its maps): 64 = tasks of the TMP te
 scaled 1 / 2 / 4 times (every cell an f x f block; no corner cutting, the MovingAI rule).
 Learned planners: the shipped weights, torch, ``--precision`` (default fp32: on the
 loaded core of session 10 bf16 autocast ran the network ~7x slower than fp32, where a
-quiet machine had it ~2.7x faster), ``--threads`` threads; PPM planners
+quiet machine had it ~2.7x faster), ``--threads`` threads, the safeguard off unless
+``--safeguard`` (the fallback to A* after an expansion budget); PPM planners
 guide maps larger than 64 through the pyramid (its coarse routes' expansions counted).
 Times are CPU ms of this process (``time.process_time``: on a shared core robust to
 other jobs), per task: the guidance's best of ``--guide-reps`` passes (a warm process
@@ -103,13 +104,14 @@ def scaled_tasks(map_name: str, factor: int, n: int
     return [grid] * len(tasks), s, g, False
 
 
-def load_planners(cc: bool, names: tuple[str, ...], precision: str = "fp32") -> dict:
+def load_planners(cc: bool, names: tuple[str, ...], precision: str = "fp32",
+                  safeguard: bool = False) -> dict:
     from transpath.planners import Planner
 
     out = {}
     for name in names:
         p = Planner.from_pretrained(name, precision=precision, corner_cutting=cc,
-                                    engine="torch")
+                                    engine="torch", safeguard=safeguard)
         p.predict(np.zeros((2, 64, 64), bool), np.array([[0, 0]] * 2), np.array([[9, 9]] * 2))
         out[name] = p
     return out
@@ -315,6 +317,9 @@ def main() -> None:
     ap.add_argument("--guide-reps", type=int, default=2)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--precision", default="fp32", help="fp32 or bf16 (the network)")
+    ap.add_argument("--safeguard", action="store_true",
+                    help="the learned planners' safeguard on (off by default: session 10's "
+                         "numbers were measured before it existed)")
     ap.add_argument("--verify", type=float, default=0.0, help="busy-wait check at C us")
     ap.add_argument("--no-jps-variants", action="store_true")
     ap.add_argument("--out", type=Path, default=None)
@@ -354,7 +359,7 @@ def main() -> None:
             grids, s, g, cc = scaled_tasks(args.map, f, args.tasks)
             label = f"{size} x {size} ({args.map} x{f}, {len(grids)} tasks)"
         if cc not in loaded:
-            loaded[cc] = load_planners(cc, names, args.precision)
+            loaded[cc] = load_planners(cc, names, args.precision, args.safeguard)
         t0 = time.perf_counter()
         rows = measure(grids, s, g, cc, loaded[cc], args.reps, args.guide_reps,
                        not args.no_jps_variants)

@@ -82,6 +82,7 @@ def main() -> None:
     ap.add_argument("--reps", type=int, default=5)
     ap.add_argument("--guide-reps", type=int, default=1)
     ap.add_argument("--precision", default="fp32")
+    ap.add_argument("--safeguard", action="store_true", help="the learned planners' safeguard")
     ap.add_argument("--json", type=Path, default=None)
     args = ap.parse_args()
     import torch
@@ -106,7 +107,7 @@ def main() -> None:
     for label, make in sets:
         grids, s, g, cc = make()
         if cc not in loaded:
-            loaded[cc] = load_planners(cc, names, args.precision)
+            loaded[cc] = load_planners(cc, names, args.precision, args.safeguard)
         t0 = time.perf_counter()
         rows = measure(grids, s, g, cc, loaded[cc], args.reps, args.guide_reps)
         report(f"{label} ({len(grids)} tasks, {time.perf_counter() - t0:.0f} s)", rows)
