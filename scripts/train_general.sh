@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
-# Session 9, generalisation fine-tune (issue "any map"): warm restarts of the shipped
-# networks on TMP + diverse2 + whole-map procedural families (data: scripts/gen_data.sh).
-# Resumable: rerun after an interruption (each stage resumes its run folder).
+# The generalisation stages of the shipped networks: warm restarts on TMP + diverse2 +
+# whole-map procedural families (data: scripts/gen_data.sh), starting from the outputs of
+# scripts/train_shipped.sh (out/shipped/{ppm,field}.safetensors; PPM_INIT / FIELD_INIT
+# override). ppm: stage 3 (ppm_g1, session 9). field (PPM_ONLY=0): stages 2 and 3
+# (field_g1, session 9; field_g2, session 10). Resumable: rerun after an interruption
+# (each stage resumes its run folder).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 T=${THREADS:-1}
@@ -16,16 +19,16 @@ stage() {  # name, then train args
 }
 mkdir -p out/general
 stage ppm_g1 --mode ppm --preset compact --data data/tmp --extra-data data/diverse2 \
-    --extra-data data/families --init src/transpath/pretrained/ppm.safetensors --ppm-floor 0.95 \
+    --extra-data data/families --init "${PPM_INIT:-out/shipped/ppm.safetensors}" --ppm-floor 0.95 \
     --epochs 2 --samples-per-epoch 24000 --lr 5e-4 --grad-clip 1.0 --mask-blocked \
     --train-min-hardness 1.02 --no-channels-last --checkpoint-minutes 5 --no-progress
 [ "${PPM_ONLY:-1}" = 1 ] && exit 0
 stage field_g1 --mode field --preset compact --data data/tmp --extra-data data/diverse2 \
-    --extra-data data/families --init src/transpath/pretrained/field.safetensors \
+    --extra-data data/families --init "${FIELD_INIT:-out/shipped/field.safetensors}" \
     --epochs 2 --samples-per-epoch 24000 --lr 5e-4 --grad-clip 1.0 --mask-blocked \
     --train-min-hardness 1.02 --no-channels-last --checkpoint-minutes 5 --no-progress
-[ "${FIELD_G2:-0}" = 1 ] || exit 0
-# Session 10: the field network's second warm restart, from field_g1, 3 x 32,000 samples.
+# Session 10: the field network's second warm restart, from field_g1, 3 x 32,000 samples
+# (75.8 min at 1 thread on the loaded machine); this is the shipped field.safetensors.
 stage field_g2 --mode field --preset compact --data data/tmp --extra-data data/diverse2 \
     --extra-data data/families --init out/general/field_g1.safetensors \
     --epochs 3 --samples-per-epoch 32000 --lr 3e-4 --grad-clip 1.0 --mask-blocked \
