@@ -4,8 +4,9 @@ Imported by :mod:`transpath.search._kernels` before any kernel is decorated.
 
 * **Cache folder**: compiled kernels go to ``$TRANSPATH_CACHE/numba`` if that variable is
   set, else ``$XDG_CACHE_HOME/transpath/numba`` or ``~/.cache/transpath/numba`` (the
-  other user caches of transpath sit beside it), in one sub-folder per source folder
-  (numba's naming), so an installed wheel never writes into ``site-packages`` and two
+  other user caches of transpath sit beside it), in a sub-folder named by a digest of the
+  kernel sources (so that a changed kernel file invalidates every kernel that calls into
+  it) and one sub-folder per source folder below it (numba's naming), so an installed wheel never writes into ``site-packages`` and two
   checkouts never share entries. ``NUMBA_CACHE_DIR``, when set, wins (numba's own
   setting, for every numba user of the process). The locator is a subclass of numba's
   :class:`~numba.core.caching.UserProvidedCacheLocator` put first in numba's list and
@@ -29,6 +30,23 @@ from numba.core import config, event
 COMPILE_HINT = "first run only, ~5-15 s per algorithm"
 
 _PACKAGE = str(Path(__file__).resolve().parents[1])
+
+
+def _kernel_sources_digest() -> str:
+    """A short digest of the kernel modules' sources (``search/_*.py``). The cache folder
+    is keyed on it: numba checks only the stamp of the file a kernel is defined in, so a
+    kernel calling jitted functions of another file that changed would otherwise load
+    stale code from its cache."""
+    import hashlib
+
+    h = hashlib.sha256()
+    for f in sorted(Path(__file__).resolve().parent.glob("_[!_]*.py")):
+        h.update(f.name.encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()[:12]
+
+
+_DIGEST = _kernel_sources_digest()
 
 
 def cache_dir() -> Path:
@@ -63,7 +81,7 @@ def _install_locator() -> bool:
 
         def __init__(self, py_func, py_file):
             super().__init__(py_func, py_file)
-            self._cache_path = os.path.join(str(cache_dir()),
+            self._cache_path = os.path.join(str(cache_dir()), _DIGEST,
                                             self.get_suitable_cache_subpath(py_file))
 
         @classmethod
