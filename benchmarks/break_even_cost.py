@@ -156,7 +156,7 @@ def measure(grids: list[np.ndarray], s: np.ndarray, g: np.ndarray, cc: bool, pla
         for _ in range(guide_reps):
             gc.collect()
             t0 = time.process_time()
-            maps, _, guide = p._predict(grids, s, g)
+            maps, _, guide = p.predict_timed(grids, s, g)
             best = min(best, time.process_time() - t0)
         guide_ms = 1000 * best / n
         t_p, res = cpu_median(lambda p=p, maps=maps, guide=guide: p.plan_batch(
@@ -226,7 +226,7 @@ def verify(grids, s, g, cc, planners, rows, c_us: float, reps: int) -> list[dict
     out = []
     maps = None
     if "gbfs-ppm" in planners:
-        maps, _, _ = planners["gbfs-ppm"]._predict(grids, s, g)
+        maps, _, _ = planners["gbfs-ppm"].predict_timed(grids, s, g)
     for label, alg, m in (("jps (guided kernel, A*'s order)", "jps", None),
                           ("gbfs-ppm-jps", "gbfs", maps)):
         if alg == "gbfs" and m is None:
