@@ -22,6 +22,15 @@ stage ppm_g1 --mode ppm --preset compact --data data/tmp --extra-data data/diver
     --extra-data data/families --init "${PPM_INIT:-out/shipped/ppm.safetensors}" --ppm-floor 0.95 \
     --epochs 2 --samples-per-epoch 24000 --lr 5e-4 --grad-clip 1.0 --mask-blocked \
     --train-min-hardness 1.02 --no-channels-last --checkpoint-minutes 5 --no-progress
+# Session 11: the no-corner-cutting ppm (MovingAI/GPPC rule) from ppm_g1, on TMP and the
+# whole-map families both built without corner cutting (scripts/gen_data.sh nocc); NOCC=1.
+if [ "${NOCC:-0}" = 1 ]; then
+    stage ppm_nocc_g1 --mode ppm --preset compact --data data/tmp_nocc \
+        --extra-data data/families_nocc --init out/general/ppm_g1.safetensors --ppm-floor 0.95 \
+        --epochs 3 --samples-per-epoch 40000 --lr 5e-4 --grad-clip 1.0 --mask-blocked \
+        --train-min-hardness 1.02 --no-channels-last --checkpoint-minutes 5 --no-progress
+    exit 0
+fi
 [ "${PPM_ONLY:-1}" = 1 ] && exit 0
 stage field_g1 --mode field --preset compact --data data/tmp --extra-data data/diverse2 \
     --extra-data data/families --init "${FIELD_INIT:-out/shipped/field.safetensors}" \

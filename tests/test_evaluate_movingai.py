@@ -41,10 +41,27 @@ def test_scen_tasks_pick_the_longest_buckets(tmp_path):
     assert len(scen_tasks(m, s, buckets=0, per_bucket=1)) == 16  # buckets 0..15
 
 
+def test_scen_tasks_keep_only_hard_enough_tasks(tmp_path):
+    m, s = _arena(tmp_path)
+    every = scen_tasks(m, s, buckets=0, per_bucket=None)
+    hard = scen_tasks(m, s, buckets=0, per_bucket=None, min_hardness=1.05)
+    assert 0 < len(hard) < len(every)
+    assert all(t.hardness >= 1.05 for t in hard)
+    assert sum(t.hardness >= 1.05 for t in every) == len(hard)
+    # per_bucket counts the tasks kept, in file order
+    two = scen_tasks(m, s, buckets=0, per_bucket=2, min_hardness=1.05)
+    for b in {t.bucket for t in two}:
+        assert [t.entry for t in two if t.bucket == b] == \
+            [t.entry for t in hard if t.bucket == b][:2]
+
+
 def test_report_and_astar_check(tmp_path):
     m, s = _arena(tmp_path)
+    # arena's longest buckets are straight lines (hardness 1): left out by default
+    with pytest.raises(TranspathError, match="no task has hardness >= 1.05"):
+        run_evaluation_movingai(tmp_path / "out0", [str(m)], buckets=1, progress=False)
     ev, files = run_evaluation_movingai(tmp_path / "out", [str(m)], buckets=1, per_bucket=4,
-                                        progress=False)
+                                        min_hardness=1.0, progress=False)
     assert ev.n == 4 and set(ev.labels) == {"astar", "jps", "focal-ppm", "gbfs-ppm"}
     np.testing.assert_allclose(ev.cost["jps"], ev.astar_cost, rtol=0, atol=1e-9)
     table = files["table.md"].read_text()
@@ -59,7 +76,8 @@ def test_report_and_astar_check(tmp_path):
     (tmp_path / "bad.scen").write_text("\n".join(bad) + "\n")
     with pytest.raises(TranspathError, match="differs from the file's optimal length"):
         run_evaluation_movingai(tmp_path / "out2", [str(m)], scens=[tmp_path / "bad.scen"],
-                                buckets=1, per_bucket=1, planners=["astar"], progress=False)
+                                buckets=1, per_bucket=1, min_hardness=1.0, planners=["astar"],
+                                progress=False)
 
 
 def test_cli_errors_are_one_line(tmp_path):

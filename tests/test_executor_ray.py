@@ -177,7 +177,7 @@ EVAL_SETTINGS = {
                  min_hardness=1.0, limit=40, batch_size=8, progress=False),
     "ood": dict(sizes=[32, 48], n_tasks=10, planners=["astar", "gbfs-ppm"], min_hardness=1.0,
                 batch_size=4, progress=False),
-    "movingai": dict(buckets=0, per_bucket=None, planners=["astar", "focal-ppm"],
+    "movingai": dict(buckets=0, per_bucket=None, min_hardness=1.0, planners=["astar", "focal-ppm"],
                      precision="fp32", batch_size=2, progress=False),
 }
 

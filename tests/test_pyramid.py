@@ -264,3 +264,48 @@ def test_corridor_score_in_windows_equals_the_whole_map():
         whole = corridor_score(ppm, 0.5, dilation, 8)
         sparse = corridor_score(ppm, 0.5, dilation, 8, boxes=boxes, tile=64)
         np.testing.assert_array_equal(whole, sparse)
+
+
+@pytest.mark.parametrize("spread", [0, 1])
+def test_tube_holds_a_path_and_stops_the_flood(spread):
+    """A network that knows nothing (PPM 0 everywhere) on a 256x256 maze: the tube (the
+    top-level block route's components) holds a start-goal path under the map's rule, and
+    GBFS on it expands far fewer cells than without it, at a valid path."""
+    from transpath.data.families import family_map
+    from transpath.search import gbfs
+
+    g = family_map("maze", 256, seed=0, index=0)
+    free = np.argwhere(~g)
+    start, goal = tuple(free[0]), tuple(free[-1])
+    assert astar(g, start, goal, corner_cutting=False).found
+
+    def know_nothing(x, s, t):
+        return np.zeros(x.shape, np.float32)
+
+    on = PyramidConfig(tube_spread=spread)
+    off = PyramidConfig(tube=0.0)
+    (m_on,), _ = pyramid_ppm([g], np.array([start]), np.array([goal]), know_nothing, on,
+                             map_corner_cutting=False)
+    (m_off,), _ = pyramid_ppm([g], np.array([start]), np.array([goal]), know_nothing, off,
+                              map_corner_cutting=False)
+    assert m_off.max() == 0.0
+    tube = m_on >= on.tube
+    assert not (tube & g).any() and tube[start] and tube[goal]
+    assert tube.sum() < 0.5 * (~g).sum()
+    # a path of tube cells: its diagonal steps may pass beside cells out of the tube (free
+    # on the map), so those neighbours stay open here
+    from scipy import ndimage
+
+    near = ndimage.binary_dilation(tube, structure=np.ones((3, 3), bool))
+    assert astar(g | ~near, start, goal, corner_cutting=False).found
+    assert near.sum() < 0.7 * (~g).sum()
+    # the tube's own cells chain up from start to goal (diagonal steps between them)
+    assert astar(g | ~tube, start, goal, corner_cutting=True).found
+    r_on = gbfs(g, start, goal, m_on, corner_cutting=False)
+    r_off = gbfs(g, start, goal, m_off, corner_cutting=False)
+    assert r_on.found and r_off.found
+    assert r_on.expansions < 0.6 * r_off.expansions
+    with pytest.raises(TranspathError, match="tube"):
+        PyramidConfig(tube=1.0)
+    with pytest.raises(TranspathError, match="tube_spread"):
+        PyramidConfig(tube_spread=-1)

@@ -99,3 +99,42 @@ def test_planner_falls_back_to_astar_on_misleading_guidance():
     a, b = on.plan(g2, (3, 2), (60, 50), good), off.plan(g2, (3, 2), (60, 50), good)
     assert not a.fallback and a.expansions == b.expansions and a.cost == b.cost
     assert np.array_equal(a.path, b.path)
+
+
+def test_evaluation_counts_fallbacks():
+    """evaluate's reports count the tasks where the safeguard fell back: summary.json's
+    ``fallbacks``, the table's Fallbacks column and tasks.csv's ``fallback`` column."""
+    from types import SimpleNamespace
+
+    from transpath.evaluate import evaluate_planners, format_table, tasks_csv
+
+    n = 160
+    g = np.zeros((n, n), dtype=bool)
+    g[10:150, 120] = True
+    g[10, 10:121] = True
+    g[149, 10:121] = True
+    lure = np.full((n, n), 1e-3, np.float32)
+    lure[11:149, 11:120] = 1.0
+    open_grid = np.zeros((64, 64), dtype=bool)
+    tasks = [SimpleNamespace(grid=g, start=(80, 4), goal=(80, 156), hardness=1.1),
+             SimpleNamespace(grid=open_grid, start=(3, 2), goal=(60, 50), hardness=1.1)]
+    on = Planner.from_pretrained("wastar-cf", device="cpu")
+
+    def predict_timed(glist, starts, goals):  # the misleading map on the pocket only
+        maps = [lure if x.shape == g.shape else np.ones(x.shape, np.float32) for x in glist]
+        return maps, 0.0, np.zeros(len(glist), np.int64)
+
+    on.predict_timed = predict_timed
+    ev = evaluate_planners(tasks, {"astar": Planner("astar"), "wastar-cf": on},
+                           batch_size=2, n_examples=0, progress=False)
+    assert ev.fallbacks("wastar-cf").tolist() == [True, False]
+    assert not ev.fallbacks("astar").any()
+    s = ev.summary()
+    assert s["wastar-cf"]["fallbacks"] == 1 and s["astar"]["fallbacks"] is None
+    assert ev.subset(np.array([True, False])).summary()["wastar-cf"]["fallbacks"] == 1
+    assert type(ev).concat([ev, ev]).summary()["wastar-cf"]["fallbacks"] == 2
+    rows = [ln for ln in format_table(ev).splitlines() if ln.startswith("| wastar-cf")]
+    assert "| 1 (50.00%) |" in rows[0]
+    lines = tasks_csv(ev).splitlines()
+    assert lines[0].endswith(",fallback")
+    assert [ln.rsplit(",", 1)[1] for ln in lines[1:]] == ["", "1", "", "0"]

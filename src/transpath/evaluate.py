@@ -69,6 +69,7 @@ from transpath.planners import (
 SUMMARY_KEYS: tuple[str, ...] = (
     "n", "optimal_found_pct", "cost_ratio_mean_pct", "cost_ratio_std_pct",
     "expansions_ratio_mean_pct", "expansions_ratio_std_pct", "bound_violations",
+    "fallbacks",
 )
 #: Hardness bucket edges of the box plots.
 HARDNESS_BUCKETS: tuple[float, ...] = (1.0, 1.05, 1.25, 1.5, 2.0, math.inf)
@@ -103,7 +104,9 @@ class Evaluation:
     ``cost`` / ``expansions`` / ``found``: label -> (N,) arrays; ``astar_cost`` and
     ``astar_expansions``: the reference; ``network_s`` / ``search_s``: label -> total
     seconds (network wall clock, search CPU); ``group``: (N,) labels of task groups
-    (e.g. a map and size) or empty strings.
+    (e.g. a map and size) or empty strings; ``fallback``: label -> (N,) bool, the tasks
+    where the safeguard (:mod:`transpath.safeguard`) stopped the learned search and A*
+    planned instead (a label without an entry never fell back).
     """
 
     labels: list[str]
@@ -119,6 +122,7 @@ class Evaluation:
     group: np.ndarray
     examples: list[Example] = field(default_factory=list)
     sources: dict[str, str] = field(default_factory=dict)
+    fallback: dict[str, np.ndarray] = field(default_factory=dict)
 
     @property
     def n(self) -> int:
@@ -150,6 +154,7 @@ class Evaluation:
             group=cat(lambda p: p.group),
             examples=[e for p in parts for e in p.examples],
             sources=dict(parts[0].sources),
+            fallback={k: cat(lambda p, k=k: p.fallbacks(k)) for k in labels},
         )
 
     def subset(self, mask: np.ndarray) -> Evaluation:
@@ -165,7 +170,13 @@ class Evaluation:
             network_s={k: v * frac for k, v in self.network_s.items()},
             search_s={k: v * frac for k, v in self.search_s.items()},
             group=self.group[m], examples=[], sources=dict(self.sources),
+            fallback={k: v[m] for k, v in self.fallback.items()},
         )
+
+    def fallbacks(self, label: str) -> np.ndarray:
+        """(N,) bool: the tasks where ``label``'s safeguard fell back to A*."""
+        f = self.fallback.get(label)
+        return np.zeros(self.n, dtype=bool) if f is None else f
 
     # ---------------------------------------------------------------- metrics
     def ratios(self, label: str) -> dict[str, np.ndarray]:
@@ -205,6 +216,8 @@ class Evaluation:
                 "expansions_ratio_mean_pct": stat(r["expansions_ratio"], np.mean),
                 "expansions_ratio_std_pct": stat(r["expansions_ratio"], np.std),
                 "bound_violations": None if bound is None else int(r["violation"].sum()),
+                "fallbacks": int(self.fallbacks(label).sum()) if self.specs[label].learned
+                else None,
             }
         return out
 
@@ -347,6 +360,7 @@ def evaluate_planners(tasks: Sequence[Any], planners: Mapping[str, Planner], *,
     found = {k: np.zeros(n, bool) for k in labels}
     cost = {k: np.full(n, math.inf) for k in labels}
     exps = {k: np.zeros(n, np.int64) for k in labels}
+    falls = {k: np.zeros(n, bool) for k in labels}
     net_s = dict.fromkeys(labels, 0.0)
     search_s = dict.fromkeys(labels, 0.0)
     a_cost = np.full(n, math.inf)
@@ -369,6 +383,7 @@ def evaluate_planners(tasks: Sequence[Any], planners: Mapping[str, Planner], *,
                     found[label][lo + j] = r.found
                     cost[label][lo + j] = r.cost
                     exps[label][lo + j] = r.expansions
+                    falls[label][lo + j] = r.fallback
             bar.update(hi - lo)
     finally:
         bar.close()
@@ -376,7 +391,7 @@ def evaluate_planners(tasks: Sequence[Any], planners: Mapping[str, Planner], *,
     sources = {k: (p.weights_source or "") for k, p in planners.items()}
     return Evaluation(labels, {k: p.spec for k, p in planners.items()}, hardness, a_cost, a_exp,
                       found, cost, exps, net_s, search_s, np.full(n, group, dtype=object),
-                      examples, sources)
+                      examples, sources, falls)
 
 
 def _evaluate_chunk(unit: tuple) -> tuple[int, int, Evaluation]:
@@ -601,7 +616,7 @@ def format_table(ev: Evaluation, title: str | None = None, *, caption: bool = Tr
     summ = ev.summary()
     rt = ev.runtime()
     header = ["Planner", "Optimal Found Ratio (%)", "Cost Ratio (%)", "Expansions Ratio (%)",
-              "Bound violations", "Network ms / 64", "Search CPU ms / 64"]
+              "Bound violations", "Fallbacks", "Network ms / 64", "Search CPU ms / 64"]
     rows = []
     for label in ev.labels:
         s = summ[label]
@@ -609,11 +624,14 @@ def format_table(ev: Evaluation, title: str | None = None, *, caption: bool = Tr
         bv = "-" if s["bound_violations"] is None else \
             f"{s['bound_violations']} (bound {spec.bound:g}x)"
         net = rt[label]["network_ms_per_64"]
+        fb = "-" if s["fallbacks"] is None else \
+            f"{s['fallbacks']} ({_fmt(100.0 * s['fallbacks'] / max(1, ev.n))}%)"
         rows.append([
             label, _fmt(s["optimal_found_pct"]),
             f"{_fmt(s['cost_ratio_mean_pct'])} ± {_fmt(s['cost_ratio_std_pct'])}",
             f"{_fmt(s['expansions_ratio_mean_pct'])} ± {_fmt(s['expansions_ratio_std_pct'])}",
-            bv, _fmt(net, 1) if spec.learned else "-", _fmt(rt[label]["search_cpu_ms_per_64"], 1),
+            bv, fb, _fmt(net, 1) if spec.learned else "-",
+            _fmt(rt[label]["search_cpu_ms_per_64"], 1),
         ])
     parts = []
     if title:
@@ -624,6 +642,8 @@ def format_table(ev: Evaluation, title: str | None = None, *, caption: bool = Tr
             f"\n{ev.n} tasks. Ratios are per task against A* (100% = A*), mean ± std. "
             "\"Optimal found\" = |cost - A* cost| <= 1e-6 relative. Bound violations: tasks "
             "whose cost exceeds the guaranteed bound (- where the algorithm has none). "
+            "Fallbacks: tasks where the safeguard stopped the learned search at its "
+            "expansion budget and A* planned instead (both searches counted). "
             "Network ms / 64: wall-clock time of the network per batch of 64 tasks (shared "
             "by planners using the same network); search CPU ms / 64: CPU time of the "
             "compiled search per 64 tasks; both measured in this run. Oracle rows use the "
@@ -637,9 +657,10 @@ def tasks_csv(ev: Evaluation, task_ids: Sequence[int] | None = None) -> str:
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(["task", "group", "hardness", "astar_cost", "astar_expansions", "planner",
                 "found", "cost", "expansions", "cost_ratio_pct", "expansions_ratio_pct",
-                "optimal_found", "bound_violation"])
+                "optimal_found", "bound_violation", "fallback"])
     ids = np.arange(ev.n) if task_ids is None else np.asarray(task_ids)
     ratios = {k: ev.ratios(k) for k in ev.labels}
+    falls = {k: ev.fallbacks(k) for k in ev.labels}
     for i in range(ev.n):
         for k in ev.labels:
             r = ratios[k]
@@ -648,7 +669,8 @@ def tasks_csv(ev: Evaluation, task_ids: Sequence[int] | None = None) -> str:
                         int(ev.found[k][i]), f"{ev.cost[k][i]:.6f}", int(ev.expansions[k][i]),
                         f"{r['cost_ratio'][i]:.4f}", f"{r['expansions_ratio'][i]:.4f}",
                         int(r["optimal"][i]),
-                        "" if ev.specs[k].bound is None else int(r["violation"][i])])
+                        "" if ev.specs[k].bound is None else int(r["violation"][i]),
+                        int(falls[k][i]) if ev.specs[k].learned else ""])
     return buf.getvalue()
 
 

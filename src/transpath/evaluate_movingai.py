@@ -5,7 +5,10 @@
   one's ``.scen`` is ``<maps>/../scen/<name>.map.scen`` or ``<name>.map.scen`` beside
   the map, unless given.
 * **Tasks**: the ``buckets`` longest buckets of each ``.scen`` (0 = all), at most
-  ``per_bucket`` tasks of each (file order). A* runs on every task as the reference;
+  ``per_bucket`` tasks of each (file order) among those with hardness >= ``min_hardness``
+  (1.05, as every other evaluation here: on a task whose optimal path is the octile line,
+  A* with exact ties expands only the path, and no guidance can beat it; a map with no such
+  task in those buckets is left out with a note). A* runs on every task as the reference;
   under the ``.scen`` rule (no corner cutting) its cost must equal the file's optimal
   length -- a mismatch stops the run, as a wrong map or a broken search would.
   Hardness = optimal cost / octile(start, goal).
@@ -104,8 +107,10 @@ def resolve_scen(map_path: Path, scen: str | Path | None = None) -> Path:
 
 
 def scen_tasks(map_path: Path, scen_path: Path, *, buckets: int = 2,
-               per_bucket: int | None = 10) -> list[MovingAITask]:
-    """The selected tasks of one map (module docstring); checks that they fit the map."""
+               per_bucket: int | None = 10, min_hardness: float = 1.0) -> list[MovingAITask]:
+    """The selected tasks of one map (module docstring): the first ``per_bucket`` of each
+    kept bucket whose hardness (optimal length / octile distance) is >= ``min_hardness``;
+    checks that they fit the map."""
     from transpath.grid import octile
     from transpath.io import read_map, read_scen
 
@@ -123,15 +128,19 @@ def scen_tasks(map_path: Path, scen_path: Path, *, buckets: int = 2,
         keep = keep[-buckets:]
     tasks = []
     for b in keep:
-        chosen = [e for e in entries if e.bucket == b][:per_bucket]
-        for e in chosen:
+        chosen = []
+        for e in (e for e in entries if e.bucket == b):
+            if per_bucket is not None and len(chosen) >= per_bucket:
+                break
             for cell, what in ((e.start, "start"), (e.goal, "goal")):
                 if grid[cell]:
                     raise TranspathError(f"{scen_path}: bucket {b}: {what} (row, col) {cell} "
                                          f"is blocked on {map_path.name}")
             h0 = float(octile(e.start, e.goal))
             hard = e.optimal_length / h0 if h0 > 0 else 1.0
-            tasks.append(MovingAITask(grid, e.start, e.goal, hard, map_path.stem, b, e))
+            if min_hardness <= 1.0 or hard >= min_hardness:  # 1: every task
+                chosen.append(MovingAITask(grid, e.start, e.goal, hard, map_path.stem, b, e))
+        tasks.extend(chosen)
     return tasks
 
 
@@ -168,7 +177,8 @@ def end_to_end_table(groups: Sequence[tuple[str, Evaluation]]) -> str:
 
 def run_evaluation_movingai(out: str | Path, maps: Sequence[str | Path], *,
                             scens: Sequence[str | Path] | None = None, buckets: int = 2,
-                            per_bucket: int | None = 10, planners: Sequence[str] | None = None,
+                            per_bucket: int | None = 10, min_hardness: float = 1.05,
+                            planners: Sequence[str] | None = None,
                             weights_dir: str | Path | None = None,
                             corner_cutting: bool = False, device: str | None = None,
                             precision: str = "auto", batch_size: int = 64,
@@ -190,14 +200,26 @@ def run_evaluation_movingai(out: str | Path, maps: Sequence[str | Path], *,
         raise TranspathError(f"--buckets: must be >= 0, got {buckets}")
     if per_bucket is not None and per_bucket < 1:
         raise TranspathError(f"--per-bucket: must be >= 1, got {per_bucket}")
+    if not min_hardness >= 1.0:
+        raise TranspathError(f"--min-hardness: must be >= 1, got {min_hardness}")
     if scens is not None and len(scens) != len(maps):
         raise TranspathError(f"--scen: give one per map ({len(maps)}), got {len(scens)}")
     check_out_dir(out)
-    todo = []
+    todo, left_out = [], []
     for i, m in enumerate(maps):
         path = resolve_map(m)
         scen = resolve_scen(path, None if scens is None else scens[i])
-        todo.append((path, scen, scen_tasks(path, scen, buckets=buckets, per_bucket=per_bucket)))
+        tasks = scen_tasks(path, scen, buckets=buckets, per_bucket=per_bucket,
+                           min_hardness=min_hardness)
+        if tasks:
+            todo.append((path, scen, tasks))
+        else:
+            left_out.append(path.stem)
+            log(f"{path.stem}: no task of the chosen buckets has hardness >= {min_hardness:g} "
+                "(A* expands only the path there); left out")
+    if not todo:
+        raise TranspathError(f"evaluate-movingai: no task has hardness >= {min_hardness:g} "
+                             "(lower --min-hardness)")
     items = list(planners) if planners else list(DEFAULT_PLANNERS)
     if "astar" not in items:
         items = ["astar", *items]
@@ -239,6 +261,7 @@ def run_evaluation_movingai(out: str | Path, maps: Sequence[str | Path], *,
     meta = {
         "command": "evaluate-movingai", "maps": [str(p) for p, _, _ in todo],
         "scens": [str(s) for _, s, _ in todo], "buckets": buckets, "per_bucket": per_bucket,
+        "min_hardness": min_hardness, "left_out": left_out,
         "tasks": {name: ev.n for name, ev in per_map}, "corner_cutting": corner_cutting,
         "batch_size": batch_size, "precision": precision, "engine": engine,
         "executor": "local" if executor is None else executor.name,
@@ -246,6 +269,10 @@ def run_evaluation_movingai(out: str | Path, maps: Sequence[str | Path], *,
         "environment": environment_info(), "elapsed_s": time.perf_counter() - started,
     }
     title = (f"transpath evaluate-movingai: {', '.join(p.stem for p, _, _ in todo)} at native "
-             f"size ({'longest ' + str(buckets) if buckets else 'all'} buckets)")
+             f"size ({'longest ' + str(buckets) if buckets else 'all'} buckets, hardness >= "
+             f"{min_hardness:g})")
+    if left_out:
+        title += f"; left out (no task that hard): {', '.join(left_out)}"
+
     files = write_report(total, out, title=title, meta=meta, tables=tables, summary=summary)
     return total, files

@@ -118,7 +118,7 @@ def suite_summary(ev: Evaluation) -> dict[str, dict[str, Any]]:
 
 def suite_table(ev: Evaluation, title: str) -> str:
     """One Markdown table: expansions and cost vs A* (mean %), optimal found, tasks worse
-    than A*, per planner."""
+    than A* and safeguard fallbacks, per planner."""
     s = suite_summary(ev)
 
     def f(v: float | None) -> str:
@@ -126,12 +126,13 @@ def suite_table(ev: Evaluation, title: str) -> str:
 
     lines = [f"### {title} ({ev.n} tasks)", "",
              "| planner | expansions vs A* (%) | cost vs A* (%) | optimal found (%) | "
-             "worse than A* (tasks) |", "|---|---|---|---|---|"]
+             "worse than A* (tasks) | safeguard fallbacks (tasks) |", "|---|---|---|---|---|---|"]
     for k in ev.labels:
         r = s[k]
+        fb = "-" if r["fallbacks"] is None else str(r["fallbacks"])
         lines.append(f"| {k} | {f(r['expansions_ratio_mean_pct'])} | "
                      f"{f(r['cost_ratio_mean_pct'])} | {f(r['optimal_found_pct'])} | "
-                     f"{r['worse_than_astar']} |")
+                     f"{r['worse_than_astar']} | {fb} |")
     return "\n".join(lines) + "\n"
 
 

@@ -40,6 +40,14 @@ network input a ``tile x tile`` (64x64) map instead:
    band, which finds near-optimal detours (docs/results, session 6: continuous PPM
    outside, i.e. greedy, 107.2% cost on Paris_1_256; 8 bands 102.7%, 4 bands 101.5%, at
    51.0 / 62.1 / 65.7% of A*'s expansions).
+5. **The tube.** Every free cell of the top-level route's block components, and of the
+   blocks within ``tube_spread`` (1) blocks of them, scores at least ``tube`` (0.05):
+   above the cells the network left at 0, below every band it marked. Those components
+   hold a path under the map's rule, so where the corridor breaks (a wrong coarse route
+   on a pooled maze, a one-cell corridor the network misses) the search leaves it for the
+   tube instead of flooding the map in A*'s order (docs/results, session 11: MovingAI
+   mazes at native size from 106-113% of A*'s expansions to 23-41% for GBFS+PPM; the
+   spread of one block keeps the cost that a one-component tube loses on random maps).
 
 Every network call is a batch of ``tile x tile`` inputs, so network memory is bounded
 by the batch size whatever the map size, and the number of windows grows with the route
@@ -85,6 +93,8 @@ class PyramidConfig:
     corridor_threshold: float = 0.5
     corridor_dilation: int = 1
     outside_levels: int = 8  # outside the corridor the PPM is rounded down to this many levels
+    tube: float = 0.05  # the least score of the top-level route's block components (0: off)
+    tube_spread: int = 1  # ... and of every free cell within this many blocks of them
 
     def __post_init__(self) -> None:
         if self.tile < 8 or self.tile % 8:
@@ -97,6 +107,10 @@ class PyramidConfig:
             raise TranspathError("pyramid: pool_threshold must be in [0, 1)")
         if not 0.0 <= self.background < 1.0:
             raise TranspathError("pyramid: background must be in [0, 1)")
+        if not 0.0 <= self.tube < 1.0:
+            raise TranspathError("pyramid: tube must be in [0, 1)")
+        if self.tube_spread < 0:
+            raise TranspathError("pyramid: tube_spread must be >= 0")
 
 #: Windows of one level whose box and ends agree to within this many cells share one
 #: network input (short routes give near-identical windows).
@@ -120,6 +134,10 @@ class _Task:
     # the end, those of the full-resolution level
     boxes: list[tuple[int, int]] | None = None
     map_key: bytes = b""  # the grid's content key in the PyramidCache
+    # the top-level route's block components: (block row, block col, component id) and the
+    # block graph's labels (the tube, see corridor_score's caller _scores)
+    tube: list[tuple[int, int, int]] | None = None
+    tube_graph: BlockGraph | None = None
 
 
 def needs_pyramid(shape: tuple[int, int], tile: int = 64) -> bool:
@@ -475,6 +493,9 @@ def _top_route(task: _Task, graph: BlockGraph) -> list[tuple[int, int]] | None:
     task.guide_expansions += exps
     if cells is None:
         return None
+    k = graph.k
+    task.tube = list(dict.fromkeys((r // k, c // k, int(graph.labels[r, c])) for r, c in cells))
+    task.tube_graph = graph
     task.next_route = _on_level(cells, task.levels[1])
     return _on_level(cells, graph.k)
 
@@ -512,11 +533,51 @@ def _advance(task: _Task, g: np.ndarray, ppm: np.ndarray, corner_cutting: bool,
 
 def _scores(tasks: Sequence[_Task], cfg: PyramidConfig) -> tuple[list[np.ndarray], np.ndarray]:
     """Each task's score map (:func:`corridor_score` of its full-resolution PPM, in its
-    windows only) and its coarse-route expansions."""
+    windows only, raised to ``cfg.tube`` on its tube) and its coarse-route expansions."""
     maps = [corridor_score(t.ppm, cfg.corridor_threshold, cfg.corridor_dilation,  # type: ignore[arg-type]
                            cfg.outside_levels, None if t.boxes is None else list(t.boxes),
                            cfg.tile) for t in tasks]
+    if cfg.tube > 0:
+        for t, m in zip(tasks, maps, strict=True):
+            if t.tube is not None and t.tube_graph is not None:
+                mark_tube(m, t.tube_graph, t.tube, cfg.tube, cfg.tube_spread)
     return maps, np.array([t.guide_expansions for t in tasks], dtype=np.int64)
+
+
+def mark_tube(score: np.ndarray, graph: BlockGraph, tube: Sequence[tuple[int, int, int]],
+              value: float, spread: int = 0) -> None:
+    """Raise ``score`` ((H, W) float32, in place) to at least ``value`` on the free cells of
+    the block components ``tube`` ((block row, block col, component id) of ``graph``).
+
+    The components of the top-level route (A* through the map's :class:`BlockGraph`) hold
+    a path from start to goal under the map's move rule: consecutive components touch by a
+    legal move and each is connected. Where the network's corridor breaks (a wrong window,
+    a one-cell maze corridor the network misses), GBFS and Focal Search then leave it for
+    the tube, band above every other cell off the corridor, instead of flooding the map
+    in A*'s order (docs/results, session 11)."""
+    k = graph.k
+    h, w = score.shape
+    v = np.float32(value)
+    if spread > 0:
+        blocks = {(br + dr, bc + dc) for br, bc, _ in tube for dr in range(-spread, spread + 1)
+                  for dc in range(-spread, spread + 1)}
+        for br, bc in blocks:
+            r0, c0 = br * k, bc * k
+            if r0 < 0 or c0 < 0 or r0 >= h or c0 >= w:
+                continue
+            r1, c1 = min(h, r0 + k), min(w, c0 + k)
+            blk = score[r0:r1, c0:c1]
+            on = graph.labels[r0:r1, c0:c1] > 0
+            np.maximum(blk, np.where(on, v, np.float32(0.0)), out=blk)
+        return
+    for br, bc, cid in tube:
+        r0, c0 = br * k, bc * k
+        r1, c1 = min(h, r0 + k), min(w, c0 + k)
+        if r0 >= h or c0 >= w:
+            continue
+        blk = score[r0:r1, c0:c1]
+        on = graph.labels[r0:r1, c0:c1] == cid
+        np.maximum(blk, np.where(on, v, np.float32(0.0)), out=blk)
 
 
 def pyramid_ppm(grids: Sequence[np.ndarray], starts: np.ndarray, goals: np.ndarray,

@@ -259,6 +259,9 @@ def evaluate_movingai(
     buckets: int = typer.Option(2, "--buckets", min=0,
                                 help="The longest N scen buckets of each map (0 = all)."),
     per_bucket: int = typer.Option(10, "--per-bucket", min=1, help="Tasks per bucket."),
+    min_hardness: float = typer.Option(
+        1.05, "--min-hardness", min=1.0,
+        help="Only tasks with optimal length / octile distance >= this (1 = all)."),
     planners: list[str] | None = typer.Option(
         None, "--planners", help=_PLANNERS_HELP.replace("Default: all (learned ones without "
                                                          "weights are skipped with a note).",
@@ -296,7 +299,7 @@ def evaluate_movingai(
     with _executor(executor, address, workers) as ex:
         _, files = run_evaluation_movingai(
             out, map_list, scens=_split_list(scen), buckets=buckets, per_bucket=per_bucket,
-            planners=_split_list(planners), weights_dir=weights_dir,
+            min_hardness=min_hardness, planners=_split_list(planners), weights_dir=weights_dir,
             corner_cutting=corner_cutting, device=device, precision=precision,
             batch_size=batch_size, engine=engine, progress=progress,
             log=lambda s: typer.echo(s, err=True), executor=ex, chunk_tasks=chunk_tasks)
