@@ -100,16 +100,21 @@ def test_pyramid_ppm_feeds_the_network_tiles_only_and_batches_tasks():
         return out
 
     # levels: 300x200 -> [8, 4, 2, 1], 130x90 -> [4, 2, 1]: one network call per round
-    maps, guide = pyramid_ppm(grids, starts, goals, predict)  # the top level: A* on blocks
+    every = PyramidConfig(skip_levels=False)
+    maps, guide = pyramid_ppm(grids, starts, goals, predict, every)  # top level: A* on blocks
     assert len(calls) == 3  # no network at the top level
     assert calls[0][0] > 2  # both tasks' windows of the first level below the top, one batch
     assert [m.shape for m in maps] == [(300, 200), (130, 90)]
     assert all(m.dtype == np.float32 and m.min() >= 0 and m.max() <= 1 for m in maps)
     assert (guide > 0).all()
-    again, guide2 = pyramid_ppm(grids, starts, goals, predict)
+    again, guide2 = pyramid_ppm(grids, starts, goals, predict, every)
     for a, b in zip(maps, again, strict=True):
         np.testing.assert_array_equal(a, b)
     np.testing.assert_array_equal(guide, guide2)
+    calls.clear()  # the default: from the block route straight to full size, one batch
+    maps, _ = pyramid_ppm(grids, starts, goals, predict)
+    assert len(calls) == 1 and calls[0][0] > 2
+    assert [m.shape for m in maps] == [(300, 200), (130, 90)]
 
 
 def test_pyramid_cache_and_groups_change_nothing(monkeypatch):
@@ -282,8 +287,9 @@ def test_tube_holds_a_path_and_stops_the_flood(spread):
     def know_nothing(x, s, t):
         return np.zeros(x.shape, np.float32)
 
-    on = PyramidConfig(tube_spread=spread)
-    off = PyramidConfig(tube=0.0)
+    # no background (the coarse route's blocks at 0.3 inside the windows): the tube alone
+    on = PyramidConfig(tube_spread=spread, background=0.0)
+    off = PyramidConfig(tube=0.0, background=0.0)
     (m_on,), _ = pyramid_ppm([g], np.array([start]), np.array([goal]), know_nothing, on,
                              map_corner_cutting=False)
     (m_off,), _ = pyramid_ppm([g], np.array([start]), np.array([goal]), know_nothing, off,
@@ -309,3 +315,25 @@ def test_tube_holds_a_path_and_stops_the_flood(spread):
         PyramidConfig(tube=1.0)
     with pytest.raises(TranspathError, match="tube_spread"):
         PyramidConfig(tube_spread=-1)
+
+
+def test_skip_levels_goes_from_the_block_route_to_full_size():
+    g = random_grid(300, 200, seed=2)
+    calls = []
+
+    def predict(x, s, t):
+        calls.append(len(x))
+        return np.zeros(x.shape, np.float32)
+
+    cfg = PyramidConfig(skip_levels=True)
+    (m,), guide = pyramid_ppm([g], np.array([[0, 0]]), np.array([[299, 199]]), predict, cfg)
+    assert len(calls) == 1  # levels [8, 1]: the network at full size only
+    assert m.shape == (300, 200) and guide[0] > 0
+    calls.clear()
+    pyramid_ppm([g], np.array([[0, 0]]), np.array([[299, 199]]), predict,
+                PyramidConfig(skip_levels=False))
+    assert len(calls) == 3  # [8, 4, 2, 1]
+    small = random_grid(100, 100, seed=1)  # levels [2, 1]: nothing to skip
+    calls.clear()
+    pyramid_ppm([small], np.array([[0, 0]]), np.array([[99, 99]]), predict, cfg)
+    assert len(calls) == 1

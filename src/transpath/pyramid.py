@@ -93,8 +93,9 @@ class PyramidConfig:
     corridor_threshold: float = 0.5
     corridor_dilation: int = 1
     outside_levels: int = 8  # outside the corridor the PPM is rounded down to this many levels
-    tube: float = 0.05  # the least score of the top-level route's block components (0: off)
-    tube_spread: int = 1  # ... and of every free cell within this many blocks of them
+    tube: float = 0.45  # the least score of the top-level route's block components (0: off)
+    tube_spread: int = 2  # ... and of every free cell within this many blocks of them
+    skip_levels: bool = True  # from the top level's block route straight to full size
 
     def __post_init__(self) -> None:
         if self.tile < 8 or self.tile % 8:
@@ -155,6 +156,13 @@ def pyramid_levels(shape: tuple[int, int], tile: int = 64) -> list[int]:
         out.append(k)
         k //= 2
     return out
+
+
+def _task_levels(shape: tuple[int, int], cfg: PyramidConfig) -> list[int]:
+    """The levels a task descends: :func:`pyramid_levels`, or with ``cfg.skip_levels`` its
+    top level and the full resolution only."""
+    levels = pyramid_levels(shape, cfg.tile)
+    return [levels[0], 1] if cfg.skip_levels and len(levels) > 2 else levels
 
 
 def pool_fraction(grid: np.ndarray, k: int) -> np.ndarray:
@@ -615,7 +623,7 @@ def pyramid_ppm(grids: Sequence[np.ndarray], starts: np.ndarray, goals: np.ndarr
     guide = np.zeros(len(glist), dtype=np.int64)
     for lo, hi in chunk_ranges([g.size for g in glist], GROUP_CELLS):
         tasks = [_Task(glist[i], (int(st[i][0]), int(st[i][1])), (int(gl[i][0]), int(gl[i][1])),
-                       pyramid_levels(glist[i].shape, cfg.tile), i - lo,
+                       _task_levels(glist[i].shape, cfg), i - lo,
                        map_key=keys[id(glist[i])])
                  for i in range(lo, hi)]
         _descend(tasks, predict, cfg, cache, corner_cutting, rule)
