@@ -343,3 +343,17 @@ def test_demo_with_and_without_weights(tmp_path, tiny_weights, monkeypatch):
     assert not any("no trained weights" in s for s in logs)
     assert any("Expansions Ratio" in s for s in logs)
     assert math.isfinite(json.loads((tmp_path / "d1" / "meta.json").read_text())["elapsed_s"])
+
+
+def test_planners_share_a_network_pass_only_with_the_same_pyramid():
+    """Two PPM planners on one model share predictions in an evaluation only when their
+    pyramid settings agree (on a large grid those shape the map)."""
+    from transpath.evaluate import _net_key
+    from transpath.planners import Planner
+    from transpath.pyramid import PyramidConfig
+
+    a = Planner.from_pretrained("gbfs-ppm", device="cpu")
+    b = Planner("focal-ppm", a.model)
+    c = Planner("focal-ppm", a.model, pyramid=PyramidConfig(tube=0.0))
+    assert _net_key(a) == _net_key(b)
+    assert _net_key(a) != _net_key(c)
