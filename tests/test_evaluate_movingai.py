@@ -70,6 +70,10 @@ def test_report_and_astar_check(tmp_path):
         assert part in table
     summary = json.loads(files["summary.json"].read_text())
     assert summary["arena bucket 15"]["astar"]["n"] == 4
+    meta = json.loads(files["meta.json"].read_text())
+    assert meta["min_hardness"] == 1.0 and meta["left_out"] == []
+    assert set(meta["pyramid"]) == {"focal-ppm", "gbfs-ppm"}
+    assert meta["pyramid"]["gbfs-ppm"]["tube"] == 0.45
     # a .scen whose optimal lengths disagree with A* stops the run in one line
     lines = s.read_text().splitlines()
     bad = [lines[0]] + [ln.rsplit("\t", 1)[0] + "\t1.0" for ln in lines[1:]]

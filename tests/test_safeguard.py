@@ -63,10 +63,53 @@ def test_budget_rules():
     assert safeguard.budgets("neural-astar", "cost", [g, g], starts, goals, [ppm, ppm]) is None
 
 
+def _pocket():
+    """A U open towards the start, closed towards the goal, and a cf map that says the
+    path runs through it."""
+    n = 160
+    g = np.zeros((n, n), dtype=bool)
+    g[10:150, 120] = True
+    g[10, 10:121] = True
+    g[149, 10:121] = True
+    cf = np.full((n, n), 1e-3, np.float32)
+    cf[11:149, 11:120] = 1.0
+    return g, (80, 4), (80, 156), cf
+
+
+@pytest.mark.parametrize("algorithm", ["wastar_cf", "astar_heuristic"])
+def test_search_goes_on_as_astar_at_the_budget(algorithm):
+    """on_budget='astar': past the budget the search is plain A* from where it stands --
+    A*'s optimal cost, and fewer expansions than the budget plus a fresh A*."""
+    g, s, t, cf = _pocket()
+    hmap = cf if algorithm == "wastar_cf" else np.zeros_like(cf)  # h = 0: Dijkstra-like
+    ref = astar(g, s, t)
+    free = search_batch(algorithm, [g], np.array([s]), np.array([t]), [hmap])[0]
+    budget = 500
+    assert free.expansions > budget
+    stop = search_batch(algorithm, [g], np.array([s]), np.array([t]), [hmap],
+                        budgets=[budget])[0]
+    assert not stop.found and stop.expansions == budget
+    go = search_batch(algorithm, [g], np.array([s]), np.array([t]), [hmap],
+                      budgets=[budget], on_budget="astar")[0]
+    assert go.found and go.cost == pytest.approx(ref.cost)
+    assert budget < go.expansions < budget + ref.expansions
+    # a budget the search does not reach changes nothing
+    big = search_batch(algorithm, [g], np.array([s]), np.array([t]), [hmap],
+                       budgets=[10 * free.expansions], on_budget="astar")[0]
+    assert (big.expansions, big.cost) == (free.expansions, free.cost)
+    with pytest.raises(TranspathError, match="cannot go on as A"):
+        search_batch("gbfs", [g], np.array([s]), np.array([t]), [cf], budgets=[5],
+                     on_budget="astar")
+    with pytest.raises(TranspathError, match="on_budget"):
+        search_batch(algorithm, [g], np.array([s]), np.array([t]), [hmap], budgets=[5],
+                     on_budget="later")
+
+
 def test_planner_falls_back_to_astar_on_misleading_guidance():
-    """A cf map that lures WA*+CF into a dead-end pocket: with the safeguard the task costs
-    exactly its budget + A*'s expansions and gets A*'s optimal path; without, the learned
-    search alone pays for the whole pocket (more than twice A*'s expansions here)."""
+    """A cf map that lures WA*+CF into a dead-end pocket: with the safeguard A* goes on
+    from the budget (WA*+CF re-opens, so its state carries over): A*'s optimal cost, at
+    less than the budget + a fresh A*'s expansions; without, the learned search alone pays
+    for the whole pocket (more than twice A*'s expansions here)."""
     n = 160
     g = np.zeros((n, n), dtype=bool)
     g[10:150, 120] = True  # a U open towards the start, closed towards the goal
@@ -85,14 +128,23 @@ def test_planner_falls_back_to_astar_on_misleading_guidance():
     assert budget < ref.expansions
     assert not r_off.fallback and r_off.expansions > 2 * ref.expansions
     assert r_on.fallback and r_on.found
-    assert r_on.expansions == budget + ref.expansions < r_off.expansions
+    assert budget < r_on.expansions < budget + ref.expansions < r_off.expansions
     assert r_on.cost == pytest.approx(ref.cost)
-    assert np.array_equal(r_on.path, ref.path)
-    # the plot's expanded mask: both searches' cells; the numbers as without it
+    # the plot's expanded mask: both phases' cells; the numbers as without it
     shown = on.plan(g, start, goal, cf, return_expanded=True)
     assert (shown.expansions, shown.cost, shown.fallback) == (r_on.expansions, r_on.cost, True)
-    ref_mask = astar(g, start, goal, return_expanded=True).expanded
-    assert (shown.expanded >= ref_mask).all()  # A*'s cells at least (the union)
+    assert shown.expanded.sum() <= shown.expansions
+    assert shown.expanded[tuple(np.asarray(shown.path[:-1]).T)].all()
+    # GBFS+PPM does not re-open: past its budget A* plans from scratch, both counted
+    gb = Planner.from_pretrained("gbfs-ppm", device="cpu")
+    lure = np.full(g.shape, 1e-5, np.float32)
+    lure[11:149, 11:120] = 0.01  # a faint pull into the pocket: a small budget
+    b_g = int(safeguard.budgets("gbfs-ppm", "ppm", [g], np.array([start]), np.array([goal]),
+                                [lure])[0])
+    assert b_g < 138 * 109  # less than the pocket GBFS would sweep
+    r_g = gb.plan(g, start, goal, lure)
+    assert r_g.fallback and r_g.expansions == b_g + ref.expansions
+    assert np.array_equal(r_g.path, ref.path)
     # within the budget the safeguard changes nothing (open ground, cf = 1: A*'s order)
     g2 = np.zeros((64, 64), dtype=bool)
     good = np.ones((64, 64), np.float32)

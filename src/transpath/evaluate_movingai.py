@@ -20,6 +20,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import re
 import time
 from collections.abc import Callable, Sequence
@@ -266,6 +267,8 @@ def run_evaluation_movingai(out: str | Path, maps: Sequence[str | Path], *,
         "batch_size": batch_size, "precision": precision, "engine": engine,
         "executor": "local" if executor is None else executor.name,
         "planners": {k: p.name for k, p in plist.items()},
+        "pyramid": {k: dataclasses.asdict(p.pyramid) for k, p in plist.items()
+                    if p.mode == "ppm"},
         "environment": environment_info(), "elapsed_s": time.perf_counter() - started,
     }
     title = (f"transpath evaluate-movingai: {', '.join(p.stem for p, _, _ in todo)} at native "

@@ -641,18 +641,23 @@ class Planner:
             mlist = self.ground_truth(glist, s, t, unreachable_ok=True)
         t0 = time.process_time()
         budgets = None
+        resume = False
         if self.safeguard and self.spec.learned and mlist is not None:
+            from transpath.safeguard import RESUMES
             from transpath.safeguard import budgets as safeguard_budgets
 
             budgets = safeguard_budgets(self.spec.base, self.spec.mode, glist, s, t, mlist)
+            resume = self.spec.base in RESUMES
         res = []
         for lo, hi in chunk_ranges([g.size for g in glist], SEARCH_CHUNK_CELLS):
             res += self._search(self.spec.algorithm, glist[lo:hi], s[lo:hi], t[lo:hi],
                                 None if mlist is None else mlist[lo:hi], want[lo:hi],
                                 self.spec.weight if self.spec.weighted else None,
-                                None if budgets is None else budgets[lo:hi])
+                                None if budgets is None else budgets[lo:hi], resume)
         fallback = np.zeros(n, dtype=bool)
-        if budgets is not None:  # over budget (or no path): A* from scratch, both counted
+        if budgets is not None and resume:  # went on as A* past the budget: counted
+            fallback = np.array([r.expansions > b for r, b in zip(res, budgets, strict=True)])
+        elif budgets is not None:  # over budget (or no path): A* from scratch, both counted
             fallback = np.array([not r.found for r in res])
             if fallback.any():
                 idx = np.flatnonzero(fallback)
@@ -675,9 +680,10 @@ class Planner:
 
     def _search(self, algorithm: str, glist: list[np.ndarray], s: np.ndarray, t: np.ndarray,
                 mlist: list[np.ndarray] | None, want: np.ndarray, weight: float | None = None,
-                budgets: np.ndarray | None = None) -> list[SearchResult]:
+                budgets: np.ndarray | None = None, resume: bool = False) -> list[SearchResult]:
         """The compiled search of these tasks, one call per run of tasks that want (or
-        not) their expanded mask; ``budgets``: the safeguard's expansion limits or None."""
+        not) their expanded mask; ``budgets``: the safeguard's expansion limits or None
+        (``resume``: A* goes on from there, else the search stops)."""
         from transpath.search import search_batch
 
         out: list[SearchResult] = []
@@ -690,7 +696,8 @@ class Planner:
                                 None if mlist is None else mlist[a:b], weight=weight,
                                 corner_cutting=self.corner_cutting,
                                 return_expanded=bool(want[a]),
-                                budgets=None if budgets is None else budgets[a:b])
+                                budgets=None if budgets is None else budgets[a:b],
+                                on_budget="astar" if resume else "stop")
             a = b
         return out
 

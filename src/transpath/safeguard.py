@@ -6,12 +6,16 @@ can expand many times more nodes than A*. The safeguard (on by default,
 
 1. the learned search runs with an expansion budget ``B``
    (:func:`transpath.search.search_batch`'s ``budgets``);
-2. if it expands ``B`` nodes without reaching the goal, it stops and A* plans the task
-   from scratch.
+2. if it expands ``B`` nodes without reaching the goal, A* takes over. For WA*+CF and
+   A*+HL (A*'s queue, closed nodes re-opened: :data:`RESUMES`) A* goes on from the
+   learned search's state (``on_budget="astar"``: its open nodes re-keyed to g + octile,
+   its closed ones kept), so the nodes both would expand are paid once; for GBFS+PPM and
+   FS+PPM (other queues, GBFS never re-opens) A* plans the task from scratch.
 
-The result then carries A*'s path and cost (optimal), ``fallback=True``, and the
-expansions of both searches (``B`` + A*'s): a task never costs more than ``B`` plus A*'s
-expansions, and the report counts everything that was spent.
+The result then carries an optimal path (A*'s cost), ``fallback=True``, and the
+expansions of both phases: a task never costs more than ``B`` plus A*'s expansions
+(resumed: usually much less, docs/results session 11), and the report counts
+everything that was spent.
 
 The budget is ``B = max(MIN_BUDGET, factor * X)``, per planner (:data:`RULES`), with ``X``:
 
@@ -56,6 +60,10 @@ RULES: dict[str, BudgetRule] = {
     "focal-ppm": BudgetRule("estimate", 32.0),
     "astar-hl": BudgetRule("estimate", 128.0),
 }
+
+
+#: planner base names whose search goes on as A* at the budget instead of restarting
+RESUMES: frozenset[str] = frozenset({"wastar-cf", "astar-hl"})
 
 
 def octile_distance(starts: np.ndarray, goals: np.ndarray) -> np.ndarray:

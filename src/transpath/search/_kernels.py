@@ -365,6 +365,20 @@ def heap_compact(keys, words, size, state, g, op, small_g=False):
     return j
 
 
+@njit(cache=True, _nrt=False)
+def heap_rekey_octile(keys, words, size, state, g, op, W, tr, tc):
+    """Re-key an A* heap (entries ``(f, g, id)``, ``words`` 3) for plain A*: every live
+    entry's f becomes g + the octile distance to ``(tr, tc)``; stale entries are dropped
+    and the heap rebuilt (:func:`heap_compact`). Returns the new size."""
+    last = words - 1
+    for i in range(size):
+        x = np.int64(keys[i, last] & np.uint64(0xFFFFFFFF))
+        if is_live(state, g, x, keys[i, last - 1], op):
+            r = x // W
+            keys[i, 0] = fbits(g[x] + _octile(r, x - r * W, tr, tc))
+    return heap_compact(keys, words, size, state, g, op)
+
+
 # --------------------------------------------------------------------------- helpers
 @njit(cache=True, inline="always")
 def _octile(r, c, tr, tc):
@@ -487,7 +501,7 @@ def _best_first_kernel(QM: int, HM: int):
 
     def best_first(moves, H, W, s, t, qmode_arg, hmode_arg, hweight, fw, hmap, score, cf_floor,
                    reopen, g, hval, cnt, parent, state, expanded, path_out, ka, kb, kc,
-                   budget=0):
+                   budget=0, resume=False):
         """Generic best-first search from ``s`` to ``t`` (flat indices) on a grid given by
         its legal moves (``moves``, :func:`legal_moves`: the move rule is in there).
 
@@ -503,6 +517,10 @@ def _best_first_kernel(QM: int, HM: int):
         FOCAL; 4 words), uint64 arrays of :func:`heap_capacity` rows (the last two only
         for Q_FOCAL). ``budget`` > 0: give up (not found) once that many nodes were
         expanded without reaching ``t`` (the learned planners' safeguard; 0: no limit).
+        ``resume`` (Q_ASTAR with ``reopen`` only): at the budget, go on as plain A*
+        instead of giving up -- every open node re-keyed to g + octile, the closed ones
+        kept (re-opened when reached cheaper), so the path is optimal and the nodes
+        already closed with their optimal g are not expanded again.
         Returns (found, cost, expansions, path_len); the path is in ``path_out``.
         """
         qmode = QM if QM >= 0 else qmode_arg
@@ -543,7 +561,12 @@ def _best_first_kernel(QM: int, HM: int):
 
         found = False
         expansions = 0
+        astar_now = False  # resumed as plain A* (f = g + octile)
         while True:
+            if resume and budget > 0 and expansions >= budget:
+                budget = 0  # no limit from here on
+                astar_now = True
+                sa = heap_rekey_octile(ka, wa, sa, state, g, op, W, tr, tc)
             # ---- select the next node, dropping stale entries
             n = -1
             if focal:
@@ -595,7 +618,7 @@ def _best_first_kernel(QM: int, HM: int):
                     gm = count_g(cmv)
                 st = state[um]
                 if st < op:  # unseen in this search
-                    if not octile_h:
+                    if not octile_h and not astar_now:
                         hval[um] = _heuristic(m, rr, cm, tr, tc, hmode, hweight, hmap, cf_floor)
                 elif st == op:
                     if not gm < g[um]:
@@ -611,6 +634,8 @@ def _best_first_kernel(QM: int, HM: int):
                     fm = octile_f(cmv, rr, cm, tr, tc, hweight)
                 elif octile_h:
                     fm = gm + hweight * _octile(rr, cm, tr, tc)
+                elif astar_now:
+                    fm = gm + _octile(rr, cm, tr, tc)
                 else:
                     fm = gm + hval[um]
                 eid = entry_id(counter, m)
@@ -688,14 +713,15 @@ def _batch_kernel(QM: int, HM: int):
 
     def best_first_batch(grids, gidx, H, W, starts, goals, qmode, hmode, hweight, fw, hmaps,
                          scores, cf_floor, cc, reopen, want_expanded, g, hval, cnt, parent,
-                         state, path_tmp, ka, kb, kc, moves, budgets):
+                         state, path_tmp, ka, kb, kc, moves, budgets, resume):
         """Run :func:`best_first` on N tasks: task i searches ``grids[gidx[i]]`` ((G, H*W)).
 
         ``hmaps``/``scores``: (N, H*W), or (1, 1) when unused. Work buffers as for
         :func:`best_first` (at least H*W cells; ``state`` a stamp array; ``kb``/``kc`` of
         one row unless Q_FOCAL) and ``moves`` ((G, H*W) uint8, overwritten with each
         grid's legal moves): passed in so that repeated batches reuse memory. ``budgets``:
-        (N,) int64 expansion limits (:func:`best_first`'s ``budget``), or size 0. Returns
+        (N,) int64 expansion limits (:func:`best_first`'s ``budget``), or size 0;
+        ``resume``: go on as A* at the budget (:func:`best_first`). Returns
         (found, cost, expansions, offsets, paths, expanded) with task i's path in
         ``paths[offsets[i]:offsets[i + 1]]``."""
         N = gidx.shape[0]
@@ -718,7 +744,7 @@ def _batch_kernel(QM: int, HM: int):
             fd, cst, ex, plen = kernel(
                 moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
                 cf_floor, reopen, g, hval, cnt, parent, state, expanded[i], path_tmp,
-                ka, kb, kc, budgets[i] if use_b else np.int64(0))
+                ka, kb, kc, budgets[i] if use_b else np.int64(0), resume)
             found[i] = fd
             cost[i] = cst
             exps[i] = ex

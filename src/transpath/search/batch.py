@@ -50,10 +50,11 @@ _NO_BUDGET = np.zeros(0, np.int64)
 def _run_batch(row: Algorithm, ugrids: np.ndarray, gidx: np.ndarray, flat_s: np.ndarray,
                flat_t: np.ndarray, maps: np.ndarray, weight: float, cf_floor: float,
                corner_cutting: bool, return_expanded: bool, reopen: bool,
-               budgets: np.ndarray = _NO_BUDGET) -> list[SearchResult]:
+               budgets: np.ndarray = _NO_BUDGET, resume: bool = False) -> list[SearchResult]:
     """Run one same-shape batch: task i on ``ugrids[gidx[i]]`` ((G, H, W) bool);
     ``maps`` (N, H*W) or (1, 1); ``flat_s``/``flat_t`` flat cell indices; ``budgets``
-    (N,) int64 expansion limits of the best-first algorithms, or size 0."""
+    (N,) int64 expansion limits of the best-first algorithms, or size 0; ``resume``: A*
+    from there on instead of stopping."""
     g_, h, w = ugrids.shape
     hw = h * w
     flat = ugrids.reshape(g_, hw)
@@ -88,7 +89,7 @@ def _run_batch(row: Algorithm, ugrids: np.ndarray, gidx: np.ndarray, flat_s: np.
         found, cost, exps, offs, paths, expd = K.best_first_batch_for(a.qmode, a.hmode)(
             flat, gidx, h, w, flat_s, flat_t, a.qmode, a.hmode, a.hweight, a.fweight, a.hmap,
             a.score, float(cf_floor), cc, bool(reopen), bool(return_expanded), g, hval, cnt,
-            parent, state, path, *a.heaps, moves, budgets)
+            parent, state, path, *a.heaps, moves, budgets, bool(resume))
     cells = np.empty((len(paths), 2), np.int64)  # every path's (row, col) in one pass
     np.divmod(paths, w, out=(cells[:, 0], cells[:, 1]))
     expanded = ([e.reshape(h, w) for e in expd] if return_expanded
@@ -164,7 +165,8 @@ def search_batch(algorithm: str, grids: np.ndarray | Sequence[np.ndarray], start
                  weight: float | None = None, cf_floor: float = CF_FLOOR,
                  corner_cutting: bool = True, return_expanded: bool = False,
                  reopen: bool | None = None,
-                 budgets: Sequence[int] | np.ndarray | None = None) -> list[SearchResult]:
+                 budgets: Sequence[int] | np.ndarray | None = None,
+                 on_budget: str = "stop") -> list[SearchResult]:
     """Run one algorithm on N tasks with one compiled call per grid shape.
 
     ``algorithm``: one of :data:`ALGORITHMS` (or an alias; ``dijkstra``: one full search
@@ -178,7 +180,11 @@ def search_batch(algorithm: str, grids: np.ndarray | Sequence[np.ndarray], start
     jps, jps_plus, dijkstra) is refused. ``budgets``: per-task expansion limits (N ints
     >= 1; best-first algorithms only, not jps, jps_plus, theta_star or dijkstra): a search
     that expands that many nodes without reaching its goal stops and reports no path
-    (``found`` False, its expansions so far). Returns one :class:`SearchResult` per task,
+    (``found`` False, its expansions so far) with ``on_budget="stop"``; with
+    ``on_budget="astar"`` (the A*-queue algorithms that re-open: astar, wastar,
+    astar_heuristic, wastar_cf) it goes on from there as plain A* (open nodes re-keyed to
+    g + octile, closed ones kept and re-opened when reached cheaper): an optimal path,
+    and ``expansions`` counts both phases. Returns one :class:`SearchResult` per task,
     in order.
     """
     row = algorithm_row(algorithm)
@@ -210,6 +216,13 @@ def search_batch(algorithm: str, grids: np.ndarray | Sequence[np.ndarray], start
             raise TranspathError(f"budgets: expected {n} integers >= 1, got shape "
                                  f"{budget_arr.shape}, dtype {budget_arr.dtype}")
         budget_arr = budget_arr.astype(np.int64)
+    if on_budget not in ("stop", "astar"):
+        raise TranspathError(f"on_budget: expected 'stop' or 'astar', got {on_budget!r}")
+    resume = on_budget == "astar"
+    if resume and not (row.kernel == "best_first" and row.queue == "astar" and ro
+                       and row.heuristic != "cost"):
+        raise TranspathError(f"on_budget='astar': {algorithm!r} cannot go on as A* (only "
+                             "the A*-queue algorithms that re-open closed nodes can)")
     if row.kernel == "dijkstra":  # one full search per task (its field is H x W floats)
         return [run_one("dijkstra", g, s, t, corner_cutting=corner_cutting,
                         return_expanded=return_expanded)
@@ -235,7 +248,7 @@ def search_batch(algorithm: str, grids: np.ndarray | Sequence[np.ndarray], start
                 sub_maps[j] = part
         m = check_maps(sub_maps, (len(tasks), *shape), kind)
         res = _run_batch(row, ug, gidx, s, t, m, wt, floor, corner_cutting, return_expanded, ro,
-                         _NO_BUDGET if budget_arr is None else budget_arr[tasks])
+                         _NO_BUDGET if budget_arr is None else budget_arr[tasks], resume)
         for j, i in enumerate(tasks):
             results[int(i)] = res[j]
     return results  # type: ignore[return-value]
