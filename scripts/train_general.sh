@@ -23,7 +23,9 @@ stage ppm_g1 --mode ppm --preset compact --data data/tmp --extra-data data/diver
     --epochs 2 --samples-per-epoch 24000 --lr 5e-4 --grad-clip 1.0 --mask-blocked \
     --train-min-hardness 1.02 --no-channels-last --checkpoint-minutes 5 --no-progress
 # Session 11: the no-corner-cutting ppm (MovingAI/GPPC rule) from ppm_g1, on TMP and the
-# whole-map families both built without corner cutting (scripts/gen_data.sh nocc); NOCC=1.
+# whole-map families both built without corner cutting (NOCC=1 bash scripts/gen_data.sh);
+# NOCC=1. 64.5 min at 1 thread; measured against the shipped ppm_nocc on MovingAI at native
+# size and not shipped (docs/results, session 11).
 if [ "${NOCC:-0}" = 1 ]; then
     stage ppm_nocc_g1 --mode ppm --preset compact --data data/tmp_nocc \
         --extra-data data/families_nocc --init out/general/ppm_g1.safetensors --ppm-floor 0.95 \
