@@ -337,3 +337,21 @@ def test_skip_levels_goes_from_the_block_route_to_full_size():
     calls.clear()
     pyramid_ppm([small], np.array([[0, 0]]), np.array([[99, 99]]), predict, cfg)
     assert len(calls) == 1
+
+
+def test_no_tube_up_to_128_cells():
+    """At 128 cells a side (top level 2) the windows cover most of the map: no tube there,
+    the same score maps as with the tube off."""
+    g = random_grid(128, 128, density=0.3, seed=4)
+    s, t = np.array([[0, 0]]), np.array([[127, 127]])
+
+    def predict(x, a, b):
+        return np.full(x.shape, 0.2, np.float32)
+
+    (on,), _ = pyramid_ppm([g], s, t, predict, PyramidConfig())
+    (off,), _ = pyramid_ppm([g], s, t, predict, PyramidConfig(tube=0.0))
+    np.testing.assert_array_equal(on, off)
+    (low,), _ = pyramid_ppm([g], s, t, predict, PyramidConfig(tube_from=2))
+    assert (low >= 0.45).sum() > (on >= 0.45).sum()
+    with pytest.raises(TranspathError, match="tube_from"):
+        PyramidConfig(tube_from=1)

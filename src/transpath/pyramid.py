@@ -41,13 +41,21 @@ network input a ``tile x tile`` (64x64) map instead:
    outside, i.e. greedy, 107.2% cost on Paris_1_256; 8 bands 102.7%, 4 bands 101.5%, at
    51.0 / 62.1 / 65.7% of A*'s expansions).
 5. **The tube.** Every free cell of the top-level route's block components, and of the
-   blocks within ``tube_spread`` (1) blocks of them, scores at least ``tube`` (0.05):
-   above the cells the network left at 0, below every band it marked. Those components
-   hold a path under the map's rule, so where the corridor breaks (a wrong coarse route
-   on a pooled maze, a one-cell corridor the network misses) the search leaves it for the
-   tube instead of flooding the map in A*'s order (docs/results, session 11: MovingAI
-   mazes at native size from 106-113% of A*'s expansions to 23-41% for GBFS+PPM; the
-   spread of one block keeps the cost that a one-component tube loses on random maps).
+   blocks within ``tube_spread`` (2) blocks of them, scores at least ``tube`` (0.45):
+   above every band off the corridor. Those components hold a path under the map's rule,
+   so where the corridor breaks (a one-cell maze corridor the network misses, a window on
+   a wrong route) the search follows the tube instead of flooding the map in A*'s order;
+   two blocks wide, it holds near-straight paths. Only where the top level pools
+   ``tube_from`` (4) or more cells a side (maps over 128 cells): at 128 the windows cover
+   most of the map and the network's own bands guide better.
+6. **Skipped levels** (``skip_levels``, on): from the top level's block route straight
+   to the full resolution. Pooled intermediate levels close one-cell corridors and open
+   walls, and their routes placed the full-size windows on wrong routes.
+
+   Measured (docs/results, session 11; MovingAI maps at native size, 245 tasks, GBFS+PPM):
+   19.7% of A*'s expansions at 100.84% cost with both, mazes 10-27% (103-113% before);
+   a tube at 0.05 one block wide: 22.2% at 101.60%; that tube and skipped levels: 13.4% at
+   101.42% (random maps 107%).
 
 Every network call is a batch of ``tile x tile`` inputs, so network memory is bounded
 by the batch size whatever the map size, and the number of windows grows with the route
@@ -95,6 +103,7 @@ class PyramidConfig:
     outside_levels: int = 8  # outside the corridor the PPM is rounded down to this many levels
     tube: float = 0.45  # the least score of the top-level route's block components (0: off)
     tube_spread: int = 2  # ... and of every free cell within this many blocks of them
+    tube_from: int = 4  # only where the top level pools at least this many cells a side
     skip_levels: bool = True  # from the top level's block route straight to full size
 
     def __post_init__(self) -> None:
@@ -112,6 +121,8 @@ class PyramidConfig:
             raise TranspathError("pyramid: tube must be in [0, 1)")
         if self.tube_spread < 0:
             raise TranspathError("pyramid: tube_spread must be >= 0")
+        if self.tube_from < 2:
+            raise TranspathError("pyramid: tube_from must be >= 2")
 
 #: Windows of one level whose box and ends agree to within this many cells share one
 #: network input (short routes give near-identical windows).
@@ -547,7 +558,8 @@ def _scores(tasks: Sequence[_Task], cfg: PyramidConfig) -> tuple[list[np.ndarray
                            cfg.tile) for t in tasks]
     if cfg.tube > 0:
         for t, m in zip(tasks, maps, strict=True):
-            if t.tube is not None and t.tube_graph is not None:
+            if t.tube is not None and t.tube_graph is not None and \
+                    t.tube_graph.k >= cfg.tube_from:
                 mark_tube(m, t.tube_graph, t.tube, cfg.tube, cfg.tube_spread)
     return maps, np.array([t.guide_expansions for t in tasks], dtype=np.int64)
 
