@@ -605,7 +605,8 @@ def _fmt(v: float | None, digits: int = 2) -> str:
     return "-" if v is None or not math.isfinite(v) else f"{v:.{digits}f}"
 
 
-def _md_table(header: list[str], rows: list[list[str]]) -> str:
+def md_table(header: list[str], rows: list[list[str]]) -> str:
+    """A Markdown table of ``header`` and ``rows`` (strings), columns padded to width."""
     widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(header)]
     def line(cells: list[str]) -> str:
         return "| " + " | ".join(c.ljust(w) for c, w in zip(cells, widths, strict=True)) + " |"
@@ -638,7 +639,7 @@ def format_table(ev: Evaluation, title: str | None = None, *, caption: bool = Tr
     parts = []
     if title:
         parts.append(f"## {title}\n")
-    parts.append(_md_table(header, rows))
+    parts.append(md_table(header, rows))
     if caption:
         parts.append(
             f"\n{ev.n} tasks. Ratios are per task against A* (100% = A*), mean ± std. "

@@ -34,11 +34,11 @@ from transpath.evaluate import (
     CHUNK_TASKS,
     Evaluation,
     PlannerRecipe,
-    _md_table,
     check_out_dir,
     environment_info,
     evaluate_groups,
     format_table,
+    md_table,
     write_report,
 )
 from transpath.evaluate_ood import resolve_map
@@ -170,7 +170,7 @@ def end_to_end_table(groups: Sequence[tuple[str, Evaluation]]) -> str:
             srch = 1000.0 * ev.search_s[label] / n
             rows.append([name, str(ev.n), f"{a_ms:.2f}", label, f"{net:.1f}", f"{srch:.2f}",
                          f"{net + srch:.1f}", f"{(net + srch) / a_ms:.1f}x" if a_ms > 0 else "-"])
-    return _md_table(header, rows) + (
+    return md_table(header, rows) + (
         "\n\nNetwork ms: wall-clock guidance time per task (network, pooling, stitching, "
         "coarse routes; batched over the map's tasks); search ms: CPU time of the final "
         "compiled search; A* search ms: the reference's CPU time on the same tasks.\n")

@@ -60,7 +60,6 @@ from numba.cpython.unsafe.numbers import leading_zeros, trailing_zeros
 
 from transpath.search._kernels import (
     SQRT2,
-    _u,
     begin_search,
     entry_id,
     fbits,
@@ -70,6 +69,7 @@ from transpath.search._kernels import (
     heap_push,
     heap_top,
     is_live,
+    uidx,
 )
 
 #: bit offset of cell 0 in a bit line (room for the windows read left of the grid)
@@ -135,9 +135,9 @@ def _rd(bits, y, pos):
     q = pos + OFF
     i = q >> 6
     o = np.uint64(q & 63)
-    uy = _u(y)
-    return ((bits[uy, _u(i)] >> o)
-            | ((bits[uy, _u(i + 1)] << _ONE) << (np.uint64(63) - o)))
+    uy = uidx(y)
+    return ((bits[uy, uidx(i)] >> o)
+            | ((bits[uy, uidx(i + 1)] << _ONE) << (np.uint64(63) - o)))
 
 
 @njit(cache=True, inline="always", _nrt=False)
@@ -211,19 +211,19 @@ def _diagonal(pg, rows, cols, Wp, R, C, dr, dc, cc, t, tR, tC):
     steps = 0
     scanned = 0
     while True:
-        if not cc and (pg[_u((R + dr) * Wp + C)] or pg[_u(R * Wp + C + dc)]):
+        if not cc and (pg[uidx((R + dr) * Wp + C)] or pg[uidx(R * Wp + C + dc)]):
             return np.int64(-1), np.int64(0), scanned
         R += dr
         C += dc
         n = R * Wp + C
-        if pg[_u(n)]:
+        if pg[uidx(n)]:
             return np.int64(-1), np.int64(0), scanned
         steps += 1
         scanned += 1
         if n == t:
             return n, steps, scanned
-        if cc and ((pg[_u(R * Wp + C - dc)] and not pg[_u((R + dr) * Wp + C - dc)])
-                   or (pg[_u((R - dr) * Wp + C)] and not pg[_u((R - dr) * Wp + C + dc)])):
+        if cc and ((pg[uidx(R * Wp + C - dc)] and not pg[uidx((R + dr) * Wp + C - dc)])
+                   or (pg[uidx((R - dr) * Wp + C)] and not pg[uidx((R - dr) * Wp + C + dc)])):
             return n, steps, scanned
         j, sc = _scan(rows, R, C, dc > 0, cc, tR, tC)
         scanned += sc
@@ -264,9 +264,9 @@ def _successor_dirs(pg, Wp, R, C, dr, dc, cc):
     if dr != 0 and dc != 0:
         mask |= (1 << _dir(3 * dr)) | (1 << _dir(dc))
         if cc:
-            if pg[_u(R * Wp + C - dc)] and not pg[_u((R + dr) * Wp + C - dc)]:
+            if pg[uidx(R * Wp + C - dc)] and not pg[uidx((R + dr) * Wp + C - dc)]:
                 mask |= 1 << _dir(3 * dr - dc)
-            if pg[_u((R - dr) * Wp + C)] and not pg[_u((R - dr) * Wp + C + dc)]:
+            if pg[uidx((R - dr) * Wp + C)] and not pg[uidx((R - dr) * Wp + C + dc)]:
                 mask |= 1 << _dir(-3 * dr + dc)
         return mask
     # straight: the two sides (sr, sc) perpendicular to (dr, dc)
@@ -274,10 +274,10 @@ def _successor_dirs(pg, Wp, R, C, dr, dc, cc):
         sr = side if dr == 0 else 0
         sc = side if dc == 0 else 0
         if cc:
-            if pg[_u((R + sr) * Wp + C + sc)] and not pg[_u((R + sr + dr) * Wp + C + sc + dc)]:
+            if pg[uidx((R + sr) * Wp + C + sc)] and not pg[uidx((R + sr + dr) * Wp + C + sc + dc)]:
                 mask |= 1 << _dir(3 * (sr + dr) + sc + dc)
-        elif (not pg[_u((R + sr) * Wp + C + sc)]
-              and pg[_u((R + sr - dr) * Wp + C + sc - dc)]):
+        elif (not pg[uidx((R + sr) * Wp + C + sc)]
+              and pg[uidx((R + sr - dr) * Wp + C + sc - dc)]):
             mask |= (1 << _dir(3 * sr + sc)) | (1 << _dir(3 * (sr + dr) + sc + dc))
     return mask
 
@@ -339,7 +339,7 @@ def jps(pg, rows, cols, H, W, s, t, cc, g, cnt, parent, state, expanded, path_ou
         size = heap_pop(keys, 3, size)
         if not is_live(state, g, n, gw, op):
             continue
-        state[_u(n)] = closed
+        state[uidx(n)] = closed
         expansions += 1
         R = n // Wp
         C = n - R * Wp
@@ -348,7 +348,7 @@ def jps(pg, rows, cols, H, W, s, t, cc, g, cnt, parent, state, expanded, path_ou
         if n == pt:
             found = True
             break
-        p = parent[_u(n)]
+        p = parent[uidx(n)]
         if p < 0:
             dirs = 0xFF
         else:
@@ -357,7 +357,7 @@ def jps(pg, rows, cols, H, W, s, t, cc, g, cnt, parent, state, expanded, path_ou
             dr = (R > pR) - (R < pR)
             dc = (C > pC) - (C < pC)
             dirs = _successor_dirs(pg, Wp, R, C, dr, dc, cc)
-        cn = cnt[_u(n)]
+        cn = cnt[uidx(n)]
         while dirs:
             k = np.int64(trailing_zeros(np.uint64(dirs)))
             dirs &= dirs - 1
@@ -372,7 +372,7 @@ def jps(pg, rows, cols, H, W, s, t, cc, g, cnt, parent, state, expanded, path_ou
             scanned += sc
             if m < 0:
                 continue
-            um = _u(m)
+            um = uidx(m)
             st = state[um]
             if st == closed:
                 continue
@@ -501,9 +501,9 @@ def _forced_straight(pg, Wp, R, C, dr, dc, cc):
         sr = side if dr == 0 else 0
         sc = side if dc == 0 else 0
         if cc:
-            if pg[_u((R + sr) * Wp + C + sc)] and not pg[_u((R + sr + dr) * Wp + C + sc + dc)]:
+            if pg[uidx((R + sr) * Wp + C + sc)] and not pg[uidx((R + sr + dr) * Wp + C + sc + dc)]:
                 return True
-        elif not pg[_u((R + sr) * Wp + C + sc)] and pg[_u((R + sr - dr) * Wp + C + sc - dc)]:
+        elif not pg[uidx((R + sr) * Wp + C + sc)] and pg[uidx((R + sr - dr) * Wp + C + sc - dc)]:
             return True
     return False
 
@@ -587,7 +587,7 @@ def jps_plus(pg, dist, H, W, s, t, cc, g, cnt, parent, state, expanded, path_out
         size = heap_pop(keys, 3, size)
         if not is_live(state, g, n, gw, op):
             continue
-        state[_u(n)] = closed
+        state[uidx(n)] = closed
         expansions += 1
         R = n // Wp
         C = n - R * Wp
@@ -596,7 +596,7 @@ def jps_plus(pg, dist, H, W, s, t, cc, g, cnt, parent, state, expanded, path_out
         if n == pt:
             found = True
             break
-        p = parent[_u(n)]
+        p = parent[uidx(n)]
         if p < 0:
             dirs = 0xFF
         else:
@@ -605,7 +605,7 @@ def jps_plus(pg, dist, H, W, s, t, cc, g, cnt, parent, state, expanded, path_out
             dr = (R > pR) - (R < pR)
             dc = (C > pC) - (C < pC)
             dirs = _successor_dirs(pg, Wp, R, C, dr, dc, cc)
-        cn = cnt[_u(n)]
+        cn = cnt[uidx(n)]
         gr = (tR > R) - (tR < R)
         gc = (tC > C) - (tC < C)
         adr = abs(tR - R)
@@ -615,7 +615,7 @@ def jps_plus(pg, dist, H, W, s, t, cc, g, cnt, parent, state, expanded, path_out
             dirs &= dirs - 1
             dr = _DR[k]
             dc = _DC[k]
-            kd = np.int64(dist[_u(n), k])
+            kd = np.int64(dist[uidx(n), k])
             akd = abs(kd)
             if k < 4:
                 if dr == 0:
@@ -641,7 +641,7 @@ def jps_plus(pg, dist, H, W, s, t, cc, g, cnt, parent, state, expanded, path_out
                     continue
                 cm = cn + steps
             m = n + steps * (dr * Wp + dc)
-            um = _u(m)
+            um = uidx(m)
             st = state[um]
             if st == closed:
                 continue

@@ -63,7 +63,6 @@ from transpath.search._kernels import (
     Q_GBFS,
     REOPEN_EPS,
     _octile,
-    _u,
     begin_search,
     bits_value,
     entry_id,
@@ -75,6 +74,7 @@ from transpath.search._kernels import (
     heap_top,
     is_live,
     sbits,
+    uidx,
 )
 
 #: the (queue mode, heuristic mode) pairs compiled here
@@ -173,7 +173,7 @@ def _guided_kernel(QM: int, HM: int):
                         break
             if n < 0:
                 break
-            un = _u(n)
+            un = uidx(n)
             state[un] = closed
             expansions += 1
             if spin > 0:
@@ -209,7 +209,7 @@ def _guided_kernel(QM: int, HM: int):
                 scanned += scn
                 if m < 0:
                     continue
-                um = _u(m)
+                um = uidx(m)
                 mR = m // Wp
                 mC = m - mR * Wp
                 arrive = np.uint8(_successor_dirs(pg, Wp, mR, mC, dr, dc, cc))

@@ -18,7 +18,7 @@ dropped when they surface: they are never expanded nor counted. A full heap is
 compacted (stale entries removed, heap rebuilt); a capacity of ``2 * H * W + 8`` rows
 (see :func:`heap_capacity`) therefore always suffices.
 
-Hot loops index arrays through :func:`_u` (the index as uint64): for a signed index
+Hot loops index arrays through :func:`uidx` (the index as uint64): for a signed index
 numba emits a negative-index wrap-around test on every access (this and the stamps
 below made the searches 8-14% faster: docs/results, session 8).
 
@@ -173,7 +173,7 @@ def _lt_words(a0, a1, a2, a3, b0, b1, b2, b3, four):
 
 
 @njit(cache=True, inline="always")
-def _u(i):
+def uidx(i):
     """A row index as uint64: numba indexes with unsigned integers without the
     negative-index wrap-around test it adds for signed ones (a select per access)."""
     return np.uint64(i)
@@ -183,7 +183,7 @@ def _u(i):
 def _lt(keys, words, i, j):
     """Whether row ``i`` orders before row ``j`` (3 or 4 words, lexicographic)."""
     four = words == 4
-    ui, uj = _u(i), _u(j)
+    ui, uj = uidx(i), uidx(j)
     return _lt_words(keys[ui, 0], keys[ui, 1], keys[ui, 2], keys[ui, 3] if four else keys[ui, 2],
                      keys[uj, 0], keys[uj, 1], keys[uj, 2], keys[uj, 3] if four else keys[uj, 2],
                      four)
@@ -193,7 +193,7 @@ def _lt(keys, words, i, j):
 def _lt_row(keys, words, i, x0, x1, x2, x3):
     """Whether row ``i`` orders before the entry (x0, x1, x2[, x3])."""
     four = words == 4
-    ui = _u(i)
+    ui = uidx(i)
     return _lt_words(keys[ui, 0], keys[ui, 1], keys[ui, 2], keys[ui, 3] if four else keys[ui, 2],
                      x0, x1, x2, x3, four)
 
@@ -202,27 +202,27 @@ def _lt_row(keys, words, i, x0, x1, x2, x3):
 def _row_lt(x0, x1, x2, x3, keys, words, i):
     """Whether the entry (x0, x1, x2[, x3]) orders before row ``i``."""
     four = words == 4
-    ui = _u(i)
+    ui = uidx(i)
     return _lt_words(x0, x1, x2, x3, keys[ui, 0], keys[ui, 1], keys[ui, 2],
                      keys[ui, 3] if four else keys[ui, 2], four)
 
 
 @njit(cache=True, inline="always")
 def _copy_row(keys, words, dst, src):
-    keys[_u(dst), 0] = keys[_u(src), 0]
-    keys[_u(dst), 1] = keys[_u(src), 1]
-    keys[_u(dst), 2] = keys[_u(src), 2]
+    keys[uidx(dst), 0] = keys[uidx(src), 0]
+    keys[uidx(dst), 1] = keys[uidx(src), 1]
+    keys[uidx(dst), 2] = keys[uidx(src), 2]
     if words == 4:
-        keys[_u(dst), 3] = keys[_u(src), 3]
+        keys[uidx(dst), 3] = keys[uidx(src), 3]
 
 
 @njit(cache=True, inline="always")
 def _set_row(keys, words, i, x0, x1, x2, x3):
-    keys[_u(i), 0] = x0
-    keys[_u(i), 1] = x1
-    keys[_u(i), 2] = x2
+    keys[uidx(i), 0] = x0
+    keys[uidx(i), 1] = x1
+    keys[uidx(i), 2] = x2
     if words == 4:
-        keys[_u(i), 3] = x3
+        keys[uidx(i), 3] = x3
 
 
 @njit(cache=True, inline="always")
@@ -239,7 +239,7 @@ def is_live(state, g, x, gword, op):
     (``op``: this search's OPEN stamp, :func:`begin_search`): a node is pushed again
     only when its g strictly drops, so older entries carry another g; closed nodes'
     entries are stale too."""
-    return state[_u(x)] == op and gword == gbits(g[_u(x)])
+    return state[uidx(x)] == op and gword == gbits(g[uidx(x)])
 
 
 #: the epoch at which :func:`begin_search` zeroes the stamps instead of wrapping
@@ -585,7 +585,7 @@ def _best_first_kernel(QM: int, HM: int):
                         break
             if n < 0 or (budget > 0 and expansions >= budget):
                 break
-            state[_u(n)] = closed
+            state[uidx(n)] = closed
             expansions += 1
             if mark:
                 expanded[n] = True
@@ -601,15 +601,15 @@ def _best_first_kernel(QM: int, HM: int):
             # ---- expand
             r = n // W
             c = n - r * W
-            gn = g[_u(n)]
-            cn = cnt[_u(n)]
-            mask = moves[_u(n)]
+            gn = g[uidx(n)]
+            cn = cnt[uidx(n)]
+            mask = moves[uidx(n)]
             while mask:  # the legal moves, in the order of _DR / _DC
                 k, mask = _next_move(mask)
                 rr = r + _DR[k]
                 cm = c + _DC[k]
                 m = rr * W + cm
-                um = _u(m)
+                um = uidx(m)
                 cmv = cn
                 if cell_cost:  # Neural A*: the learned cost replaces the move's
                     gm = gn + hmap[um]
@@ -799,39 +799,39 @@ def dijkstra_into(moves, H, W, s, dist, done, qk, qv):
     qk[0, 0] = 0.0
     qv[0, 0] = s
     while h0 < t0 or h1 < t1:
-        if h1 >= t1 or (h0 < t0 and qk[0, _u(h0)] <= qk[1, _u(h1)]):
-            d = qk[0, _u(h0)]
-            n = np.int64(qv[0, _u(h0)])
+        if h1 >= t1 or (h0 < t0 and qk[0, uidx(h0)] <= qk[1, uidx(h1)]):
+            d = qk[0, uidx(h0)]
+            n = np.int64(qv[0, uidx(h0)])
             h0 += 1
         else:
-            d = qk[1, _u(h1)]
-            n = np.int64(qv[1, _u(h1)])
+            d = qk[1, uidx(h1)]
+            n = np.int64(qv[1, uidx(h1)])
             h1 += 1
-        if done[_u(n)]:
+        if done[uidx(n)]:
             continue
-        done[_u(n)] = 1
+        done[uidx(n)] = 1
         r = n // W
         c = n - r * W
-        mask = moves[_u(n)]
+        mask = moves[uidx(n)]
         while mask:
             k, mask = _next_move(mask)
             m = (r + _DR[k]) * W + c + _DC[k]
-            um = _u(m)
+            um = uidx(m)
             if done[um]:
                 continue
             if k < 4:
                 dm = d + 1.0
                 if dm < dist[um]:
                     dist[um] = dm
-                    qk[0, _u(t0)] = dm
-                    qv[0, _u(t0)] = m
+                    qk[0, uidx(t0)] = dm
+                    qv[0, uidx(t0)] = m
                     t0 += 1
             else:
                 dm = d + SQRT2
                 if dm < dist[um]:
                     dist[um] = dm
-                    qk[1, _u(t1)] = dm
-                    qv[1, _u(t1)] = m
+                    qk[1, uidx(t1)] = dm
+                    qv[1, uidx(t1)] = m
                     t1 += 1
 
 
@@ -870,7 +870,7 @@ def line_of_sight(grid, W, a, b, cc):
     dc = abs(c1 - c)
     sr = 1 if r1 > r else -1
     sc = 1 if c1 > c else -1
-    if grid[_u(r * W + c)]:
+    if grid[uidx(r * W + c)]:
         return False
     ir = 0
     ic = 0
@@ -878,7 +878,7 @@ def line_of_sight(grid, W, a, b, cc):
         lhs = (1 + 2 * ic) * dr
         rhs = (1 + 2 * ir) * dc
         if lhs == rhs:
-            if not cc and (grid[_u((r + sr) * W + c)] or grid[_u(r * W + c + sc)]):
+            if not cc and (grid[uidx((r + sr) * W + c)] or grid[uidx(r * W + c + sc)]):
                 return False
             r += sr
             c += sc
@@ -890,7 +890,7 @@ def line_of_sight(grid, W, a, b, cc):
         else:
             r += sr
             ir += 1
-        if grid[_u(r * W + c)]:
+        if grid[uidx(r * W + c)]:
             return False
     return True
 
@@ -981,28 +981,28 @@ def theta_star(grid, moves, H, W, s, t, cc, limit, g, parent, state, expanded, p
     while size > 0:
         n, gw = heap_top(keys, 3)
         size = heap_pop(keys, 3, size)
-        if not (state[_u(n)] == op and gw == fbits(g[_u(n)])):
+        if not (state[uidx(n)] == op and gw == fbits(g[uidx(n)])):
             continue
-        if field and g[_u(n)] > limit:
+        if field and g[uidx(n)] > limit:
             break
-        state[_u(n)] = closed
+        state[uidx(n)] = closed
         expansions += 1
         if mark:
             expanded[n] = True
         if fill:
-            dist_out[n] = g[_u(n)]
+            dist_out[n] = g[uidx(n)]
         if n == t:
             found = True
             break
         r = n // W
         c = n - r * W
-        p = parent[_u(n)]
-        gp = g[_u(p)]
-        mask = moves[_u(n)]
+        p = parent[uidx(n)]
+        gp = g[uidx(p)]
+        mask = moves[uidx(n)]
         while mask:
             k, mask = _next_move(mask)
             m = (r + _DR[k]) * W + c + _DC[k]
-            um = _u(m)
+            um = uidx(m)
             sm = state[um]
             if sm == closed:
                 continue
@@ -1012,7 +1012,7 @@ def theta_star(grid, moves, H, W, s, t, cc, limit, g, parent, state, expanded, p
             if p != n and line_of_sight(grid, W, p, m, cc):
                 par = p
             else:
-                gm = g[_u(n)] + (SQRT2 if k >= 4 else 1.0)
+                gm = g[uidx(n)] + (SQRT2 if k >= 4 else 1.0)
                 par = n
                 if sm == op and not gm < g[um]:
                     continue
