@@ -110,14 +110,7 @@ def test_planner_falls_back_to_astar_on_misleading_guidance():
     from the budget (WA*+CF re-opens, so its state carries over): A*'s optimal cost, at
     less than the budget + a fresh A*'s expansions; without, the learned search alone pays
     for the whole pocket (more than twice A*'s expansions here)."""
-    n = 160
-    g = np.zeros((n, n), dtype=bool)
-    g[10:150, 120] = True  # a U open towards the start, closed towards the goal
-    g[10, 10:121] = True
-    g[149, 10:121] = True
-    start, goal = (80, 4), (80, 156)
-    cf = np.full((n, n), 1e-3, np.float32)
-    cf[11:149, 11:120] = 1.0  # "the path runs through the pocket"
+    g, start, goal, cf = _pocket()
     on = Planner.from_pretrained("wastar-cf", device="cpu")
     off = Planner.from_pretrained("wastar-cf", device="cpu", safeguard=False)
     ref = astar(g, start, goal)
@@ -160,15 +153,9 @@ def test_evaluation_counts_fallbacks():
 
     from transpath.evaluate import evaluate_planners, format_table, tasks_csv
 
-    n = 160
-    g = np.zeros((n, n), dtype=bool)
-    g[10:150, 120] = True
-    g[10, 10:121] = True
-    g[149, 10:121] = True
-    lure = np.full((n, n), 1e-3, np.float32)
-    lure[11:149, 11:120] = 1.0
+    g, start, goal, lure = _pocket()
     open_grid = np.zeros((64, 64), dtype=bool)
-    tasks = [SimpleNamespace(grid=g, start=(80, 4), goal=(80, 156), hardness=1.1),
+    tasks = [SimpleNamespace(grid=g, start=start, goal=goal, hardness=1.1),
              SimpleNamespace(grid=open_grid, start=(3, 2), goal=(60, 50), hardness=1.1)]
     on = Planner.from_pretrained("wastar-cf", device="cpu")
 
