@@ -126,3 +126,29 @@ def test_suite_tables_count_tasks_worse_than_astar(tmp_path: Path) -> None:
     assert summary["overall"]["astar"]["worse_than_astar"] == 0
     table = files["table.md"].read_text()
     assert "### maze@32" in table and "worse than A* (tasks)" in table
+
+
+def test_whole_map_sources_build_at_128(tmp_path: Path) -> None:
+    cfg = BuildConfig(source="families", base_maps=3, tasks_per_map=2, classes=("maze",),
+                      map_size=128)
+    manifest = json.loads(build_dataset(tmp_path / "f128", cfg, progress=False).read_text())
+    assert manifest["map_size"] == 128 and manifest["config"]["map_size"] == 128
+    ds = open_dataset(tmp_path / "f128", "train")
+    base = family_map("maze", 128, 0, 0, "train")
+    assert ds.maps.shape[1:] == (128, 128) and np.array_equal(ds.maps[0], base)
+    assert np.array_equal(ds.maps[3], transform(base, 3))
+    for t in (ds[i] for i in range(len(ds))):  # the stored PPM lies on free cells of its map
+        assert t.grid.shape == (128, 128) and not t.grid[t.start] and not t.grid[t.goal]
+        assert np.isclose(t.hstar[t.start], t.optimal_cost)
+        on = t.ppm > 0
+        assert on[t.start] and on[t.goal] and not (on & t.grid).any()
+    # a 64x64 build keeps its manifest as before (no map_size in the config)
+    assert "map_size" not in BuildConfig(source="families").manifest_config()
+    rng = np.random.default_rng(1)
+    write_map(tmp_path / "big.map", rng.random((300, 200)) < 0.2)
+    maps, _ = user_map_split([tmp_path / "big.map"], "train", 4, 0, "both", 128)
+    assert maps.shape == (4, 128, 128)
+    for bad, match in ((BuildConfig(source="mp", map_size=128), "--map-size: only"),
+                       (BuildConfig(source="families", map_size=100), "--map-size")):
+        with pytest.raises(TranspathError, match=match):
+            bad.validate()

@@ -8,6 +8,7 @@ from transpath.pyramid import (
     PyramidConfig,
     corridor_score,
     level_grid,
+    native_side,
     needs_pyramid,
     pool_fraction,
     pyramid_levels,
@@ -355,3 +356,22 @@ def test_no_tube_up_to_128_cells():
     assert (low >= 0.45).sum() > (on >= 0.45).sum()
     with pytest.raises(TranspathError, match="tube_from"):
         PyramidConfig(tube_from=1)
+
+
+def test_native_side_follows_the_weights_training_sizes(ppm_planners):
+    cfg = PyramidConfig()
+    assert native_side(cfg) == 64 and native_side(cfg, {"train_map_sizes": "[64]"}) == 64
+    assert native_side(cfg, {"train_map_sizes": "[64, 128]"}) == 128
+    assert native_side(cfg, {"train_map_sizes": "not json"}) == 64
+    assert native_side(PyramidConfig(native=96), {"train_map_sizes": "[64, 128]"}) == 96
+    with pytest.raises(TranspathError, match="native"):
+        PyramidConfig(native=4)
+    from transpath.planners import Planner
+
+    p = ppm_planners["gbfs-ppm"]
+    q = Planner("gbfs-ppm", p.model, weights_metadata={"train_map_sizes": "[64, 128]"})
+    g = random_grid(128, 128, density=0.2, seed=3)
+    assert p.uses_pyramid(g.shape) and not q.uses_pyramid(g.shape)
+    assert q.uses_pyramid((129, 128))
+    r = q.plan(g, (0, 0), (127, 127))  # the whole map in one network call
+    assert r.found and r.guide_expansions == 0 and r.predicted.shape == (128, 128)

@@ -181,6 +181,8 @@ def ref_search(grid, s, t, *, cc, mode="f", hfun=None, hweight=1.0, score=None, 
                 if not gm < Exact(*cnt[m]):
                     continue
             elif not (reopen and gm + Exact(Fraction(1, 10**9)) < Exact(*cnt[m])):
+                if mode == "gbfs" and gm + Exact(Fraction(1, 10**9)) < Exact(*cnt[m]):
+                    cnt[m], par[m] = cm, n  # closed, reached cheaper: the shorter parent
                 continue
             seq += 1
             cnt[m], par[m], cur[m] = cm, n, seq

@@ -220,6 +220,7 @@ def test_export_round_trip(full_run, tiny_data, tmp_path):
         assert json.loads(md["val_metrics"]) == pytest.approx(res.val_metrics)
         assert json.loads(md["config"])["mode"] == "ppm"
         assert float(md["wall_time_s"]) > 0
+        assert json.loads(md["train_map_sizes"]) == [64]  # the planners read it (pyramid)
     with pytest.raises(FileNotFoundError, match="no checkpoint"):
         export_run(tmp_path, tmp_path / "x.safetensors")
 
@@ -425,3 +426,34 @@ def test_train_cli_options_map_one_to_one_onto_the_config():
     for name, (kind, decl, help_text) in CONFIG_OPTIONS.items():
         assert kind.__name__ == fields[name], name
         assert decl.startswith("--") and help_text.endswith(".")
+
+
+def test_epoch_sampler_groups_never_mix_map_sizes():
+    groups = [(0, 70), (70, 100)]  # e.g. 70 64x64 tasks, then 30 128x128 ones
+    for world in (1, 2):
+        ranks = [list(EpochSampler(100, 160, 4, seed=3, rank=r, world_size=world,
+                                   groups=groups)) for r in range(world)]
+        for order in ranks:
+            batches = [order[i:i + 4] for i in range(0, len(order), 4)]
+            assert all(len({x >= 70 for x in b}) == 1 for b in batches)
+        allb = [x for o in ranks for x in o]
+        assert len(allb) == 160 // (4 * world) * 4 * world
+        big = sum(x >= 70 for x in allb) / len(allb)
+        assert 0.2 <= big <= 0.4  # the 128x128 group's share follows its items (30%)
+        assert set(allb) >= set(range(70, 100))  # every item of the small group is drawn
+    assert list(EpochSampler(100, 160, 4, seed=3, groups=groups)) == list(
+        EpochSampler(100, 160, 4, seed=3, groups=groups))
+    with pytest.raises(TranspathError, match="partition"):
+        EpochSampler(100, 160, 4, seed=3, groups=[(0, 50), (60, 100)])
+    from torch.utils.data import ConcatDataset
+
+    from transpath.train.data import size_groups
+
+    class Part(list):
+        def __init__(self, n, shape):
+            super().__init__(range(n))
+            self.map_shape = shape
+
+    cat = ConcatDataset([Part(5, (64, 64)), Part(3, (64, 64)), Part(4, (128, 128))])
+    assert size_groups(cat) == [(0, 8), (8, 12)]
+    assert size_groups(Part(5, (64, 64))) == [(0, 5)]

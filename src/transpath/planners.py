@@ -319,8 +319,9 @@ class Planner:
     one call never holds more cells than ``batch_size`` 64x64 grids).
     ``channels_last``: run the network in channels-last memory format (None: on the
     CPU only, where it is ~1.4x faster; benchmarks/planner_inference.py).
-    PPM planners (focal-ppm, gbfs-ppm) guide grids larger than ``pyramid.tile`` (64) on
-    a side through :mod:`transpath.pyramid` (every network input 64x64, bounded memory);
+    PPM planners (focal-ppm, gbfs-ppm) guide grids larger than :attr:`native_side` (64,
+    or the largest map side the weights were trained on) on a side through
+    :mod:`transpath.pyramid` (every network input 64x64, bounded memory);
     ``pyramid``: a :class:`~transpath.pyramid.PyramidConfig` (None: the defaults).
     ``engine``: ``'torch'`` (default), ``'openvino'`` or ``'onnxruntime'``
     (:mod:`transpath.engines`; CPU only, the network exported to ONNX on first use).
@@ -499,11 +500,21 @@ class Planner:
         self._pyramid_cache = None
         release_buffers()
 
+    @property
+    def native_side(self) -> int:
+        """The largest map side the PPM network guides whole (larger maps go through
+        :mod:`transpath.pyramid`): ``pyramid.native`` if set, else the largest map side
+        the weights were trained on (their ``train_map_sizes`` metadata; 64 when they
+        do not say), never less than ``pyramid.tile``."""
+        from transpath.pyramid import native_side
+
+        return native_side(self.pyramid, self.weights_metadata)
+
     def uses_pyramid(self, shape: tuple[int, int]) -> bool:
         """Whether this planner guides a grid of ``shape`` with :mod:`transpath.pyramid`."""
         from transpath.pyramid import needs_pyramid
 
-        return self.mode == "ppm" and needs_pyramid(shape, self.pyramid.tile)
+        return self.mode == "ppm" and needs_pyramid(shape, self.native_side)
 
     def predict_timed(self, glist: list[np.ndarray], starts: np.ndarray, goals: np.ndarray
                       ) -> tuple[list[np.ndarray], float, np.ndarray]:

@@ -105,6 +105,9 @@ class PyramidConfig:
     tube_spread: int = 2  # ... and of every free cell within this many blocks of them
     tube_from: int = 4  # only where the top level pools at least this many cells a side
     skip_levels: bool = True  # from the top level's block route straight to full size
+    #: maps up to this side go through the network whole, not the pyramid (None: the
+    #: largest side the weights were trained on, see native_side)
+    native: int | None = None
 
     def __post_init__(self) -> None:
         if self.tile < 8 or self.tile % 8:
@@ -123,6 +126,27 @@ class PyramidConfig:
             raise TranspathError("pyramid: tube_spread must be >= 0")
         if self.tube_from < 2:
             raise TranspathError("pyramid: tube_from must be >= 2")
+        if self.native is not None and not 8 <= self.native <= 4096:
+            raise TranspathError(f"pyramid: native must be in 8..4096, got {self.native}")
+
+
+def native_side(cfg: PyramidConfig, weights_metadata: dict | None = None) -> int:
+    """The largest map side guided by one network call on the whole map: ``cfg.native``
+    if set, else the largest of the weights' ``train_map_sizes`` (metadata written by
+    ``transpath export``; 64 when absent or unreadable), at least ``cfg.tile``."""
+    import json
+
+    if cfg.native is not None:
+        return max(cfg.native, cfg.tile)
+    side = cfg.tile
+    raw = (weights_metadata or {}).get("train_map_sizes")
+    if raw:
+        try:
+            sizes = json.loads(raw) if isinstance(raw, str) else list(raw)
+            side = max([side, *(int(v) for v in sizes)])
+        except (ValueError, TypeError):
+            pass
+    return min(side, 256)
 
 #: Windows of one level whose box and ends agree to within this many cells share one
 #: network input (short routes give near-identical windows).

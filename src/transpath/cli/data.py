@@ -49,8 +49,9 @@ def build_cmd(
     source: str = typer.Option("mp", "--source", help="mp (the MP maps), procedural (MP-like, no download), diverse (32x32 rooms, mazes, caves, cities, noise, shapes, tiled; no download), families (whole 64x64 maps of the procedural families: random, caves, maze, rooms, city, shapes; no download) or maps (your own .map files: --maps)."),
     maps: list[str] = typer.Option(None, "--maps", help="--source maps only: .map files or folders of them, comma-separated or repeated (64x64 tiles and rescaled windows are cut from them; see --map-mode)."),
     map_mode: str = typer.Option("both", "--map-mode", help="--source maps only: tiles (64x64 windows at the map's scale), rescale (square windows of any side resampled to 64) or both."),
+    map_size: int = typer.Option(64, "--map-size", help="--source families or maps only: the side of every map (a multiple of 16 in 32..256; 128 trains the network on 128x128 maps directly)."),
     mp_dir: Path = typer.Option(None, "--mp-dir", help="Folder of the MP .npz files (default: fetch-mp's folder)."),
-    base_maps: int = typer.Option(4000, "--base-maps", help="Total 64x64 base maps, split 8:1:1 (x16 variants each)."),
+    base_maps: int = typer.Option(4000, "--base-maps", help="Total base maps, split 8:1:1 (x16 variants each)."),
     tasks_per_map: int = typer.Option(10, "--tasks-per-map", help="Tasks drawn on each map."),
     seed: int = typer.Option(0, "--seed", help="Random seed (same arguments -> identical files)."),
     workers: int = typer.Option(1, "--workers", help="Worker processes (--executor ray "
@@ -74,7 +75,7 @@ def build_cmd(
                                 "default: random, caves, maze, rooms, city, shapes)."),
     progress: bool = typer.Option(True, "--progress/--no-progress", help="Show a progress bar."),
 ) -> None:
-    """Build a TMP dataset (64x64 maps x16 augmentation, tasks, PPM targets); resumable."""
+    """Build a TMP dataset (64x64 maps, or --map-size, x16 augmentation, tasks, PPM targets); resumable."""
     from transpath.data.build import BuildConfig, build_dataset
     from transpath.data.groundtruth import DEFAULT_PPM_COSTS
     from transpath.data.usermaps import expand_map_args
@@ -89,7 +90,7 @@ def build_cmd(
                          ppm_costs=ppm_costs or DEFAULT_PPM_COSTS,
                          classes=None if classes is None else tuple(
                              c.strip() for c in classes.split(",") if c.strip()),
-                         map_files=map_files, map_mode=map_mode)
+                         map_files=map_files, map_mode=map_mode, map_size=map_size)
     from transpath.executor import make_executor
 
     if shared_out and executor != "ray":

@@ -1,13 +1,14 @@
-"""Build a TMP dataset: 64x64 maps, tasks and stored PPM targets, on disk.
+"""Build a TMP dataset: 64x64 maps (or ``map_size`` a side, for the whole-map sources),
+tasks and stored PPM targets, on disk.
 
 Layout of a dataset folder (every array a memory-mappable ``.npy``)::
 
     manifest.json               written last, atomically: the build is complete
-    <split>/maps.npy            (M, 64, 64) bool, True = blocked; map m is variant
+    <split>/maps.npy            (M, S, S) bool (S = 64, or ``map_size``), True = blocked; map m is variant
                                 m % 16 of base map m // 16
     <split>/tasks.npy           (T,) structured, see TASK_DTYPE; tasks of map m are
                                 rows m * tasks_per_map ... (m + 1) * tasks_per_map - 1
-    <split>/ppm_index.npy       (P,) uint16 flat cell index (r * 64 + c) of the PPM
+    <split>/ppm_index.npy       (P,) uint16 flat cell index (r * S + c) of the PPM
                                 target's nonzero cells, task by task
     <split>/ppm_value.npy       (P,) float16 their values (>= 0.95; 1 on the path)
     <split>/base_sources.npy    (B, 4, 2) int32 (class index, map index) of each
@@ -52,11 +53,15 @@ FORMAT_VERSION = 2  # 2: PPM normalised by min(Theta*, best field route)
 SPLITS = ("train", "val", "test")
 _SPLIT_ID = {"train": 0, "val": 1, "test": 2}
 SOURCES = ("mp", "procedural", "diverse", "families", "maps")
-#: sources whose base maps are whole 64x64 maps (not four independently drawn quadrants)
+#: sources whose base maps are whole maps (not four independently drawn 32x32 quadrants)
 WHOLE_MAP_SOURCES = ("families", "maps")
 CHUNK_BASE_MAPS = 8
+#: the default side of every map (the TMP format; quadrant sources are 64 only)
 MAP_SIZE = 64
 QUAD = 32
+#: the sides a whole-map source may be built at (even: variants 8-15 mix its quadrants;
+#: at most 256, so a flat cell index fits ppm_index's uint16)
+MAP_SIZES = tuple(range(32, 257, 16))
 MANIFEST = "manifest.json"
 _PARTS = ".parts"
 
@@ -94,6 +99,8 @@ class BuildConfig:
     #: whole map resampled; "both")
     map_files: tuple[str, ...] | None = None
     map_mode: str = "both"
+    #: the side of every map (whole-map sources only may differ from 64)
+    map_size: int = MAP_SIZE
 
     def __post_init__(self) -> None:
         if self.classes is not None and not isinstance(self.classes, tuple):
@@ -110,7 +117,8 @@ class BuildConfig:
         """Rough size of the finished dataset on disk (maps, tasks, sparse PPM)."""
         n = self.base_maps if base_maps is None else base_maps
         maps = n * N_VARIANTS
-        return maps * MAP_SIZE * MAP_SIZE + maps * self.tasks_per_map * (64 + 150 * 4)
+        side = self.map_size / MAP_SIZE
+        return maps * self.map_size ** 2 + maps * self.tasks_per_map * (64 + 150 * 4 * side)
 
     def validate(self) -> None:
         if self.source not in SOURCES:
@@ -137,6 +145,12 @@ class BuildConfig:
             if bad or not self.classes or len(set(self.classes)) != len(self.classes):
                 raise TranspathError(f"--classes: expected distinct names from "
                                      f"{', '.join(known)}, got {list(self.classes)}")
+        if self.map_size not in MAP_SIZES:
+            raise TranspathError(f"--map-size: expected a multiple of 16 in 32..256, got "
+                                 f"{self.map_size}")
+        if self.map_size != MAP_SIZE and self.source not in WHOLE_MAP_SOURCES:
+            raise TranspathError(f"--map-size: only for --source {' or '.join(WHOLE_MAP_SOURCES)} "
+                                 f"(the {self.source} maps are tiled from 32x32 quadrants)")
         if (self.source == "maps") != (self.map_files is not None):
             raise TranspathError("--maps: needed with --source maps, and only there")
         if self.source == "maps":
@@ -152,6 +166,8 @@ class BuildConfig:
         """The config as the manifest stores it (``classes`` only when set, so that the
         manifests of default builds stay as they were)."""
         cfg = asdict(self)
+        if cfg["map_size"] == MAP_SIZE:  # manifests of 64x64 builds stay as they were
+            del cfg["map_size"]
         if cfg["classes"] is None:
             del cfg["classes"]
         else:
@@ -212,24 +228,25 @@ def load_source_pool(config: BuildConfig, split: str, mp_dir: Path | None
 
 def _whole_map_pool(config: BuildConfig, split: str
                     ) -> tuple[np.ndarray, np.ndarray, dict[str, str]]:
-    """The quadrants of the split's whole 64x64 maps, four per map in order (see
+    """The quadrants of the split's whole ``map_size`` maps, four per map in order (see
     :func:`load_source_pool`); ``ids`` hold (class index, map index) of each quadrant."""
     n_base = config.split_sizes()[split]
+    s, q = config.map_size, config.map_size // 2
     if config.source == "families":
         from transpath.data.families import TRAIN_FAMILIES, family_map
 
         classes = list(TRAIN_FAMILIES if config.classes is None else config.classes)
         cls = np.arange(n_base) % len(classes)
-        whole = np.stack([family_map(classes[c], MAP_SIZE, config.seed, i, split)
-                          for i, c in enumerate(cls)]) if n_base else np.zeros((0, 64, 64), bool)
+        whole = np.stack([family_map(classes[c], s, config.seed, i, split)
+                          for i, c in enumerate(cls)]) if n_base else np.zeros((0, s, s), bool)
     else:
         from transpath.data.usermaps import user_map_split
 
         whole, cls = user_map_split([Path(f) for f in config.map_files or ()],
-                                    split, n_base, config.seed, config.map_mode)
-    quads = np.stack([whole[:, :QUAD, :QUAD], whole[:, :QUAD, QUAD:],
-                      whole[:, QUAD:, :QUAD], whole[:, QUAD:, QUAD:]], axis=1)
-    pool = np.ascontiguousarray(quads.reshape(-1, QUAD, QUAD))
+                                    split, n_base, config.seed, config.map_mode, s)
+    quads = np.stack([whole[:, :q, :q], whole[:, :q, q:],
+                      whole[:, q:, :q], whole[:, q:, q:]], axis=1)
+    pool = np.ascontiguousarray(quads.reshape(-1, q, q))
     ids = np.stack([np.repeat(cls, 4), np.repeat(np.arange(len(whole)), 4)], axis=1)
     checks = {f"{config.source}-{split}": hashlib.sha256(pool.tobytes()).hexdigest()}
     return pool, ids.astype(np.int32), checks
@@ -253,13 +270,14 @@ def assign_quadrants(n_base: int, pool_size: int, seed: int, split: str) -> np.n
 
 def build_chunk(config: BuildConfig, split: str, first_base: int,
                 quadrants: np.ndarray) -> dict[str, np.ndarray]:
-    """Maps, tasks and sparse PPM of base maps ``first_base ...`` (quadrants: (b, 4, 32, 32)).
+    """Maps, tasks and sparse PPM of base maps ``first_base ...`` (quadrants: (b, 4, S/2, S/2)).
 
     Task ``map`` indices and ``ppm_offset`` are local to the chunk.
     """
     cc = config.corner_cutting
     n_base = len(quadrants)
-    maps = np.empty((n_base * N_VARIANTS, MAP_SIZE, MAP_SIZE), dtype=bool)
+    side = config.map_size
+    maps = np.empty((n_base * N_VARIANTS, side, side), dtype=bool)
     variants = np.empty((n_base, N_VARIANTS, 4), dtype=np.int8)
     tasks = np.zeros(n_base * N_VARIANTS * config.tasks_per_map, dtype=TASK_DTYPE)
     idx_parts: list[np.ndarray] = []
@@ -284,8 +302,8 @@ def build_chunk(config: BuildConfig, split: str, first_base: int,
             for (sr, sc), (gr, gc), dist in G.sample_tasks(
                     grid, config.tasks_per_map, rng, corner_cutting=cc,
                     min_component=config.min_component):
-                si, gi = sr * MAP_SIZE + sc, gr * MAP_SIZE + gc
-                ppm, theta_cost, _ = G.ppm_flat(flat, MAP_SIZE, MAP_SIZE, si, gi,
+                si, gi = sr * side + sc, gr * side + gc
+                ppm, theta_cost, _ = G.ppm_flat(flat, side, side, si, gi,
                                                  config.ppm_costs, cc, G.PPM_THRESHOLD, dist)
                 nz = np.flatnonzero(ppm)
                 cost = float(dist[si])
@@ -508,7 +526,7 @@ def _write_manifest(out: Path, cfg: dict, counts: dict, checksums: dict[str, str
         "format": "transpath-tmp-dataset",
         "format_version": FORMAT_VERSION,
         "config": cfg,
-        "map_size": MAP_SIZE,
+        "map_size": cfg.get("map_size", MAP_SIZE),
         "variants_per_base_map": N_VARIANTS,
         "ppm_threshold": G.PPM_THRESHOLD,
         "counts": counts,

@@ -231,6 +231,8 @@ class TorchTaskDataset:
         from transpath.grid import h_scale, residual_scale
 
         h, w = ds.maps.shape[1:]
+        #: (H, W) of every map (batches never mix sizes: transpath.train.data.size_groups)
+        self.map_shape = (int(h), int(w))
         self._scale = float(h_scale(int(h), int(w)))
         self._rscale = float(residual_scale(int(h), int(w)))
 

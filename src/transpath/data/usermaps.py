@@ -1,10 +1,11 @@
 """A TMP-style dataset from the user's own ``.map`` files (``--source maps``).
 
-Each base map of the dataset is a 64x64 map cut from one of the user's maps:
+Each base map of the dataset is a ``size x size`` map (the build's ``map_size``: 64 by
+default, or 128) cut from one of the user's maps:
 
-* ``tiles``: a 64x64 window at a random offset, at the map's own scale (maps smaller
-  than 64 a side are first resampled up to 64);
-* ``rescale``: a random square window of side 64 ... min(H, W) resampled to 64x64 with
+* ``tiles``: a window at a random offset, at the map's own scale (maps smaller
+  than ``size`` a side are first resampled up to ``size``);
+* ``rescale``: a random square window of side ``size`` ... min(H, W) resampled to ``size`` with
   conservative ``max`` resampling (:func:`transpath.grid.rescale_grid`: every wall
   survives), so a large map is also seen whole and at intermediate scales;
 * ``both`` (default): half of each.
@@ -62,23 +63,25 @@ def _largest_free(grid: np.ndarray) -> int:
     return int(np.bincount(labels.ravel())[1:].max())
 
 
-def _window(grid: np.ndarray, rng: np.random.Generator, mode: str) -> np.ndarray:
+def _window(grid: np.ndarray, rng: np.random.Generator, mode: str, size: int = SIZE
+            ) -> np.ndarray:
     h, w = grid.shape
-    if min(h, w) < SIZE:
-        grid = rescale_grid(grid, (max(h, SIZE), max(w, SIZE)))
+    if min(h, w) < size:
+        grid = rescale_grid(grid, (max(h, size), max(w, size)))
         h, w = grid.shape
-    side = SIZE if mode == "tiles" else int(rng.integers(SIZE, min(h, w) + 1))
+    side = size if mode == "tiles" else int(rng.integers(size, min(h, w) + 1))
     r = int(rng.integers(0, h - side + 1))
     c = int(rng.integers(0, w - side + 1))
     win = grid[r:r + side, c:c + side]
-    return win if side == SIZE else rescale_grid(win, SIZE)
+    return win if side == size else rescale_grid(win, size)
 
 
-def user_map_split(files: list[Path], split: str, n_base: int, seed: int, mode: str
-                   ) -> tuple[np.ndarray, np.ndarray]:
-    """``n_base`` 64x64 maps of ``split`` drawn from ``files`` (see the module docstring).
+def user_map_split(files: list[Path], split: str, n_base: int, seed: int, mode: str,
+                   size: int = SIZE) -> tuple[np.ndarray, np.ndarray]:
+    """``n_base`` ``size x size`` maps of ``split`` drawn from ``files`` (see the module
+    docstring).
 
-    Returns (maps (n_base, 64, 64) bool, file index of each map (n_base,) int64)."""
+    Returns (maps (n_base, size, size) bool, file index of each map (n_base,) int64)."""
     from transpath.io import read_map
 
     if mode not in MAP_MODES:
@@ -89,16 +92,16 @@ def user_map_split(files: list[Path], split: str, n_base: int, seed: int, mode: 
         if _largest_free(g) < MIN_FREE:
             raise TranspathError(f"--maps: {f}: no free region of {MIN_FREE} cells")
         grids.append(g)
-    out = np.empty((n_base, SIZE, SIZE), dtype=bool)
+    out = np.empty((n_base, size, size), dtype=bool)
     src = np.arange(n_base) % max(1, len(grids))
     for i in range(n_base):
         rng = np.random.default_rng([seed, _SPLIT[split], 7, i])
         m = mode if mode != "both" else ("tiles" if i % 2 == 0 else "rescale")
         for _ in range(_TRIES):
-            win = _window(grids[src[i]], rng, m)
+            win = _window(grids[src[i]], rng, m, size)
             if _largest_free(win) >= MIN_FREE:
                 break
         else:  # fall back to the whole map, which has a large free region
-            win = rescale_grid(grids[src[i]], SIZE)
+            win = rescale_grid(grids[src[i]], size)
         out[i] = win
     return out, src

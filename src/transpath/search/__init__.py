@@ -26,7 +26,10 @@ Definitions used by every function here
   on for :func:`astar`, :func:`astar_heuristic`, :func:`wastar_cf` and
   :func:`focal_search` (this keeps Focal's bound ``cost <= weight * optimal``);
   off for :func:`gbfs` (greedy search has no bound to keep). With the consistent
-  octile heuristic (plain A*, ``weight=1``) no node is ever re-opened.
+  octile heuristic (plain A*, ``weight=1``) no node is ever re-opened. Without
+  re-opening, GBFS still takes the shorter parent of a closed node found again
+  with a smaller ``g`` (it is not expanded again, so the expansions are those of
+  plain GBFS, and the path through it only gets shorter).
 * **tie-breaking** (deterministic): A*, weighted A*, A*+HL and WA*+CF pop the
   smallest ``f``, then the largest ``g``, then the earliest inserted (a re-keyed
   node counts as inserted anew). Ties are **exact**: ``g`` is computed from the

@@ -624,6 +624,13 @@ def _best_first_kernel(QM: int, HM: int):
                     if not gm < g[um]:
                         continue
                 elif not (reopen and gm + REOPEN_EPS < g[um]):
+                    if by_score and gm + REOPEN_EPS < g[um]:
+                        # GBFS, a closed node reached cheaper: take the shorter parent
+                        # without re-opening it (the expansion order is unchanged, as a
+                        # closed node's g keys nothing; the path only gets shorter)
+                        g[um] = gm
+                        cnt[um] = cmv
+                        parent[um] = n
                     continue
                 state[um] = op
                 g[um] = gm

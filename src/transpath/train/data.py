@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import os
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -32,6 +32,13 @@ class EpochSampler(Sampler[int]):
     over all ranks): chained permutations of ``range(n_items)`` drawn from
     ``(seed, e)``; rank ``r`` of ``world_size`` takes every ``world_size``-th item.
 
+    ``groups``: contiguous item ranges ``(lo, hi)`` whose items share a map size (a
+    :class:`~torch.utils.data.ConcatDataset` of 64x64 and 128x128 datasets). With two
+    or more, every batch (of every rank) is drawn from one group: each group gets its
+    share of the epoch's batches in proportion to its items (chained permutations of
+    its items, cut into batches), and the batches are shuffled together. With one group
+    or none the order is the plain chained permutation above.
+
     Resuming mid-epoch: ``position_fn()`` returns the number of optimiser steps done
     so far (Lightning's ``global_step``, restored from the checkpoint); the sampler
     skips the batches of the current epoch already trained on. The position is taken
@@ -48,10 +55,17 @@ class EpochSampler(Sampler[int]):
         rank: int = 0,
         world_size: int = 1,
         position_fn: Callable[[], int] | None = None,
+        groups: Sequence[tuple[int, int]] | None = None,
     ):
         if n_items < 1:
             raise TranspathError("training split is empty")
         self.n_items = int(n_items)
+        self.groups = [(int(lo), int(hi)) for lo, hi in groups or ()]
+        if self.groups and (self.groups[0][0] != 0 or self.groups[-1][1] != self.n_items
+                            or any(a[1] != b[0] for a, b in zip(self.groups, self.groups[1:]))
+                            or any(hi <= lo for lo, hi in self.groups)):
+            raise TranspathError(f"sampler groups {self.groups}: not a partition of "
+                                 f"range({self.n_items}) into non-empty ranges")
         self.batch_size = int(batch_size)
         self.seed = int(seed)
         self.rank, self.world_size = int(rank), int(world_size)
@@ -76,9 +90,30 @@ class EpochSampler(Sampler[int]):
     def epoch_order(self, epoch: int) -> np.ndarray:
         """All items of ``epoch`` (all ranks), int64 array of length ``total_per_epoch``."""
         rng = np.random.default_rng(mix_seed(self.seed, epoch, 0x5A3E))
+        if len(self.groups) > 1:
+            return self._grouped_order(rng)
         reps = -(-self.total_per_epoch // self.n_items)
         order = np.concatenate([rng.permutation(self.n_items) for _ in range(reps)])
         return order[: self.total_per_epoch]
+
+    def _grouped_order(self, rng: np.random.Generator) -> np.ndarray:
+        """The epoch's order when batches must not mix groups (see the class docstring)."""
+        block = self.batch_size * self.world_size  # one batch of every rank
+        sizes = np.array([hi - lo for lo, hi in self.groups], dtype=np.float64)
+        share = self.batches_per_epoch * sizes / sizes.sum()
+        counts = np.floor(share).astype(np.int64)
+        left = self.batches_per_epoch - int(counts.sum())
+        counts[np.argsort(counts - share, kind="stable")[:left]] += 1  # largest remainders
+        blocks = []
+        for (lo, hi), k in zip(self.groups, counts):
+            if k == 0:
+                continue
+            need = int(k) * block
+            reps = -(-need // (hi - lo))
+            items = lo + np.concatenate([rng.permutation(hi - lo) for _ in range(reps)])[:need]
+            blocks.append(items.reshape(int(k), block))
+        order = np.concatenate(blocks)
+        return order[rng.permutation(len(order))].reshape(-1)
 
     def skip_batches(self) -> int:
         """Batches of the current epoch already trained on (0 unless resuming mid-epoch)."""
@@ -97,17 +132,24 @@ class EpochSampler(Sampler[int]):
 
     def state_dict(self) -> dict[str, int]:
         """What identifies the order (checked on resume) and the current epoch."""
-        return {"n_items": self.n_items, "batch_size": self.batch_size, "seed": self.seed,
-                "world_size": self.world_size, "batches_per_epoch": self.batches_per_epoch,
-                "epoch": self.epoch}
+        st = {"n_items": self.n_items, "batch_size": self.batch_size, "seed": self.seed,
+              "world_size": self.world_size, "batches_per_epoch": self.batches_per_epoch,
+              "epoch": self.epoch}
+        if len(self.groups) > 1:
+            st["groups"] = len(self.groups)
+        return st
 
     def load_state_dict(self, state: dict[str, int]) -> None:
         """Check that the resumed run has the same data order; restore the epoch."""
-        for key in ("n_items", "batch_size", "seed", "world_size", "batches_per_epoch"):
-            if key in state and int(state[key]) != getattr(self, key):
+        for key in ("n_items", "batch_size", "seed", "world_size", "batches_per_epoch",
+                    "groups"):
+            mine = len(self.groups) if key == "groups" else getattr(self, key)
+            if key == "groups" and mine < 2:
+                mine = 0
+            if int(state.get(key, 0 if key == "groups" else mine)) != mine:
                 raise TranspathError(
-                    f"cannot resume: the checkpoint was made with {key}={state[key]}, this run "
-                    f"has {key}={getattr(self, key)} (same data, batch size and devices needed)"
+                    f"cannot resume: the checkpoint was made with {key}={state.get(key, 0)}, this "
+                    f"run has {key}={mine} (same data, batch size and devices needed)"
                 )
         self.epoch = int(state.get("epoch", self.epoch))
 
@@ -273,6 +315,7 @@ class TaskDataModule(pl.LightningDataModule):
         self.sampler = EpochSampler(
             self.n_train, spe, cfg.batch_size, cfg.seed, rank, world,
             position_fn=(lambda: tr.global_step) if tr is not None else None,
+            groups=size_groups(self.train_ds),
         )
         if tr is not None:  # iter() may run before Lightning's set_epoch (workers prefetch)
             self.sampler.set_epoch(tr.fit_loop.epoch_progress.current.processed)
@@ -305,6 +348,29 @@ class TaskDataModule(pl.LightningDataModule):
         if self.val_hard_ds is not None and len(self.val_hard_ds) > 0:  # type: ignore[arg-type]
             names.append("val_hard")
         return names
+
+
+def size_groups(ds: Dataset) -> list[tuple[int, int]]:
+    """Contiguous item ranges of ``ds`` whose maps share a size: the parts of a
+    :class:`~torch.utils.data.ConcatDataset` (runs of parts with the same
+    ``map_shape``, merged); one range for any other dataset."""
+    n = len(ds)  # type: ignore[arg-type]
+    parts = getattr(ds, "datasets", None)
+    if not parts:
+        return [(0, n)]
+    groups: list[tuple[int, int]] = []
+    shapes: list[Any] = []
+    lo = 0
+    for part in parts:
+        hi = lo + len(part)
+        shape = getattr(part, "map_shape", None)
+        if groups and shape == shapes[-1]:
+            groups[-1] = (groups[-1][0], hi)
+        elif hi > lo:
+            groups.append((lo, hi))
+            shapes.append(shape)
+        lo = hi
+    return groups
 
 
 def check_data_dir(data_dir: Path) -> None:

@@ -272,6 +272,20 @@ def _add_init_chain(md: dict[str, str], tcfg: dict[str, Any], info: dict[str, An
         md["training_cpu_hours"] = f"{own_cpu + (prev_cpu or 0.0):.3f}"
 
 
+def _train_map_sizes(folders: list[Any]) -> list[int]:
+    """The map sides of the training datasets (their manifests' ``map_size``), sorted;
+    folders that are gone or unreadable are left out."""
+    from transpath.data.dataset import read_manifest
+
+    sizes = set()
+    for d in folders:
+        if d is None:
+            continue
+        with contextlib.suppress(Exception):
+            sizes.add(int(read_manifest(d).get("map_size", 64)))
+    return sorted(sizes)
+
+
 def export_run(
     run_dir: str | os.PathLike[str],
     out: str | os.PathLike[str],
@@ -328,6 +342,10 @@ def export_run(
             extra_hashes[str(d)] = manifest_sha256(d)
     if extra_hashes:
         md["extra_data_manifest_sha256"] = json.dumps(extra_hashes, sort_keys=True)
+    sizes = _train_map_sizes([read_run_info(run).get("data_dir"),
+                              *(tcfg.get("extra_train_data", []) or [])])
+    if sizes:  # what the planners run the network on whole (transpath.pyramid.native_side)
+        md["train_map_sizes"] = json.dumps(sizes)
     out_path = Path(out)
     if out_path.parent and not out_path.parent.exists():
         raise FileNotFoundError(f"--out {out_path}: folder {out_path.parent} does not exist")
