@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import os
 from collections.abc import Callable, Iterator, Sequence
+from itertools import pairwise
 from pathlib import Path
 from typing import Any
 
@@ -62,7 +63,7 @@ class EpochSampler(Sampler[int]):
         self.n_items = int(n_items)
         self.groups = [(int(lo), int(hi)) for lo, hi in groups or ()]
         if self.groups and (self.groups[0][0] != 0 or self.groups[-1][1] != self.n_items
-                            or any(a[1] != b[0] for a, b in zip(self.groups, self.groups[1:]))
+                            or any(a[1] != b[0] for a, b in pairwise(self.groups))
                             or any(hi <= lo for lo, hi in self.groups)):
             raise TranspathError(f"sampler groups {self.groups}: not a partition of "
                                  f"range({self.n_items}) into non-empty ranges")
@@ -105,7 +106,7 @@ class EpochSampler(Sampler[int]):
         left = self.batches_per_epoch - int(counts.sum())
         counts[np.argsort(counts - share, kind="stable")[:left]] += 1  # largest remainders
         blocks = []
-        for (lo, hi), k in zip(self.groups, counts):
+        for (lo, hi), k in zip(self.groups, counts, strict=True):
             if k == 0:
                 continue
             need = int(k) * block
