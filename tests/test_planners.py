@@ -423,3 +423,28 @@ def test_plan_batch_searches_large_maps_a_few_at_a_time(monkeypatch):
     for a, b in zip(whole, parts, strict=True):
         assert (a.cost, a.expansions) == (b.cost, b.expansions)
         np.testing.assert_array_equal(a.path, b.path)
+
+
+def test_every_entry_point_defaults_to_one_precision():
+    import importlib
+    import inspect
+
+    from transpath import demo, evaluate, evaluate_movingai, evaluate_ood, evaluate_suite
+
+    cli_eval = importlib.import_module("transpath.cli.evaluate")
+    cli_serve = importlib.import_module("transpath.cli.serve")  # the package shadows both
+    from transpath.planners import DEFAULT_PRECISION, Planner, plan
+    from transpath.web.service import PlaygroundConfig
+
+    assert DEFAULT_PRECISION == "fp32"
+    funcs = [Planner.__init__, plan, demo.run_demo, evaluate.run_evaluation,
+             evaluate_movingai.run_evaluation_movingai, evaluate_ood.run_evaluation_ood,
+             evaluate_suite.run_evaluation_suite]
+    defaults = {f.__qualname__: inspect.signature(f).parameters["precision"].default
+                for f in funcs}
+    for f in (cli_eval.evaluate, cli_eval.evaluate_ood, cli_eval.evaluate_movingai,
+              cli_eval.evaluate_suite, cli_eval.demo, cli_serve.serve):
+        opt = inspect.signature(f).parameters["precision"].default  # a typer OptionInfo
+        defaults[f"cli.{f.__name__}"] = getattr(opt, "default", opt)
+    defaults["PlaygroundConfig"] = PlaygroundConfig().precision
+    assert set(defaults.values()) == {DEFAULT_PRECISION}, defaults

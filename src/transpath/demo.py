@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from transpath.errors import TranspathError
+from transpath.planners import DEFAULT_PRECISION
 
 #: Base maps of the demo dataset (8:1:1 -> 16 train, 2 val, 2 test).
 DEMO_BASE_MAPS = 20
@@ -45,7 +46,7 @@ def demo_source() -> tuple[str, Path | None]:
 
 def run_demo(out: str | Path = "out/demo", *, base_maps: int = DEMO_BASE_MAPS,
              limit: int | None = DEMO_TASKS, weights_dir: str | Path | None = None,
-             source: str | None = None, precision: str = "auto", threads: int | None = None,
+             source: str | None = None, precision: str = DEFAULT_PRECISION, threads: int | None = None,
              progress: bool = True, log: Callable[[str], None] = print) -> tuple[Any, dict]:
     """Run the demo (module docstring); returns (evaluation, written files)."""
     import torch

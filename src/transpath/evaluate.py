@@ -53,6 +53,7 @@ import numpy as np
 from transpath.errors import TranspathError
 from transpath.executor import Executor
 from transpath.planners import (
+    DEFAULT_PRECISION,
     OFFICIAL_PLANNERS,
     PLANNER_NAMES,
     REL_TOL,
@@ -481,7 +482,7 @@ def default_planner_labels(compare: str | None = None) -> list[str]:
 
 def build_planners(items: Sequence[str], *, corner_cutting: bool = True,
                    weights_dir: str | Path | None = None, device: str | None = None,
-                   precision: str = "fp32", batch_size: int = 64, skip_missing: bool = False,
+                   precision: str = DEFAULT_PRECISION, batch_size: int = 64, skip_missing: bool = False,
                    engine: str = "torch", safeguard: bool = True
                    ) -> tuple[dict[str, Planner], list[str]]:
     """Planners for ``items`` (labels as in the module docstring), sharing loaded networks.
@@ -542,7 +543,7 @@ class PlannerRecipe:
     corner_cutting: bool = True
     weights_dir: str | None = None
     device: str | None = None
-    precision: str = "fp32"
+    precision: str = DEFAULT_PRECISION
     batch_size: int = 64
     skip_missing: bool = False
     engine: str = "torch"
@@ -743,7 +744,7 @@ def run_evaluation(data: str | Path, out: str | Path, *, split: str = "test",
                    min_hardness: float = 1.05, compare: str | None = None,
                    weights_dir: str | Path | None = None,
                    corner_cutting: bool | None = None, device: str | None = None,
-                   precision: str = "fp32", batch_size: int = 64, n_examples: int = 4,
+                   precision: str = DEFAULT_PRECISION, batch_size: int = 64, n_examples: int = 4,
                    seed: int = 0, progress: bool = True, safeguard: bool = True,
                    log: Callable[[str], None] | None = None,
                    prebuilt: Mapping[str, Planner] | None = None,

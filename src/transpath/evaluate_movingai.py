@@ -44,6 +44,7 @@ from transpath.evaluate import (
 from transpath.evaluate_ood import resolve_map
 from transpath.executor import Executor
 from transpath.io.movingai import ScenEntry
+from transpath.planners import DEFAULT_PRECISION
 
 #: The default planners of the command: the reference, Jump Point Search (the fastest
 #: classical planner here) and the PPM planners.
@@ -182,7 +183,7 @@ def run_evaluation_movingai(out: str | Path, maps: Sequence[str | Path], *,
                             planners: Sequence[str] | None = None,
                             weights_dir: str | Path | None = None,
                             corner_cutting: bool = False, device: str | None = None,
-                            precision: str = "auto", batch_size: int = 64,
+                            precision: str = DEFAULT_PRECISION, batch_size: int = 64,
                             engine: str = "torch", progress: bool = True,
                             log: Callable[[str], None] | None = None,
                             executor: Executor | None = None, chunk_tasks: int = CHUNK_TASKS

@@ -56,6 +56,7 @@ from transpath.evaluate import (
 )
 from transpath.executor import Executor
 from transpath.grid import rescale_grid
+from transpath.planners import DEFAULT_PRECISION
 
 #: The paper's out-of-distribution maps.
 DEFAULT_OOD_MAPS: tuple[str, ...] = ("Berlin_1_256", "maze512-32-0", "BigGameHunters")
@@ -188,7 +189,7 @@ def run_evaluation_ood(out: str | Path, *, maps: Sequence[str | Path] | None = N
                        weights_dir: str | Path | None = None, min_hardness: float = 1.05,
                        method: str = "max", threshold: float = 0.5,
                        corner_cutting: bool = True, device: str | None = None,
-                       precision: str = "fp32", batch_size: int = 64, seed: int = 0,
+                       precision: str = DEFAULT_PRECISION, batch_size: int = 64, seed: int = 0,
                        progress: bool = True, log: Callable[[str], None] | None = None,
                        executor: Executor | None = None, chunk_tasks: int = CHUNK_TASKS
                        ) -> tuple[Evaluation, dict[str, Path]]:

@@ -42,6 +42,7 @@ from transpath.evaluate import (
 )
 from transpath.evaluate_ood import OODTask, ood_tasks
 from transpath.executor import Executor
+from transpath.planners import DEFAULT_PRECISION
 
 #: MovingAI class -> the maps of ``fetch-movingai all`` in it
 MOVINGAI_CLASSES: dict[str, tuple[str, ...]] = {
@@ -189,7 +190,7 @@ def run_evaluation_suite(out: str | Path, *, families: Sequence[str] | None = No
                          planners: Sequence[str] | None = None,
                          weights_dir: str | Path | None = None, corner_cutting: bool = True,
                          device: str | None = None,
-                         precision: str = "fp32", batch_size: int = 64, seed: int = 0,
+                         precision: str = DEFAULT_PRECISION, batch_size: int = 64, seed: int = 0,
                          safeguard: bool = True,
                          progress: bool = True, log: Callable[[str], None] | None = None,
                          executor: Executor | None = None, chunk_tasks: int = CHUNK_TASKS

@@ -224,6 +224,9 @@ def _check_device(device: str) -> None:
 #: Accepted ``precision`` values of the networks' inference; ``'auto'`` picks bf16 where
 #: the hardware computes it natively (:func:`transpath.model.native_bf16`).
 INFERENCE_PRECISIONS: tuple[str, ...] = ("fp32", "bf16", "auto")
+#: the default of every entry point (Planner, plan, evaluate*, demo, serve): fp32, the
+#: exact reference; bf16 and auto are opt-in
+DEFAULT_PRECISION = "fp32"
 
 
 def resolve_precision(precision: str, device: str | None = None) -> str:
@@ -331,7 +334,7 @@ class Planner:
 
     def __init__(self, name: str, model: Any = None, *, weight: float | None = None,
                  corner_cutting: bool = True, device: str | None = None,
-                 precision: str = "fp32", batch_size: int = 64,
+                 precision: str = DEFAULT_PRECISION, batch_size: int = 64,
                  channels_last: bool | None = None,
                  weights_source: str | None = None,
                  weights_metadata: dict[str, Any] | None = None,
@@ -748,7 +751,7 @@ _PLANNERS: dict[tuple[str, str | None, bool, str], Planner] = {}
 
 def plan(grid: np.ndarray, start: Sequence[int], goal: Sequence[int], planner: str = "astar",
          *, weights: str | Path | None = None, corner_cutting: bool = True,
-         precision: str = "fp32", return_expanded: bool = False) -> PlanResult:
+         precision: str = DEFAULT_PRECISION, return_expanded: bool = False) -> PlanResult:
     """Plan one task with a named planner: the one-line entry of the library.
 
     ``grid``: (H, W) bool, True = blocked; ``start``/``goal``: (row, col).

@@ -272,7 +272,7 @@ def evaluate_movingai(
                                         help="Move rule (default: forbidden, as in the .scen "
                                              "optimal lengths)."),
     device: str | None = typer.Option(None, "--device", help="torch device."),
-    precision: str = typer.Option("auto", "--precision", help="fp32, bf16 or auto."),
+    precision: str = typer.Option("fp32", "--precision", help="fp32 (default: the exact reference), bf16 or auto (bf16 where the hardware has it)."),
     batch_size: int = typer.Option(64, "--batch-size", min=1, help="Tasks per network call."),
     engine: str = typer.Option("torch", "--engine",
                                help="Network engine: torch, openvino or onnxruntime (CPU)."),
@@ -374,9 +374,9 @@ def demo(
     weights_dir: Path | None = typer.Option(
         None, "--weights-dir", metavar="DIR",
         help="Folder with ppm.safetensors and cf/h.safetensors or field.safetensors (default: the weights shipped with transpath)."),
-    precision: str = typer.Option("auto", "--precision",
-                                  help="Network precision: auto (bf16 where supported), "
-                                       "fp32 or bf16."),
+    precision: str = typer.Option("fp32", "--precision",
+                                  help="Network precision: fp32 (default: the exact "
+                                       "reference), bf16 or auto (bf16 where supported)."),
     threads: int | None = typer.Option(None, "--threads",
                                        help="torch CPU threads (default: up to 2)."),
     progress: bool = typer.Option(True, "--progress/--no-progress", help="Progress bars."),

@@ -43,8 +43,9 @@ def serve(
     data: str | None = typer.Option(
         None, "--data", help="A built TMP dataset folder: 'TMP test task' loads its test split "
         "(default: generated TMP-style maps)."),
-    precision: str = typer.Option("auto", "--precision",
-                                  help="Network precision: fp32, bf16 or auto."),
+    precision: str = typer.Option("fp32", "--precision",
+                                  help="Network precision: fp32 (default: the exact "
+                                       "reference), bf16 or auto (bf16 where supported)."),
     threads: int = typer.Option(2, "--threads", min=1, help="torch threads for the networks."),
     allowed_host: list[str] = typer.Option(
         [], "--allowed-host", metavar="NAME",

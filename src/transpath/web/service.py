@@ -41,6 +41,7 @@ import numpy as np
 from transpath.algorithms import OFFICIAL_PLANNERS, PLANNER_NAMES, PlannerName
 from transpath.errors import TranspathError
 from transpath.grid import validate_cell
+from transpath.planners import DEFAULT_PRECISION
 
 #: Largest grid the playground plans on (cells); the learned planners also refuse a
 #: grid whose network pass would not fit in memory.
@@ -215,7 +216,7 @@ class PlaygroundConfig:
 
     weights: dict[str, str] = field(default_factory=dict)
     data: str | None = None
-    precision: str = "auto"
+    precision: str = DEFAULT_PRECISION
     device: str | None = None
     max_cells: int = MAX_CELLS
     max_tokens: int = MAX_TOKENS
