@@ -4,8 +4,8 @@ The paper tests models trained on 64x64 TMP maps on city, maze and game maps
 rescaled to 64x64 and 128x128. Here:
 
 * **Maps**: by default ``Berlin_1_256``, ``maze512-32-0`` and ``BigGameHunters``,
-  looked up in ``$TRANSPATH_MOVINGAI_DIR``, ``$TRANSPATH_SHARED_DATA/movingai/maps``
-  or ``../shared/data/movingai/maps``; or any ``.map`` files given by path.
+  looked up in ``$TRANSPATH_MOVINGAI_DIR`` or ``transpath data fetch-movingai``'s cache
+  (``~/.cache/transpath/movingai``); or any ``.map`` files given by path.
 * **Resampling** (:func:`rescale_grid`) to ``size x size`` (the aspect ratio is not
   kept): every output cell covers an ``(H / size) x (W / size)`` block of source
   cells, fractional overlaps weighted by area. ``method='max'`` (default) blocks a
@@ -68,13 +68,9 @@ def movingai_dirs() -> list[Path]:
     dirs = []
     if os.environ.get("TRANSPATH_MOVINGAI_DIR"):
         dirs.append(Path(os.environ["TRANSPATH_MOVINGAI_DIR"]))
-    if os.environ.get("TRANSPATH_SHARED_DATA"):
-        dirs.append(Path(os.environ["TRANSPATH_SHARED_DATA"]) / "movingai" / "maps")
     from transpath.data.movingai import default_movingai_dir
 
     dirs.append(default_movingai_dir())
-    dirs.append(Path.cwd().parent / "shared" / "data" / "movingai" / "maps")
-    dirs.append(Path(__file__).resolve().parents[3] / "shared" / "data" / "movingai" / "maps")
     return list(dict.fromkeys(dirs))
 
 

@@ -182,7 +182,7 @@ def evaluate_ood(
         None, "--maps", metavar="MAP",
         help="MovingAI .map files or names (space- or comma-separated, or repeated). Default: "
              "Berlin_1_256 maze512-32-0 BigGameHunters, looked up in $TRANSPATH_MOVINGAI_DIR, "
-             "$TRANSPATH_SHARED_DATA/movingai/maps or ../shared/data/movingai/maps."),
+             "then `transpath data fetch-movingai`'s cache (~/.cache/transpath/movingai)."),
     sizes: list[str] | None = typer.Option(None, "--sizes", metavar="N",
                                            help="Rescaled sizes (default 64 128)."),
     tasks: int = typer.Option(1000, "--tasks", min=1, help="Tasks per map and size."),
@@ -250,8 +250,8 @@ def evaluate_movingai(
     maps: list[str] | None = typer.Option(
         None, "--maps", metavar="MAP",
         help="MovingAI .map files or names (space- or comma-separated, or repeated), looked "
-             "up in $TRANSPATH_MOVINGAI_DIR, $TRANSPATH_SHARED_DATA/movingai/maps or "
-             "../shared/data/movingai/maps. Default: every map of the first of those folders."),
+             "up in $TRANSPATH_MOVINGAI_DIR, then `transpath data fetch-movingai`'s cache "
+             "(~/.cache/transpath/movingai). Default: every map of the first of those folders."),
     scen: list[str] | None = typer.Option(
         None, "--scen", metavar="SCEN",
         help="The .scen file of each map, in the same order (default: ../scen/<map>.scen "
