@@ -91,8 +91,8 @@ def tmp_tasks(folder: Path, n: int) -> tuple[list[np.ndarray], np.ndarray, np.nd
 def scaled_tasks(map_name: str, factor: int, n: int
                  ) -> tuple[list[np.ndarray], np.ndarray, np.ndarray, bool]:
     """``benchmarks/break_even.py``'s tasks: the longest bucket, the map scaled by ``factor``."""
-    from transpath.evaluate_movingai import resolve_scen, scen_tasks
-    from transpath.evaluate_ood import resolve_map
+    from transpath.evaluate.movingai import resolve_scen, scen_tasks
+    from transpath.evaluate.ood import resolve_map
 
     path = resolve_map(map_name)
     tasks = scen_tasks(path, resolve_scen(path), buckets=1, per_bucket=n)

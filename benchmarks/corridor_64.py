@@ -19,7 +19,7 @@ import numpy as np
 
 from transpath.data import open_dataset
 from transpath.evaluate import LazyTasks, select_tasks
-from transpath.evaluate_suite import family_tasks
+from transpath.evaluate.suite import family_tasks
 from transpath.planners import Planner
 from transpath.pyramid import corridor_score
 

@@ -39,8 +39,8 @@ MAPS = "Berlin_1_256,Paris_1_256,brc202d,AR0011SR,den001d"
 
 
 def map_tasks(name: str, per_bucket: int):
-    from transpath.evaluate_movingai import resolve_scen, scen_tasks
-    from transpath.evaluate_ood import resolve_map
+    from transpath.evaluate.movingai import resolve_scen, scen_tasks
+    from transpath.evaluate.ood import resolve_map
 
     path = resolve_map(name)
     tasks = scen_tasks(path, resolve_scen(path), buckets=2, per_bucket=per_bucket)

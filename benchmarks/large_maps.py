@@ -28,8 +28,8 @@ import time
 import numpy as np
 import torch
 
-from transpath.evaluate_movingai import map_class, resolve_scen, scen_tasks
-from transpath.evaluate_ood import resolve_map
+from transpath.evaluate.movingai import map_class, resolve_scen, scen_tasks
+from transpath.evaluate.ood import resolve_map
 from transpath.planners import Planner
 from transpath.search import search_batch
 

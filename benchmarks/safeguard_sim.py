@@ -30,7 +30,7 @@ from collections import defaultdict
 import numpy as np
 
 from transpath.data.families import FAMILIES
-from transpath.evaluate_suite import MOVINGAI_CLASSES, suite_task_sets
+from transpath.evaluate.suite import MOVINGAI_CLASSES, suite_task_sets
 from transpath.planners import Planner, planner_spec
 
 SQRT2 = 2 ** 0.5

@@ -14,7 +14,7 @@ import numpy as np
 
 from transpath.data.families import FAMILIES
 from transpath.evaluate import evaluate_planners
-from transpath.evaluate_suite import family_tasks
+from transpath.evaluate.suite import family_tasks
 from transpath.planners import Planner
 
 

@@ -17,8 +17,8 @@ ROOT = Path(__file__).resolve().parents[1]
 SHARED_DATA = Path(os.environ.get("TRANSPATH_SHARED_DATA", ROOT.parent / "shared" / "data"))
 # the product finds MovingAI maps by name only through $TRANSPATH_MOVINGAI_DIR or its own
 # cache; the tests point it at the development data (never at a user's cache)
-if (SHARED_DATA / "movingai" / "maps").is_dir():
-    os.environ.setdefault("TRANSPATH_MOVINGAI_DIR", str(SHARED_DATA / "movingai" / "maps"))
+if (SHARED_DATA / "movingai" / "maps").is_dir() and not os.environ.get("TRANSPATH_MOVINGAI_DIR"):
+    os.environ["TRANSPATH_MOVINGAI_DIR"] = str(SHARED_DATA / "movingai" / "maps")
 
 
 def require_shared(*parts: str) -> Path:

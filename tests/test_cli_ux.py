@@ -150,7 +150,7 @@ def test_evaluate_refuses_a_file_as_out_before_the_work(tmp_path, monkeypatch):
 
 
 def test_evaluate_ood_skips_a_degenerate_map_up_front(tmp_path):
-    from transpath.evaluate_ood import run_evaluation_ood
+    from transpath.evaluate.ood import run_evaluation_ood
 
     good = tmp_path / "good.map"
     rng = np.random.default_rng(0)
@@ -211,7 +211,7 @@ def test_help_is_readable_at_80_columns():
 def test_fetch_movingai_verifies_and_is_found_by_name(tmp_path, monkeypatch):
     from conftest import require_shared
     from transpath.data.movingai import MOVINGAI_FILES, fetch_movingai
-    from transpath.evaluate_ood import resolve_map
+    from transpath.evaluate.ood import resolve_map
 
     shared = require_shared("movingai")
     out = fetch_movingai(["Berlin_1_256", "maze512-32-0.map"], dest=tmp_path / "mai",

@@ -23,7 +23,7 @@ from transpath.evaluate import (
     run_evaluation,
     select_tasks,
 )
-from transpath.evaluate_ood import ood_tasks, run_evaluation_ood
+from transpath.evaluate.ood import ood_tasks, run_evaluation_ood
 from transpath.grid import blocked_fraction, rescale_grid
 from transpath.model import ModelConfig, TransPathNet
 from transpath.planners import PLANNER_NAMES, Planner, planner_spec
@@ -325,7 +325,7 @@ def test_run_evaluation_ood(tmp_path):
 
 def test_demo_with_and_without_weights(tmp_path, tiny_weights, monkeypatch):
     import transpath.planners as P
-    from transpath.demo import run_demo
+    from transpath.evaluate.demo import run_demo
 
     monkeypatch.setattr(P, "shipped_weights_path", lambda mode, cc=True: tmp_path / f"{mode}.st")
     logs: list[str] = []
@@ -348,7 +348,7 @@ def test_demo_with_and_without_weights(tmp_path, tiny_weights, monkeypatch):
 def test_planners_share_a_network_pass_only_with_the_same_pyramid():
     """Two PPM planners on one model share predictions in an evaluation only when their
     pyramid settings agree (on a large grid those shape the map)."""
-    from transpath.evaluate import _net_key
+    from transpath.evaluate.core import _net_key
     from transpath.planners import Planner
     from transpath.pyramid import PyramidConfig
 

@@ -10,7 +10,7 @@ import pytest
 
 from conftest import require_shared
 from transpath.errors import TranspathError
-from transpath.evaluate_movingai import map_class, run_evaluation_movingai, scen_tasks
+from transpath.evaluate.movingai import map_class, run_evaluation_movingai, scen_tasks
 
 
 def test_map_classes():

@@ -64,7 +64,7 @@ def test_chunked_evaluation_gives_the_same_numbers(tiny_data, tmp_path):
 
 
 def test_chunked_suite_gives_the_same_numbers(tmp_path):
-    from transpath.evaluate_suite import run_evaluation_suite
+    from transpath.evaluate.suite import run_evaluation_suite
 
     common = dict(families=["random", "maze"], movingai=[], sizes=[64], maps_per_family=1,
                   tasks_per_map=5, planners=["astar", "focal-ppm"], batch_size=2,

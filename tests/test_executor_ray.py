@@ -158,8 +158,8 @@ EVALUATE = textwrap.dedent("""
     torch.set_num_threads(1)
     from transpath.assets import example_map, example_scen
     from transpath.evaluate import run_evaluation
-    from transpath.evaluate_movingai import run_evaluation_movingai
-    from transpath.evaluate_ood import run_evaluation_ood
+    from transpath.evaluate.movingai import run_evaluation_movingai
+    from transpath.evaluate.ood import run_evaluation_ood
     from transpath.executor import RayExecutor
 
     address, data, out = sys.argv[1:4]
@@ -187,8 +187,8 @@ def test_ray_evaluations_same_numbers(ray_address, tiny_data, tmp_path):
     batches: summary.json and tasks.csv equal to the runs in this process."""
     from transpath.assets import example_map, example_scen
     from transpath.evaluate import run_evaluation
-    from transpath.evaluate_movingai import run_evaluation_movingai
-    from transpath.evaluate_ood import run_evaluation_ood
+    from transpath.evaluate.movingai import run_evaluation_movingai
+    from transpath.evaluate.ood import run_evaluation_ood
 
     script = tmp_path / "evaluate.py"
     script.write_text(EVALUATE)

@@ -59,7 +59,7 @@ def test_maze_corridor_widths_span_1_to_8() -> None:
 def test_family_sets_and_parse() -> None:
     assert not set(TRAIN_FAMILIES) & set(HELDOUT_FAMILIES)
     assert set(TRAIN_FAMILIES) | set(HELDOUT_FAMILIES) == set(FAMILIES)
-    from transpath.evaluate_suite import parse_list
+    from transpath.evaluate.suite import parse_list
 
     assert parse_list(None, tuple(FAMILIES), TRAIN_FAMILIES, "--families") == TRAIN_FAMILIES
     assert parse_list("maze, rooms", tuple(FAMILIES), TRAIN_FAMILIES, "--families") == (
@@ -112,7 +112,7 @@ def test_maps_source_from_user_files(tmp_path: Path) -> None:
 
 
 def test_suite_tables_count_tasks_worse_than_astar(tmp_path: Path) -> None:
-    from transpath.evaluate_suite import run_evaluation_suite
+    from transpath.evaluate.suite import run_evaluation_suite
 
     # classic planners only: no network needed
     ev, files = run_evaluation_suite(

@@ -429,7 +429,11 @@ def test_every_entry_point_defaults_to_one_precision():
     import importlib
     import inspect
 
-    from transpath import demo, evaluate, evaluate_movingai, evaluate_ood, evaluate_suite
+    from transpath.evaluate import core as evaluate
+    from transpath.evaluate import demo
+    from transpath.evaluate import movingai as evaluate_movingai
+    from transpath.evaluate import ood as evaluate_ood
+    from transpath.evaluate import suite as evaluate_suite
 
     cli_eval = importlib.import_module("transpath.cli.evaluate")
     cli_serve = importlib.import_module("transpath.cli.serve")  # the package shadows both

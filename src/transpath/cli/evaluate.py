@@ -1,7 +1,7 @@
 """``transpath evaluate``, ``evaluate-ood``, ``evaluate-movingai`` and ``demo``.
 
 Orchestration only: argument handling here, the work in :mod:`transpath.evaluate`,
-:mod:`transpath.evaluate_ood`, :mod:`transpath.evaluate_movingai` and :mod:`transpath.demo`.
+:mod:`transpath.evaluate.ood`, :mod:`transpath.evaluate.movingai` and :mod:`transpath.evaluate.demo`.
 """
 
 from __future__ import annotations
@@ -219,7 +219,7 @@ def evaluate_ood(
     Space-separated values after --maps / --sizes are accepted (--sizes 64 128).
     """
     _set_threads(threads)
-    from transpath.evaluate_ood import DEFAULT_SIZES, run_evaluation_ood
+    from transpath.evaluate.ood import DEFAULT_SIZES, run_evaluation_ood
 
     extra = _extras(ctx)
     size_extra = [a for a in extra if a.isdigit()]
@@ -290,7 +290,7 @@ def evaluate_movingai(
     the .scen optimal lengths.
     """
     _set_threads(threads)
-    from transpath.evaluate_movingai import default_maps, run_evaluation_movingai
+    from transpath.evaluate.movingai import default_maps, run_evaluation_movingai
 
     extra = _extras(ctx)
     if extra and maps is None:
@@ -349,7 +349,7 @@ def evaluate_suite(
     """
     _set_threads(threads)
     from transpath.data.families import FAMILIES
-    from transpath.evaluate_suite import MOVINGAI_CLASSES, parse_list, run_evaluation_suite
+    from transpath.evaluate.suite import MOVINGAI_CLASSES, parse_list, run_evaluation_suite
 
     fams = parse_list(families, tuple(FAMILIES), tuple(FAMILIES), "--families")
     classes = parse_list(movingai, tuple(MOVINGAI_CLASSES), tuple(MOVINGAI_CLASSES),
@@ -386,7 +386,7 @@ def demo(
     Prints the table and writes the report and figures into DIR (about a minute on
     2 cores).
     """
-    from transpath.demo import run_demo
+    from transpath.evaluate.demo import run_demo
 
     if weights_dir is not None and not weights_dir.is_dir():
         raise TranspathError(f"--weights-dir {weights_dir}: no such folder")

@@ -23,7 +23,7 @@ generator draws one coherent ``size x size`` map, so structures span the whole m
 * ``rings`` (held out): concentric square or round walls, each with one to three gaps.
 
 :data:`TRAIN_FAMILIES` are the families training may draw; :data:`HELDOUT_FAMILIES`
-are only ever used by the benchmark (:mod:`transpath.evaluate_suite`), so that it
+are only ever used by the benchmark (:mod:`transpath.evaluate.suite`), so that it
 measures map classes the weights never saw.
 
 Arrays are ``bool`` indexed ``(row, col)``, ``True`` = blocked. Generation is

@@ -1,7 +1,7 @@
 """Learned planners on MovingAI maps at native size, on their own ``.scen`` tasks
 (``transpath evaluate-movingai``).
 
-* **Maps**: ``.map`` files or names looked up as in :mod:`transpath.evaluate_ood`; each
+* **Maps**: ``.map`` files or names looked up as in :mod:`transpath.evaluate.ood`; each
   one's ``.scen`` is ``<maps>/../scen/<name>.map.scen`` or ``<name>.map.scen`` beside
   the map, unless given.
 * **Tasks**: the ``buckets`` longest buckets of each ``.scen`` (0 = all), at most
@@ -24,7 +24,6 @@ import dataclasses
 import re
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -41,28 +40,15 @@ from transpath.evaluate import (
     md_table,
     write_report,
 )
-from transpath.evaluate_ood import resolve_map
+from transpath.evaluate.ood import resolve_map
+from transpath.evaluate.tasks import Task
 from transpath.executor import Executor
-from transpath.io.movingai import ScenEntry
 from transpath.planners import DEFAULT_PRECISION
 
 #: The default planners of the command: the reference, Jump Point Search (the fastest
 #: classical planner here) and the PPM planners.
 DEFAULT_PLANNERS: tuple[str, ...] = ("astar", "jps", "focal-ppm", "gbfs-ppm")
 CLASSES: tuple[str, ...] = ("city", "game", "maze", "random", "room")
-
-
-@dataclass(frozen=True)
-class MovingAITask:
-    """One ``.scen`` task on its map (what :func:`evaluate_planners` reads)."""
-
-    grid: np.ndarray
-    start: tuple[int, int]
-    goal: tuple[int, int]
-    hardness: float
-    map: str
-    bucket: int
-    entry: ScenEntry  # the .scen line (optimal length and its printed precision)
 
 
 def map_class(name: str) -> str:
@@ -83,7 +69,7 @@ def map_class(name: str) -> str:
 
 def default_maps() -> list[str]:
     """Every ``.map`` of the first MovingAI maps folder that exists (sorted)."""
-    from transpath.evaluate_ood import movingai_dirs
+    from transpath.evaluate.ood import movingai_dirs
 
     for d in movingai_dirs():
         found = sorted(d.glob("*.map")) if d.is_dir() else []
@@ -109,7 +95,7 @@ def resolve_scen(map_path: Path, scen: str | Path | None = None) -> Path:
 
 
 def scen_tasks(map_path: Path, scen_path: Path, *, buckets: int = 2,
-               per_bucket: int | None = 10, min_hardness: float = 1.0) -> list[MovingAITask]:
+               per_bucket: int | None = 10, min_hardness: float = 1.0) -> list[Task]:
     """The selected tasks of one map (module docstring): the first ``per_bucket`` of each
     kept bucket whose hardness (optimal length / octile distance) is >= ``min_hardness``;
     checks that they fit the map."""
@@ -141,12 +127,13 @@ def scen_tasks(map_path: Path, scen_path: Path, *, buckets: int = 2,
             h0 = float(octile(e.start, e.goal))
             hard = e.optimal_length / h0 if h0 > 0 else 1.0
             if min_hardness <= 1.0 or hard >= min_hardness:  # 1: every task
-                chosen.append(MovingAITask(grid, e.start, e.goal, hard, map_path.stem, b, e))
+                chosen.append(Task(grid, e.start, e.goal, float(e.optimal_length), hard, corner_cutting=False,
+                                    group=map_path.stem, bucket=b, entry=e))
         tasks.extend(chosen)
     return tasks
 
 
-def _check_astar(ev: Evaluation, tasks: Sequence[MovingAITask], scen: Path) -> None:
+def _check_astar(ev: Evaluation, tasks: Sequence[Task], scen: Path) -> None:
     for i, t in enumerate(tasks):
         c = float(ev.astar_cost[i])
         if not t.entry.matches(c):

@@ -35,10 +35,7 @@ import math
 import os
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
-from functools import cached_property
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
@@ -54,6 +51,7 @@ from transpath.evaluate import (
     format_table,
     write_report,
 )
+from transpath.evaluate.tasks import Task
 from transpath.executor import Executor
 from transpath.grid import rescale_grid
 from transpath.planners import DEFAULT_PRECISION
@@ -88,38 +86,8 @@ def resolve_map(arg: str | Path) -> Path:
                          f"fetch-movingai {p.stem}`, or give the path of a .map file")
 
 
-@dataclass(eq=False)
-class OODTask:
-    """A task on a rescaled map; ground truth computed on first access."""
-
-    grid: np.ndarray
-    start: tuple[int, int]
-    goal: tuple[int, int]
-    optimal_cost: float
-    hardness: float
-    corner_cutting: bool = True
-
-    @cached_property
-    def _gt(self) -> Any:
-        from transpath.data.groundtruth import task_ground_truth
-
-        return task_ground_truth(self.grid, self.start, self.goal,
-                                 corner_cutting=self.corner_cutting)
-
-    @property
-    def hstar(self) -> np.ndarray:
-        """Cost-to-go to the goal, float64 (H, W), inf on blocked/unreachable cells."""
-        return self._gt.hstar
-
-    @property
-    def cf(self) -> np.ndarray:
-        """Correction factor octile / h*, float32 (H, W)."""
-        return self._gt.cf
-
-    @property
-    def ppm(self) -> np.ndarray:
-        """PPM training target (>= 0.95 kept), float32 (H, W)."""
-        return self._gt.ppm
+#: the suite's and evaluate-ood's tasks are the one evaluation Task (the old name kept)
+OODTask = Task
 
 
 def ood_tasks(grid: np.ndarray, n: int, *, min_hardness: float = 1.05, seed: int = 0,

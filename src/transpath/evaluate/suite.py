@@ -12,7 +12,7 @@ Two kinds of map classes, each at 64x64 and 128x128 (``--sizes``):
   ``max`` resampling (:func:`transpath.grid.rescale_grid`); a class whose maps are not
   there is skipped with a note.
 
-Tasks follow the dataset's rule with hardness >= 1.05 (:func:`transpath.evaluate_ood.
+Tasks follow the dataset's rule with hardness >= 1.05 (:func:`transpath.evaluate.ood.
 ood_tasks`). Each table has the A* and WA* rows and, per planner, the number of tasks on
 which it expanded more nodes than A* ("worse than A*"). Groups: ``overall``,
 ``train-families``, ``heldout-families``, ``movingai`` and ``<family>@<size>``
@@ -40,7 +40,7 @@ from transpath.evaluate import (
     evaluate_groups,
     write_report,
 )
-from transpath.evaluate_ood import OODTask, ood_tasks
+from transpath.evaluate.ood import OODTask, ood_tasks
 from transpath.executor import Executor
 from transpath.planners import DEFAULT_PRECISION
 
@@ -75,9 +75,9 @@ def movingai_tasks(names: Sequence[str], size: int, n_tasks: int, *, seed: int =
                    corner_cutting: bool = True, min_hardness: float = 1.05
                    ) -> tuple[list[OODTask], list[str]]:
     """About ``n_tasks`` tasks spread over the MovingAI maps ``names`` found locally
-    (:func:`transpath.evaluate_ood.movingai_dirs`), resampled to ``size``; returns the
+    (:func:`transpath.evaluate.ood.movingai_dirs`), resampled to ``size``; returns the
     tasks and the names not found."""
-    from transpath.evaluate_ood import resolve_map
+    from transpath.evaluate.ood import resolve_map
     from transpath.grid import rescale_grid
     from transpath.io import read_map
 
