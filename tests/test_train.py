@@ -417,15 +417,24 @@ def test_diff_astar_training_runs_exports_and_plans(mode, tiny_data, tmp_path):
 
 def test_train_cli_options_map_one_to_one_onto_the_config():
     import dataclasses
+    import inspect
+    import typing
 
-    from transpath.cli.train import CONFIG_OPTIONS, OTHER_FIELDS
+    from transpath.cli.train import HAND_WRITTEN, OTHER_FIELDS, train
 
     fields = {f.name: str(f.type).replace(" | None", "") for f in dataclasses.fields(TrainConfig)}
-    assert set(CONFIG_OPTIONS) | set(OTHER_FIELDS) == set(fields)
-    assert not set(CONFIG_OPTIONS) & set(OTHER_FIELDS)
-    for name, (kind, decl, help_text) in CONFIG_OPTIONS.items():
-        assert kind.__name__ == fields[name], name
-        assert decl.startswith("--") and help_text.endswith(".")
+    params = inspect.signature(train).parameters
+    options = {n: p for n, p in params.items() if n not in HAND_WRITTEN}
+    assert set(HAND_WRITTEN) <= set(params)
+    assert set(options) | set(OTHER_FIELDS) == set(fields)
+    assert not set(options) & set(OTHER_FIELDS)
+    hints = typing.get_type_hints(train)
+    for name, p in options.items():
+        kind = [a for a in typing.get_args(hints[name]) if a is not type(None)]
+        assert len(kind) == 1 and kind[0].__name__ == fields[name], name
+        info = p.default  # typer.Option(None, "--flag", help=...)
+        assert info.default is None and info.param_decls[0].startswith("--")
+        assert info.help and info.help.endswith("."), name
 
 
 def test_epoch_sampler_groups_never_mix_map_sizes():

@@ -6,91 +6,21 @@ Heavy imports (torch, Lightning) happen inside the commands so that ``transpath
 
 from __future__ import annotations
 
-import inspect
 import json
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any
 
 import typer
 
 from transpath.errors import TranspathError
 
-#: ``transpath train``'s options, one per :class:`transpath.train.TrainConfig` field:
-#: field -> (value type, option declaration, help). Typer options are generated from
-#: this table (:func:`_config_parameters`); None means "the config's default". (The
-#: types are written here, not read from the dataclass, so that ``transpath --help``
-#: does not import torch; a test asserts they match.) Fields not here are set by other options (``init_weights`` by
-#: ``--init``, ``model_overrides`` by ``--model-set``, ``extra_train_data`` by
-#: ``--extra-data``, ``head_weights`` by ``--head-weights``, ``devices`` by
-#: ``--devices``) or are internal (``hard_min_hardness``, ``checkpoint_every_steps``);
-#: a test asserts that every field is accounted for.
-CONFIG_OPTIONS: dict[str, tuple[type, str, str]] = {
-    "mode": (str, "--mode", "What to learn: ppm | cf | h | field (cf + h heads in one "
-             "network, goal-only input) | cost (Neural A*'s cost map; "
-             "needs --objective diff-astar) (default: ppm)."),
-    "objective": (str, "--objective", "direct (fit the ground truth) | diff-astar (Neural A*: "
-                  "through differentiable A*, L1 between its expanded cells and an optimal "
-                  "path; modes cost and cf) (default: direct)."),
-    "search_tmax": (float, "--search-tmax", "diff-astar: search iterations at most, as a fraction "
-                    "of H * W (default: 0.25, Neural A*'s Tmax)."),
-    "search_tau": (float, "--search-tau", "diff-astar: softmax temperature of the node selection "
-                   "(default: sqrt(width), Neural A*'s)."),
-    "search_checkpoint": (int, "--search-checkpoint", "diff-astar: keep the search's state for "
-                          "backward every K iterations only and recompute the rest (memory "
-                          "bounded on large maps, ~1.6x the time; default: keep all)."),
-    "preset": (str, "--preset", "Network: compact | paper | cnn (default: compact)."),
-    "max_minutes": (float, "--max-minutes", "Stop cleanly (with a checkpoint) after this many "
-                    "minutes of this session; continue later with --resume."),
-    "epochs": (int, "--epochs", "Epochs (default: 10)."),
-    "plan_minutes": (float, "--plan-minutes", "Measure the training speed first and choose --epochs "
-                     "(and if needed --samples-per-epoch) so the whole one-cycle schedule "
-                     "takes about this long."),
-    "samples_per_epoch": (int, "--samples-per-epoch", "Training tasks per epoch (default: the "
-                          "whole training split)."),
-    "batch_size": (int, "--batch-size", "Batch size per device (default: 64)."),
-    "max_lr": (float, "--lr", "Peak learning rate of the one-cycle schedule (default: 4e-4, the "
-               "paper's)."),
-    "weight_decay": (float, "--weight-decay", "Adam weight decay (default: 0)."),
-    "pct_start": (float, "--pct-start", "Share of the one-cycle schedule spent warming up "
-                  "(default: 0.3)."),
-    "positive_weight": (float, "--positive-weight", "Loss weight of cells whose target is > 0 (for "
-                        "the sparse PPM) (default: 1 = plain loss)."),
-    "mask_blocked": (bool, "--mask-blocked/--no-mask-blocked", "Average the loss over free cells "
-                     "only (default: no)."),
-    "train_min_hardness": (float, "--train-min-hardness", "Train only on tasks at least this hard, "
-                           "e.g. 1.05 (default: all; validation always uses all)."),
-    "ppm_floor": (float, "--ppm-floor", "Rescale the PPM target's values v >= 0.95 to (v - F) / "
-                  "(1 - F), e.g. 0.95: a sharper ridge, same ranking (default: as stored)."),
-    "grad_clip": (float, "--grad-clip", "Clip the gradient norm to this (default: no clipping)."),
-    "seed": (int, "--seed", "Seed of init, data order, dropout (default: 0)."),
-    "val_samples": (int, "--val-samples", "Validation tasks used each epoch (default: 2048)."),
-    "threads": (int, "--threads", "Torch threads (default: torch's choice)."),
-    "workers": (int, "--workers", "DataLoader worker processes (default: auto)."),
-    "precision": (str, "--precision", "auto | 32-true | bf16-mixed | 16-mixed (default: auto = "
-                  "bf16 where the hardware has it)."),
-    "compile": (bool, "--compile/--no-compile", "torch.compile the network for training (about "
-                "10% faster on this CPU; needs a C++ compiler) (default: no)."),
-    "channels_last": (bool, "--channels-last/--no-channels-last", "Memory layout of the network "
-                      "(default: channels_last on CPU and with mixed precision)."),
-    "accelerator": (str, "--accelerator", "auto | cpu | cuda (default: auto)."),
-    "num_nodes": (int, "--num-nodes", "Machines of a multi-node run, each running --devices "
-                  "processes started by torchrun or SLURM's srun (docs/at_scale.md) "
-                  "(default: 1)."),
-    "checkpoint_minutes": (float, "--checkpoint-minutes", "Checkpoint every this many minutes "
-                           "(default: 5)."),
-    "progress": (bool, "--progress/--no-progress", "Progress bar (default: when stderr is a "
-                 "terminal; else a line every 30 s)."),
-}
-#: TrainConfig fields set by the hand-written options of :func:`train`, or internal.
+#: TrainConfig fields set by the hand-written options of :func:`train`, or internal; every
+#: other field is an option of :func:`train` of the same name (a test asserts this).
 OTHER_FIELDS = ("init_weights", "model_overrides", "extra_train_data", "head_weights",
                 "devices", "hard_min_hardness", "checkpoint_every_steps")
-
-def _config_parameters() -> list[inspect.Parameter]:
-    """Typer parameters for :data:`CONFIG_OPTIONS` (keyword-only, default None)."""
-    return [inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY,
-                              annotation=Optional[kind],  # noqa: UP045 - typer needs it
-                              default=typer.Option(None, decl, help=help_text))
-            for name, (kind, decl, help_text) in CONFIG_OPTIONS.items()]
+#: the options of :func:`train` that are not TrainConfig fields
+HAND_WRITTEN = ("data", "out", "resume", "head_weights", "extra_data", "devices", "init",
+                "model_set")
 
 
 def train(
@@ -117,9 +47,70 @@ def train(
                                                "(VALUE as JSON), repeatable; e.g. "
                                                "n_transformer_blocks=0 for the compact CNN "
                                                "ablation."),
-    **options: Any,
+    # one option per TrainConfig field (None: the config's default)
+    mode: str | None = typer.Option(
+        None, '--mode', help="What to learn: ppm | cf | h | field (cf + h heads in one network, goal-only input) | cost (Neural A*'s cost map; needs --objective diff-astar) (default: ppm)."),
+    objective: str | None = typer.Option(
+        None, '--objective', help='direct (fit the ground truth) | diff-astar (Neural A*: through differentiable A*, L1 between its expanded cells and an optimal path; modes cost and cf) (default: direct).'),
+    search_tmax: float | None = typer.Option(
+        None, '--search-tmax', help="diff-astar: search iterations at most, as a fraction of H * W (default: 0.25, Neural A*'s Tmax)."),
+    search_tau: float | None = typer.Option(
+        None, '--search-tau', help="diff-astar: softmax temperature of the node selection (default: sqrt(width), Neural A*'s)."),
+    search_checkpoint: int | None = typer.Option(
+        None, '--search-checkpoint', help="diff-astar: keep the search's state for backward every K iterations only and recompute the rest (memory bounded on large maps, ~1.6x the time; default: keep all)."),
+    preset: str | None = typer.Option(
+        None, '--preset', help='Network: compact | paper | cnn (default: compact).'),
+    max_minutes: float | None = typer.Option(
+        None, '--max-minutes', help='Stop cleanly (with a checkpoint) after this many minutes of this session; continue later with --resume.'),
+    epochs: int | None = typer.Option(
+        None, '--epochs', help='Epochs (default: 10).'),
+    plan_minutes: float | None = typer.Option(
+        None, '--plan-minutes', help='Measure the training speed first and choose --epochs (and if needed --samples-per-epoch) so the whole one-cycle schedule takes about this long.'),
+    samples_per_epoch: int | None = typer.Option(
+        None, '--samples-per-epoch', help='Training tasks per epoch (default: the whole training split).'),
+    batch_size: int | None = typer.Option(
+        None, '--batch-size', help='Batch size per device (default: 64).'),
+    max_lr: float | None = typer.Option(
+        None, '--lr', help="Peak learning rate of the one-cycle schedule (default: 4e-4, the paper's)."),
+    weight_decay: float | None = typer.Option(
+        None, '--weight-decay', help='Adam weight decay (default: 0).'),
+    pct_start: float | None = typer.Option(
+        None, '--pct-start', help='Share of the one-cycle schedule spent warming up (default: 0.3).'),
+    positive_weight: float | None = typer.Option(
+        None, '--positive-weight', help='Loss weight of cells whose target is > 0 (for the sparse PPM) (default: 1 = plain loss).'),
+    mask_blocked: bool | None = typer.Option(
+        None, '--mask-blocked/--no-mask-blocked', help='Average the loss over free cells only (default: no).'),
+    train_min_hardness: float | None = typer.Option(
+        None, '--train-min-hardness', help='Train only on tasks at least this hard, e.g. 1.05 (default: all; validation always uses all).'),
+    ppm_floor: float | None = typer.Option(
+        None, '--ppm-floor', help="Rescale the PPM target's values v >= 0.95 to (v - F) / (1 - F), e.g. 0.95: a sharper ridge, same ranking (default: as stored)."),
+    grad_clip: float | None = typer.Option(
+        None, '--grad-clip', help='Clip the gradient norm to this (default: no clipping).'),
+    seed: int | None = typer.Option(
+        None, '--seed', help='Seed of init, data order, dropout (default: 0).'),
+    val_samples: int | None = typer.Option(
+        None, '--val-samples', help='Validation tasks used each epoch (default: 2048).'),
+    threads: int | None = typer.Option(
+        None, '--threads', help="Torch threads (default: torch's choice)."),
+    workers: int | None = typer.Option(
+        None, '--workers', help='DataLoader worker processes (default: auto).'),
+    precision: str | None = typer.Option(
+        None, '--precision', help='auto | 32-true | bf16-mixed | 16-mixed (default: auto = bf16 where the hardware has it).'),
+    compile: bool | None = typer.Option(
+        None, '--compile/--no-compile', help='torch.compile the network for training (about 10% faster on this CPU; needs a C++ compiler) (default: no).'),
+    channels_last: bool | None = typer.Option(
+        None, '--channels-last/--no-channels-last', help='Memory layout of the network (default: channels_last on CPU and with mixed precision).'),
+    accelerator: str | None = typer.Option(
+        None, '--accelerator', help='auto | cpu | cuda (default: auto).'),
+    num_nodes: int | None = typer.Option(
+        None, '--num-nodes', help="Machines of a multi-node run, each running --devices processes started by torchrun or SLURM's srun (docs/at_scale.md) (default: 1)."),
+    checkpoint_minutes: float | None = typer.Option(
+        None, '--checkpoint-minutes', help='Checkpoint every this many minutes (default: 5).'),
+    progress: bool | None = typer.Option(
+        None, '--progress/--no-progress', help='Progress bar (default: when stderr is a terminal; else a line every 30 s).'),
 ) -> None:
     """Train a TransPath network on a built dataset (resumable; CPU or GPU)."""
+    options = {k: v for k, v in locals().items() if k not in HAND_WRITTEN}
     from transpath.io.atomic import check_writable_folder
 
     check_writable_folder(out, f"--out {out}", missing_ok=True)  # before torch is loaded
@@ -173,12 +164,6 @@ def train(
         "stopped_on_time": res.stopped_on_time, "stop_reason": res.stop_reason,
         "val_metrics": res.val_metrics,
     }, indent=1, sort_keys=True))
-
-
-_sig = inspect.signature(train)
-train.__signature__ = _sig.replace(parameters=[  # type: ignore[attr-defined]
-    *(p for p in _sig.parameters.values() if p.kind is not inspect.Parameter.VAR_KEYWORD),
-    *_config_parameters()])
 
 
 def _parse_model_set(items: list[str]) -> dict[str, Any]:
