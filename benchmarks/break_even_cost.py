@@ -28,7 +28,7 @@ other jobs), per task: the guidance's best of ``--guide-reps`` passes (a warm pr
 that plans on the map again), every search the median of ``--reps`` passes.
 
 ``--verify C``: checks the model with a real busy-wait of C us per expansion inside the
-JPS kernels of :mod:`transpath.search.guided_jps` (plain JPS and GBFS+PPM over jump
+JPS kernels of `benchmarks/guided_jps_lib.py` (plain JPS and GBFS+PPM over jump
 points, at every size): measured against predicted time. A* and the cell planners
 run the product kernels, which have no such hook: for them the line is the model.
 
@@ -122,8 +122,8 @@ def measure(grids: list[np.ndarray], s: np.ndarray, g: np.ndarray, cc: bool, pla
     """Per planner: mean expansions (and scanned cells), mean cost / A*'s, guidance and
     search CPU ms per task; A*, JPS, the learned planners and (``jps_variants``) the
     learned maps over jump points. Every cost is checked against A*'s."""
+    from guided_jps_lib import guided_jps_batch
     from transpath.search import search_batch
-    from transpath.search.guided_jps import guided_jps_batch
 
     n = len(grids)
     rows: dict[str, dict] = {}
@@ -211,8 +211,8 @@ def fmt_c(c: float | None) -> str:
 
 def verify(grids, s, g, cc, planners, rows, c_us: float, reps: int) -> list[dict]:
     """A real busy-wait of ``c_us`` per expansion in the guided JPS kernels against the model."""
-    from transpath.search import _jps_guided as GK
-    from transpath.search.guided_jps import guided_jps_batch
+    import guided_jps_kernels as GK
+    from guided_jps_lib import guided_jps_batch
 
     GK.spin_alone(10, 10)
     reps_cal = 20000

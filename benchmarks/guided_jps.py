@@ -1,7 +1,7 @@
 """Learned guidance over jump points against JPS and against today's learned planners.
 
 GBFS+PPM, FS+PPM (w = 2) and WA*+CF run on the cells (the product planners) and on JPS's
-jump points (:mod:`transpath.search.guided_jps`, ``*-jps``) with the **same** predicted
+jump points (`benchmarks/guided_jps_lib.py`, ``*-jps``) with the **same** predicted
 maps (one network pass per planner and task set), beside A* and JPS, side by side in one
 process. Per task set: mean expansions (cells, or jump points for the JPS family, the
 pyramid's coarse-route expansions included for the PPM planners on maps above 64), the

@@ -1,4 +1,5 @@
-"""Learned guidance over jump points (``search.guided_jps``): its plain-JPS mode is JPS
+"""Learned guidance over jump points (``benchmarks/guided_jps_lib.py``: measured, not shipped,
+so it lives with the benchmarks that use it): its plain-JPS mode is JPS
 (same jump points, scanned cells, cost and path), every guided mode finds a legal path
 whenever A* does and reports that path's cost, Focal keeps its bound (optimal at w = 1),
 WA*+CF with cf = 1 and GBFS on a flat score (A*'s order) are optimal, and the busy-wait changes nothing but time."""
@@ -6,6 +7,8 @@ WA*+CF with cf = 1 and GBFS on a flat score (A*'s order) are optimal, and the bu
 from __future__ import annotations
 
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,7 +18,9 @@ from hypothesis import strategies as st
 from transpath.errors import TranspathError
 from transpath.grid import path_cost
 from transpath.search import astar, jps
-from transpath.search.guided_jps import guided_jps_batch
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+from guided_jps_lib import guided_jps_batch  # noqa: E402
 
 SETTINGS = settings(max_examples=60, deadline=None,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])

@@ -12,7 +12,7 @@
 
 on N tasks with per-task maps (scores or cf, (H, W) each, as the learned planners get
 them). Out of A*'s order a jump point can be reached from several directions; each
-arrival's successors are expanded (``search/_jps_guided.py``), so the searches are
+arrival's successors are expanded (``benchmarks/guided_jps_kernels.py``), so the searches are
 complete. Expansions are jump points, ``SearchResult.scanned`` the cells the jumps
 stepped onto, as for :func:`transpath.search.jps`. ``spin``: a busy-wait per expansion
 for the benchmark of a per-expansion cost (``benchmarks/break_even_cost.py``).
@@ -30,9 +30,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
+import guided_jps_kernels as G
 from transpath.errors import TranspathError
 from transpath.search import _jps as J
-from transpath.search import _jps_guided as G
 from transpath.search import _kernels as K
 from transpath.search.checks import (
     check_floor,
@@ -67,7 +67,7 @@ def guided_jps_batch(algorithm: str, grids: np.ndarray | Sequence[np.ndarray],
     ``grids``, ``starts``, ``goals``: as :func:`transpath.search.search_batch`; ``maps``:
     per-task (H, W) scores (gbfs, focal_search) or cf maps (wastar_cf; >= 0), ignored by
     ``jps``. ``weight``: Focal's bound (>= 1). ``spin``: busy-wait rounds per expansion
-    (``_jps_guided.spin_rounds``; 0 = none). Returns one :class:`SearchResult` per task.
+    (``guided_jps_kernels.spin_rounds``; 0 = none). Returns one :class:`SearchResult` per task.
     """
     if algorithm not in GUIDED:
         raise TranspathError(f"algorithm: unknown {algorithm!r}; choose from "
