@@ -863,3 +863,21 @@ def test_ground_truth_uses_the_search_theta_star():
         np.testing.assert_array_equal(np.argwhere(gt.theta_cells),
                                       np.unique(theta_path_cells(grid, res.path), axis=0))
         np.testing.assert_array_equal(gt.hstar, dijkstra(grid, t, corner_cutting=cc))
+
+
+def test_gbfs_takes_the_shorter_parent_of_a_closed_node():
+    # found by a random search: GBFS reaches a closed node again, cheaper; without taking
+    # the shorter parent its path would cost 8.83 instead of 8.24 (same expansions)
+    grid = np.array([[0, 1, 0, 1, 0, 0], [0, 0, 1, 0, 0, 0], [0, 0, 1, 0, 0, 0],
+                     [0, 0, 0, 0, 0, 0], [0, 0, 0, 1, 0, 0], [0, 0, 0, 0, 0, 0]], bool)
+    score = np.array([[0.70, 0.33, 0.18, 0.67, 0.36, 0.33], [0.94, 0.20, 0.51, 0.02, 0.16, 0.88],
+                      [0.79, 0.56, 0.22, 0.56, 0.01, 0.71], [0.72, 0.65, 0.61, 0.07, 0.25, 0.57],
+                      [0.39, 0.99, 0.92, 0.15, 0.59, 0.70], [0.14, 0.31, 0.72, 0.90, 0.34, 0.24]])
+    s, t = (0, 0), (5, 5)
+    sc = {(r, c): score[r, c] for r in range(6) for c in range(6)}
+    res = gbfs(grid, s, t, score, corner_cutting=True)
+    found, path, exps = ref_search(grid, s, t, cc=True, mode="gbfs", score=sc, reopen=False)
+    assert found and (res.found, res.expansions) == (True, exps) == (True, 24)
+    np.testing.assert_array_equal(res.path, path)
+    check_path(grid, res, s, t, True)
+    assert res.cost == pytest.approx(4 + 3 * SQRT2)  # 8.24; the first parents gave 6 + 2 * SQRT2
