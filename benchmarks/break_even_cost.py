@@ -33,7 +33,7 @@ points, at every size): measured against predicted time. A* and the cell planner
 run the product kernels, which have no such hook: for them the line is the model.
 
     OMP_NUM_THREADS=1 NUMBA_NUM_THREADS=1 taskset -c 0 python benchmarks/break_even_cost.py \
-        --out docs/results/session10_break_even [--sizes 64,256,512,1024] [--verify 20]
+        --out docs/results/archive/session10_break_even [--sizes 64,256,512,1024] [--verify 20]
 """
 
 from __future__ import annotations

@@ -7,7 +7,7 @@ and vs training wall minutes, one line per configuration and planner) and ``curv
 (every row of every curve) to ``--out``:
 
     python benchmarks/compare_curves.py "ppm compact=out/curve_ppm" \\
-        "ppm cnn=out/curve_ppm_cnn" "cf compact=out/curve_cf" --out docs/results/curves
+        "ppm cnn=out/curve_ppm_cnn" "cf compact=out/curve_cf" --out docs/results/archive/curves
 """
 
 from __future__ import annotations

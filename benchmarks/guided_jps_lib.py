@@ -18,7 +18,7 @@ stepped onto, as for :func:`transpath.search.jps`. ``spin``: a busy-wait per exp
 for the benchmark of a per-expansion cost (``benchmarks/break_even_cost.py``).
 
 Not a planner: measured (``benchmarks/break_even_cost.py``, ``benchmarks/guided_jps.py``,
-docs/results/session10_break_even), it does not pay against plain JPS -- the network costs
+docs/results/archive/session10_break_even), it does not pay against plain JPS -- the network costs
 what it costs the cell planners, and GBFS / Focal over jump points expand more jump points
 than JPS, the PPM being near zero (noise) at most jump points.
 """

@@ -8,7 +8,7 @@
 #   bash scripts/neural_astar.sh evaluate   # the neural-astar row on the test split and OOD
 #
 # Needs data/tmp (`bash scripts/train_shipped.sh data`). Re-running a stage after an
-# interruption resumes it. TP and OUT can be overridden. Results: docs/results/README.md.
+# interruption resumes it. TP and OUT can be overridden. Results: docs/results/archive/README.md.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 TP=${TP:-.venv/bin/transpath}
@@ -57,7 +57,7 @@ evaluate)
     M=${MOVINGAI:-../shared/data/movingai/maps}
     "$TP" evaluate-ood --maps "$M/Berlin_1_256.map" "$M/maze512-32-0.map" \
         "$M/BigGameHunters.map" src/transpath/assets/example.map \
-        docs/results/session4_ood_maps/random25_64.map docs/results/session4_ood_maps/rings_64.map \
+        docs/results/archive/session4_ood_maps/random25_64.map docs/results/archive/session4_ood_maps/rings_64.map \
         --sizes 64 128 --tasks 150 --threads "${THREADS:-2}" \
         --planners "astar,wastar,neural-astar@$OUT/neural_astar.safetensors,focal-ppm,gbfs-ppm,wastar-cf" \
         --out "$OUT/ood"

@@ -8,7 +8,7 @@
 #                                           #    one thread; needs ppm.safetensors)
 #
 # The exact commands behind src/transpath/pretrained/ (docs/training.md explains each option;
-# docs/results/README.md has what each stage measured). Every stage is resumable: rerun the
+# docs/results/archive/README.md has what each stage measured). Every stage is resumable: rerun the
 # same command after an interruption. TP and OUT can be overridden.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
