@@ -25,7 +25,7 @@ import torch
 
 from transpath.evaluate.movingai import resolve_scen, scen_tasks
 from transpath.evaluate.ood import resolve_map
-from transpath.planners import Planner
+from transpath.planning.planners import Planner
 from transpath.search import search_batch, warmup
 
 

@@ -106,7 +106,7 @@ def scaled_tasks(map_name: str, factor: int, n: int
 
 def load_planners(cc: bool, names: tuple[str, ...], precision: str = "fp32",
                   safeguard: bool = False) -> dict:
-    from transpath.planners import Planner
+    from transpath.planning.planners import Planner
 
     out = {}
     for name in names:

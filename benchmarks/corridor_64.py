@@ -1,6 +1,6 @@
 """GBFS+PPM on 64x64 maps: the raw PPM as the key against the pyramid's corridor score.
 
-On maps larger than one tile the PPM planners search :func:`transpath.pyramid.corridor_score`
+On maps larger than one tile the PPM planners search :func:`transpath.planning.pyramid.corridor_score`
 (cells within one cell of PPM >= threshold score 1 and are searched in A*'s order, the rest
 rounded down to bands); on 64x64 maps they search the network's PPM as it is. This runs
 both on the same tasks: the generalisation suite's procedural families at 64x64 (4 maps x 6
@@ -20,8 +20,8 @@ import numpy as np
 from transpath.data import open_dataset
 from transpath.evaluate import LazyTasks, select_tasks
 from transpath.evaluate.suite import family_tasks
-from transpath.planners import Planner
-from transpath.pyramid import corridor_score
+from transpath.planning.planners import Planner
+from transpath.planning.pyramid import corridor_score
 
 FAMILIES = ("warehouse", "traps", "rings", "random", "maze", "rooms", "city")
 VARIANTS = ((0.5, 8), (0.5, 0), (0.3, 8))  # (corridor threshold, bands outside; 0 = raw)

@@ -17,7 +17,7 @@ import numpy as np
 
 from transpath.assets import example_map, example_scen
 from transpath.io import read_map, read_scen
-from transpath.planners import Planner, resolve_planner
+from transpath.planning.planners import Planner, resolve_planner
 
 DEFAULT = ("wastar,wastar-cf,astar-hl,focal-ppm,gbfs-ppm,"
            "wastar-cf@official,focal-ppm@official,gbfs-ppm@official")

@@ -28,8 +28,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from transpath.model import make_input
-from transpath.planners import load_planner_model
+from transpath.nn.model import make_input
+from transpath.planning.planners import load_planner_model
 
 
 def inputs(b: int, size: int, seed: int) -> np.ndarray:
@@ -111,7 +111,7 @@ def main() -> None:
     ap.add_argument("--no-compile", action="store_true", help="skip torch.compile")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
-    from transpath.onnx import export_onnx
+    from transpath.nn.onnx import export_onnx
 
     model, _, source = load_planner_model("ppm", None)
     model = model.float().eval()

@@ -4,7 +4,7 @@ For each map, the longest ``--buckets`` scen buckets (``--per-bucket`` tasks eac
 corner cutting: A* as the reference, then GBFS+PPM and FS+PPM guided by
 
 * ``native``: the network on the whole map (what transpath did before the pyramid);
-* ``pyramid``: :mod:`transpath.pyramid` as shipped: the top route is A* on the map's
+* ``pyramid``: :mod:`transpath.planning.pyramid` as shipped: the top route is A* on the map's
   block graph;
 
 (the variants ``pyramid+network`` and ``pyramid-pooled`` of earlier sessions lost and were
@@ -30,7 +30,7 @@ import torch
 
 from transpath.evaluate.movingai import map_class, resolve_scen, scen_tasks
 from transpath.evaluate.ood import resolve_map
-from transpath.planners import Planner
+from transpath.planning.planners import Planner
 from transpath.search import search_batch
 
 DEFAULT_MAPS = ("Berlin_1_256,Boston_0_256,Paris_1_256,AR0011SR,BigGameHunters,brc202d,"

@@ -27,7 +27,7 @@ PLANNERS = {"ppm": ["gbfs-ppm", "focal-ppm"], "cf": ["wastar-cf"], "h": ["astar-
 
 def snapshot_points(run: Path, every: int = 1) -> list[tuple[Path, dict]]:
     """(path, metadata) of the run's snapshots, oldest first, every ``every``-th + the last."""
-    from transpath.weights import read_metadata
+    from transpath.nn.weights import read_metadata
 
     snaps = sorted((run / "snapshots").glob("step_*.safetensors"))
     if not snaps:

@@ -22,7 +22,7 @@ import time
 
 import torch
 
-from transpath.model import PRESETS, build_model
+from transpath.nn.model import PRESETS, build_model
 
 
 def _input(batch: int, size: int, channels_last: bool) -> tuple[torch.Tensor, torch.Tensor]:

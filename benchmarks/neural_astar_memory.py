@@ -1,7 +1,7 @@
 """Peak memory of one differentiable-A* training step, with and without checkpointing.
 
 Neural A*'s users report memory growing with search length on large maps: backward
-through T expansions keeps T iterations' tensors. :class:`transpath.neural_astar.
+through T expansions keeps T iterations' tensors. :class:`transpath.nn.neural_astar.
 DifferentiableAstar` bounds it with ``checkpoint_every=K`` (only every K-th state is
 kept; the iterations in between are recomputed in backward). Each configuration runs
 in a fresh subprocess; the number is that process's peak resident memory minus its
@@ -30,7 +30,7 @@ def _one(size: int, batch: int, tmax: float, every: int | None, threads: int) ->
     import numpy as np
     import torch
 
-    from transpath.neural_astar import DifferentiableAstar
+    from transpath.nn.neural_astar import DifferentiableAstar
 
     torch.set_num_threads(threads)
     rng = np.random.default_rng(size)

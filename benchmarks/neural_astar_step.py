@@ -3,7 +3,7 @@
 Batch of ``--batch`` TMP tasks at 64 x 64 (from ``--data``'s train split), the
 ``compact`` network as the encoder (as the paper did for Neural A*, "for a fairer
 comparison"). Neural A* step: network -> per-cell cost map (its output in [0, 1]) ->
-:class:`transpath.neural_astar.DifferentiableAstar` (straight-through softmax
+:class:`transpath.nn.neural_astar.DifferentiableAstar` (straight-through softmax
 selection) -> L1 between the CLOSED map and the optimal path map -> backward -> Adam.
 Direct step: network -> cf -> masked MSE against the ground-truth cf -> backward ->
 Adam. Prints the median of ``--steps`` timed steps of each, their ratio, and the
@@ -37,8 +37,8 @@ def main() -> None:
     torch.set_num_threads(args.threads)
 
     from transpath.data import open_dataset
-    from transpath.model import ModelConfig, TransPathNet, make_input
-    from transpath.neural_astar import DifferentiableAstar
+    from transpath.nn.model import ModelConfig, TransPathNet, make_input
+    from transpath.nn.neural_astar import DifferentiableAstar
     from transpath.search import path_from_distances
 
     ds = open_dataset(args.data, "train")

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from transpath.model import build_model, make_input
+from transpath.nn.model import build_model, make_input
 
 
 def forward_ms(model, x, bf16: bool, channels_last: bool, repeats: int) -> tuple[float, torch.Tensor]:
@@ -66,8 +66,8 @@ def planning(official_from: str | None, n_tasks: int) -> None:
 
     from transpath.data import BuildConfig, build_dataset, open_dataset
     from transpath.evaluate import evaluate_planners, format_table, select_tasks
-    from transpath.official import fetch_official, load_official
-    from transpath.planners import Planner
+    from transpath.nn.official import fetch_official, load_official
+    from transpath.planning.planners import Planner
 
     with tempfile.TemporaryDirectory() as tmp:
         if official_from:

@@ -31,7 +31,7 @@ import numpy as np
 
 from transpath.data.families import FAMILIES
 from transpath.evaluate.suite import MOVINGAI_CLASSES, suite_task_sets
-from transpath.planners import Planner, planner_spec
+from transpath.planning.planners import Planner, planner_spec
 
 SQRT2 = 2 ** 0.5
 
@@ -91,7 +91,7 @@ def main() -> None:
     astar = Planner("astar")
     ks = [float(k) for k in args.ks.split(",")]
     for name in args.planners.split(","):
-        from transpath.planners import weights_in_dir
+        from transpath.planning.planners import weights_in_dir
 
         spec = planner_spec(name)
         w = weights_in_dir(args.weights_dir, spec.mode) if args.weights_dir else None

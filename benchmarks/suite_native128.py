@@ -15,7 +15,7 @@ import numpy as np
 from transpath.data.families import FAMILIES
 from transpath.evaluate import evaluate_planners
 from transpath.evaluate.suite import family_tasks
-from transpath.planners import Planner
+from transpath.planning.planners import Planner
 
 
 class NativePlanner(Planner):

@@ -34,8 +34,8 @@ def main() -> None:
     import torch
 
     from transpath.data import TorchTaskDataset, open_dataset
-    from transpath.official import load_official
-    from transpath.weights import load_weights
+    from transpath.nn.official import load_official
+    from transpath.nn.weights import load_weights
 
     torch.set_num_threads(args.threads)
     ds = open_dataset(args.data, args.split)

@@ -177,7 +177,7 @@ def test_train_out_a_file_is_one_line_exit_2(tmp_path: Path) -> None:
 def test_a_failed_fetch_leaves_no_empty_destination(tmp_path: Path) -> None:
     from transpath.data.movingai import fetch_movingai
     from transpath.data.mp import fetch_mp
-    from transpath.official import fetch_official
+    from transpath.nn.official import fetch_official
 
     empty = tmp_path / "empty"
     empty.mkdir()
@@ -220,7 +220,7 @@ WALL = "type octile\nheight 8\nwidth 8\nmap\n" + "...@....\n" * 8
 @pytest.mark.parametrize("name", ["oracle-wastar-cf", "oracle-focal-ppm", "oracle-gbfs-ppm",
                                   "oracle-astar-hl"])
 def test_oracle_planners_report_an_unreachable_goal_as_not_found(name: str) -> None:
-    from transpath.planners import plan
+    from transpath.planning.planners import plan
 
     g = np.zeros((8, 8), dtype=bool)
     g[:, 3] = True
@@ -262,7 +262,7 @@ def _crafted(path: Path, tensors: dict | None = None, **config: object) -> Path:
     import torch
     from safetensors.torch import save_file
 
-    from transpath.model import ModelConfig
+    from transpath.nn.model import ModelConfig
 
     cfg = {**ModelConfig.preset("paper", "ppm").to_dict(), **config}
     save_file(tensors or {"x": torch.zeros(1)}, str(path),
@@ -275,7 +275,7 @@ def no_real_network(monkeypatch):
     """Fail the test if a TransPathNet is built anywhere but on torch's meta device."""
     import torch
 
-    import transpath.weights as w
+    import transpath.nn.weights as w
 
     real = w.TransPathNet
 
@@ -297,7 +297,7 @@ def no_real_network(monkeypatch):
 ])
 def test_a_crafted_weights_file_is_refused_before_any_network_is_built(
         tmp_path: Path, no_real_network, config: dict, needle: str) -> None:
-    from transpath.weights import check_weights, load_weights
+    from transpath.nn.weights import check_weights, load_weights
 
     f = _crafted(tmp_path / "crafted.safetensors", **config)
     t0 = time.process_time()
@@ -312,8 +312,8 @@ def test_a_tensor_of_the_wrong_shape_is_refused_from_the_header(tmp_path: Path,
                                                                 no_real_network) -> None:
     import torch
 
-    from transpath.model import ModelConfig
-    from transpath.weights import expected_tensors, load_weights
+    from transpath.nn.model import ModelConfig
+    from transpath.nn.weights import expected_tensors, load_weights
 
     shapes = expected_tensors(ModelConfig.preset("paper", "ppm"))
     tensors = {k: torch.zeros(s) for k, s in shapes.items()}
@@ -358,7 +358,7 @@ def test_a_crafted_weights_file_is_one_line_with_bounded_memory(tmp_path: Path,
 
 
 def test_model_config_limits_keep_the_presets() -> None:
-    from transpath.model import CONFIG_LIMITS, PRESETS, ModelConfig, TransPathNet
+    from transpath.nn.model import CONFIG_LIMITS, PRESETS, ModelConfig, TransPathNet
 
     for preset in PRESETS:
         TransPathNet(ModelConfig.preset(preset, "ppm"))

@@ -102,8 +102,8 @@ def test_non_ascii_map_cells_are_named(tmp_path):
 
 def test_weights_and_data_paths_say_what_they_are(tmp_path):
     from transpath.data import open_dataset
-    from transpath.planners import load_planner_model
-    from transpath.weights import read_metadata
+    from transpath.nn.weights import read_metadata
+    from transpath.planning.planners import load_planner_model
 
     with pytest.raises(TranspathError, match="is a folder, not a weights file"):
         load_planner_model("ppm", tmp_path)
@@ -236,8 +236,8 @@ def test_fetch_movingai_verifies_and_is_found_by_name(tmp_path, monkeypatch):
 
 
 def test_huge_map_for_the_network_is_refused_before_allocating(tmp_path):
-    from transpath.model import ModelConfig
-    from transpath.planners import check_network_memory
+    from transpath.nn.model import ModelConfig
+    from transpath.planning.planners import check_network_memory
 
     cfg = ModelConfig.preset("compact", "ppm")
     check_network_memory(cfg, 256, 256)  # 1,024 tokens: fine
@@ -249,7 +249,7 @@ def test_huge_map_for_the_network_is_refused_before_allocating(tmp_path):
     r = _cli("solve", str(m), "--start", "0,0", "--goal", "2047,2047", "--planner", "wastar-cf")
     assert r.returncode == 2 and r.stderr.startswith("error: grid 2048x2048")
     assert "Traceback" not in r.stderr
-    # ... while the PPM planners guide it through 64x64 tiles (transpath.pyramid)
+    # ... while the PPM planners guide it through 64x64 tiles (transpath.planning.pyramid)
     r = _cli("solve", str(m), "--start", "0,0", "--goal", "2047,2047", "--planner", "gbfs-ppm")
     assert r.returncode == 0, r.stderr
     assert "2047,2047" in r.stdout and "yes" in r.stdout

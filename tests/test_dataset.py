@@ -54,7 +54,7 @@ def test_task_maps(ds_dir: Path) -> None:
 
 @pytest.mark.parametrize("mode", ["ppm", "cf", "h"])
 def test_torch_samples(ds_dir: Path, mode: str) -> None:
-    from transpath.model import h_scale
+    from transpath.nn.model import h_scale
 
     td = TorchTaskDataset(ds_dir, "val", mode)
     ds = open_dataset(ds_dir, "val")

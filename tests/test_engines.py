@@ -9,8 +9,8 @@ import torch
 
 from transpath.errors import TranspathError
 from transpath.grid import path_cost
-from transpath.model import make_input
-from transpath.planners import Planner, load_planner_model
+from transpath.nn.model import make_input
+from transpath.planning.planners import Planner, load_planner_model
 
 
 def _inputs(b, h, w, seed=0):
@@ -31,7 +31,7 @@ def ppm_model():
 def test_onnx_export_matches_torch(tmp_path, ppm_model):
     onnx = pytest.importorskip("onnx")
     ort = pytest.importorskip("onnxruntime")
-    from transpath.onnx import export_onnx
+    from transpath.nn.onnx import export_onnx
 
     path = export_onnx(ppm_model, tmp_path / "ppm.onnx")
     meta = {p.key: p.value for p in onnx.load(str(path)).metadata_props}
@@ -49,7 +49,7 @@ def test_onnx_export_matches_torch(tmp_path, ppm_model):
 def test_export_cli(tmp_path):
     pytest.importorskip("onnx")
     out = tmp_path / "ppm.onnx"
-    from transpath.planners import shipped_weights_path
+    from transpath.planning.planners import shipped_weights_path
 
     r = subprocess.run([sys.executable, "-m", "transpath.cli", "export",
                         str(shipped_weights_path("ppm")), "--format", "onnx", "--out", str(out)],

@@ -25,9 +25,9 @@ from transpath.evaluate import (
 )
 from transpath.evaluate.ood import ood_tasks, run_evaluation_ood
 from transpath.grid import blocked_fraction, rescale_grid
-from transpath.model import ModelConfig, TransPathNet
-from transpath.planners import PLANNER_NAMES, Planner, planner_spec
-from transpath.weights import save_weights
+from transpath.nn.model import ModelConfig, TransPathNet
+from transpath.nn.weights import save_weights
+from transpath.planning.planners import PLANNER_NAMES, Planner, planner_spec
 
 torch.set_num_threads(1)
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -185,7 +185,7 @@ def test_run_evaluation_writes_all_files(tiny_data, tiny_weights, tmp_path):
 
 def test_run_evaluation_compare_official(tiny_data, tmp_path, monkeypatch):
     src = require_shared("transpath_weights")
-    from transpath.official import fetch_official
+    from transpath.nn.official import fetch_official
 
     monkeypatch.setenv("TRANSPATH_CACHE", str(tmp_path / "cache"))
     fetch_official(from_dir=src, progress=False)
@@ -201,7 +201,7 @@ def test_run_evaluation_compare_official(tiny_data, tmp_path, monkeypatch):
 
 
 def test_default_run_skips_missing_weights(tiny_data, tmp_path, monkeypatch):
-    import transpath.planners as P
+    import transpath.planning.planners as P
 
     monkeypatch.setattr(P, "shipped_weights_path", lambda mode, cc=True: tmp_path / f"{mode}.st")
     notes = []
@@ -324,7 +324,7 @@ def test_run_evaluation_ood(tmp_path):
 
 
 def test_demo_with_and_without_weights(tmp_path, tiny_weights, monkeypatch):
-    import transpath.planners as P
+    import transpath.planning.planners as P
     from transpath.evaluate.demo import run_demo
 
     monkeypatch.setattr(P, "shipped_weights_path", lambda mode, cc=True: tmp_path / f"{mode}.st")
@@ -349,8 +349,8 @@ def test_planners_share_a_network_pass_only_with_the_same_pyramid():
     """Two PPM planners on one model share predictions in an evaluation only when their
     pyramid settings agree (on a large grid those shape the map)."""
     from transpath.evaluate.core import _net_key
-    from transpath.planners import Planner
-    from transpath.pyramid import PyramidConfig
+    from transpath.planning.planners import Planner
+    from transpath.planning.pyramid import PyramidConfig
 
     a = Planner.from_pretrained("gbfs-ppm", device="cpu")
     b = Planner("focal-ppm", a.model)

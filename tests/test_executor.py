@@ -77,7 +77,7 @@ def test_chunked_suite_gives_the_same_numbers(tmp_path):
 
 
 def test_prebuilt_planners_do_not_go_out(tiny_data, tmp_path):
-    from transpath.planners import Planner
+    from transpath.planning.planners import Planner
 
     with pytest.raises(TranspathError, match="needs its planners by name"):
         run_evaluation(tiny_data, tmp_path / "x", prebuilt={"astar": Planner("astar")},

@@ -13,8 +13,8 @@ from transpath.data import groundtruth as G
 from transpath.data.diverse import DIVERSE_CLASSES, generate_diverse, generate_diverse_split
 from transpath.errors import TranspathError
 from transpath.grid import octile_map
-from transpath.model import build_model, make_input, residual_scale
-from transpath.planners import Planner
+from transpath.nn.model import build_model, make_input, residual_scale
+from transpath.planning.planners import Planner
 from transpath.train import TrainConfig, TransPathModule, export_run, fit
 
 TINY = dict(widths=[8, 8, 16, 16], n_heads=2, n_transformer_blocks=1)
@@ -171,7 +171,7 @@ def test_ppm_never_marks_a_worse_route_as_path(seed):
 
 def test_mode_tables_agree():
     from transpath.data.dataset import MODE_HEADS as DATA_HEADS
-    from transpath.model import MODE_HEADS
+    from transpath.nn.model import MODE_HEADS
 
     assert DATA_HEADS == MODE_HEADS
 

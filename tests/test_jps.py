@@ -278,7 +278,7 @@ def test_batch_matches_single_calls_and_shares_buffers():
 def test_solve_planner_and_cli(tmp_path):
     from transpath.cli import app
     from transpath.io import write_map
-    from transpath.planners import Planner
+    from transpath.planning.planners import Planner
 
     rng = np.random.default_rng(5)
     grid = rng.random((40, 50)) < 0.25

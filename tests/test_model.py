@@ -1,4 +1,4 @@
-"""Tests for transpath.model: presets, shapes, output range, errors, inputs."""
+"""Tests for transpath.nn.model: presets, shapes, output range, errors, inputs."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 import torch
 
 from transpath.errors import TranspathError
-from transpath.model import (
+from transpath.nn.model import (
     MODES,
     PRESETS,
     ModelConfig,

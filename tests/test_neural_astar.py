@@ -1,4 +1,4 @@
-"""Differentiable A* (transpath.neural_astar): in the exact-selection limit it is the
+"""Differentiable A* (transpath.nn.neural_astar): in the exact-selection limit it is the
 compiled A*; the straight-through selection passes gradients to the cost map."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ import pytest
 import torch
 
 from transpath.errors import TranspathError
-from transpath.neural_astar import DifferentiableAstar
+from transpath.nn.neural_astar import DifferentiableAstar
 from transpath.search import astar
 
 
@@ -146,7 +146,7 @@ def test_exact_selection_with_a_heuristic_map_equals_the_compiled_wastar_cf() ->
     """``--objective diff-astar`` for cf searches with f = g + octile / cf: WA*+CF. Its
     heuristic is inconsistent; the differentiable search never re-opens a closed cell (as
     Neural A*), which is the compiled search with ``reopen=False``."""
-    from transpath.neural_astar import octile_maps
+    from transpath.nn.neural_astar import octile_maps
     from transpath.search import wastar_cf
 
     rng = np.random.default_rng(21)

@@ -1,4 +1,4 @@
-"""Tests for transpath.official: exact port of the official TransPath weights."""
+"""Tests for transpath.nn.official: exact port of the official TransPath weights."""
 
 from __future__ import annotations
 
@@ -15,8 +15,8 @@ import torch
 from conftest import require_shared
 from transpath.errors import TranspathError
 from transpath.io.transpath_xml import read_transpath_xml
-from transpath.model import make_input
-from transpath.official import (
+from transpath.nn.model import make_input
+from transpath.nn.official import (
     OFFICIAL_FILES,
     _load_state_dict,
     convert_official_state_dict,
@@ -76,7 +76,7 @@ def test_port_reproduces_official_predictions(ported, tasks):
 
 
 def test_ported_file_metadata(ported):
-    from transpath.weights import read_metadata
+    from transpath.nn.weights import read_metadata
 
     md = read_metadata(ported["ppm"])
     assert "AIRI-Institute/TransPath@7e471c8981ac96996eb5806083b9539477c631a0" in md["source"]

@@ -10,8 +10,9 @@ import torch
 
 from transpath.errors import TranspathError
 from transpath.grid import path_cost
-from transpath.model import ModelConfig, TransPathNet, h_scale
-from transpath.planners import (
+from transpath.nn.model import ModelConfig, TransPathNet, h_scale
+from transpath.nn.weights import save_weights
+from transpath.planning.planners import (
     PLANNER_NAMES,
     Planner,
     ground_truth_map,
@@ -21,7 +22,6 @@ from transpath.planners import (
     shipped_weights_path,
 )
 from transpath.search import astar
-from transpath.weights import save_weights
 
 torch.set_num_threads(1)
 
@@ -130,7 +130,7 @@ def test_classic_planners_plan_as_the_solve_algorithms(name, monkeypatch):
     import transpath.search as S
     from transpath.assets import example_map, example_scen
     from transpath.io import read_map, read_scen
-    from transpath.planners import plan_on_grid
+    from transpath.planning.planners import plan_on_grid
 
     grid = read_map(example_map())
     tasks = [(e.start, e.goal) for e in read_scen(example_scen())] * 6  # 72: two chunks
@@ -186,7 +186,7 @@ def test_model_requirements(weights_dir):
 
 
 def test_missing_shipped_weights_clear_error(monkeypatch, tmp_path):
-    import transpath.planners as P
+    import transpath.planning.planners as P
 
     monkeypatch.setattr(P, "shipped_weights_path",
                         lambda mode, cc=True: tmp_path / f"{mode}.safetensors")
@@ -209,7 +209,7 @@ def test_shipped_weights_follow_the_move_rule():
 
 
 def test_weights_in_dir_prefers_the_mode_file_then_the_shared_one(tmp_path):
-    from transpath.planners import weights_in_dir
+    from transpath.planning.planners import weights_in_dir
 
     assert weights_in_dir(tmp_path, "cf") is None
     (tmp_path / "field.safetensors").write_bytes(b"x")
@@ -393,7 +393,7 @@ def test_solve_with_planner(weights_dir, tmp_path, monkeypatch, capsys):
 
 
 def test_plan_batch_searches_large_maps_a_few_at_a_time(monkeypatch):
-    import transpath.planners as P
+    import transpath.planning.planners as P
     import transpath.search as S
     from transpath.search import chunk_ranges
 
@@ -437,7 +437,7 @@ def test_every_entry_point_defaults_to_one_precision():
 
     cli_eval = importlib.import_module("transpath.cli.evaluate")
     cli_serve = importlib.import_module("transpath.cli.serve")  # the package shadows both
-    from transpath.planners import DEFAULT_PRECISION, Planner, plan
+    from transpath.planning.planners import DEFAULT_PRECISION, Planner, plan
     from transpath.web.service import PlaygroundConfig
 
     assert DEFAULT_PRECISION == "fp32"

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 import torch
 
-from transpath.model import out_channels
-from transpath.planners import Planner, serves_mode, shipped_weights_path
-from transpath.weights import load_weights
+from transpath.nn.model import out_channels
+from transpath.nn.weights import load_weights
+from transpath.planning.planners import Planner, serves_mode, shipped_weights_path
 
 SHIPPED = ["ppm", "cf", "h"]  # the modes whose weights this release ships (all of them)
 

@@ -1,10 +1,10 @@
-"""The coarse-to-fine guidance for maps larger than one network tile (transpath.pyramid)."""
+"""The coarse-to-fine guidance for maps larger than one network tile (transpath.planning.pyramid)."""
 
 import numpy as np
 import pytest
 
 from transpath.errors import TranspathError
-from transpath.pyramid import (
+from transpath.planning.pyramid import (
     PyramidConfig,
     corridor_score,
     level_grid,
@@ -121,7 +121,7 @@ def test_pyramid_ppm_feeds_the_network_tiles_only_and_batches_tasks():
 def test_pyramid_cache_and_groups_change_nothing(monkeypatch):
     """Reused level arrays (zeroed where written), cached block graphs and pooled
     fractions, and tasks cut into groups give exactly the maps of a fresh single run."""
-    import transpath.pyramid as PY
+    import transpath.planning.pyramid as PY
 
     rng = np.random.default_rng(4)
     grid = random_grid(200, 170, seed=5)
@@ -158,7 +158,7 @@ def test_pyramid_cache_and_groups_change_nothing(monkeypatch):
 
 @pytest.fixture(scope="module")
 def ppm_planners():
-    from transpath.planners import Planner
+    from transpath.planning.planners import Planner
 
     return {n: Planner.from_pretrained(n, corner_cutting=False) for n in ("gbfs-ppm", "focal-ppm")}
 
@@ -215,7 +215,7 @@ def test_block_graph_connects_exactly_what_the_map_connects(cc):
     from scipy import ndimage
     from scipy.sparse import csgraph
 
-    from transpath.pyramid import block_graph
+    from transpath.planning.pyramid import block_graph
 
     for seed in range(4):
         g = random_grid(37, 50, density=0.35, seed=seed)
@@ -241,7 +241,7 @@ def test_block_graph_connects_exactly_what_the_map_connects(cc):
 
 
 def test_block_route_takes_the_door_a_pooled_grid_misses():
-    from transpath.pyramid import block_graph
+    from transpath.planning.pyramid import block_graph
 
     g = np.zeros((64, 64), bool)
     g[:, 33] = True  # a one-cell wall: its 4x4 blocks are only 25% blocked...
@@ -366,7 +366,7 @@ def test_native_side_follows_the_weights_training_sizes(ppm_planners):
     assert native_side(PyramidConfig(native=96), {"train_map_sizes": "[64, 128]"}) == 96
     with pytest.raises(TranspathError, match="native"):
         PyramidConfig(native=4)
-    from transpath.planners import Planner
+    from transpath.planning.planners import Planner
 
     p = ppm_planners["gbfs-ppm"]
     q = Planner("gbfs-ppm", p.model, weights_metadata={"train_map_sizes": "[64, 128]"})

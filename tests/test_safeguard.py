@@ -1,11 +1,11 @@
-"""The learned planners' safeguard (transpath.safeguard): expansion budgets, then A*."""
+"""The learned planners' safeguard (transpath.planning.safeguard): expansion budgets, then A*."""
 
 import numpy as np
 import pytest
 
-from transpath import safeguard
 from transpath.errors import TranspathError
-from transpath.planners import Planner
+from transpath.planning import safeguard
+from transpath.planning.planners import Planner
 from transpath.search import astar, search_batch
 
 

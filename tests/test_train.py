@@ -198,7 +198,7 @@ def test_time_limit_stops_with_checkpoint_and_resume_completes(full_run, tiny_da
 
 def test_export_round_trip(full_run, tiny_data, tmp_path):
     from transpath.data.dataset import manifest_sha256
-    from transpath.weights import load_weights
+    from transpath.nn.weights import load_weights
 
     run, res = full_run
     sd, _, _ = final_weights(run)
@@ -286,7 +286,7 @@ def test_init_weights_and_unreadable_checkpoint(full_run, tiny_data, tmp_path):
 
 
 def test_warm_start_counts_the_init_weights_training_hours(full_run, tiny_data, tmp_path):
-    from transpath.weights import RESERVED_KEYS, load_weights, save_weights
+    from transpath.nn.weights import RESERVED_KEYS, load_weights, save_weights
 
     run, _ = full_run
     model, meta = load_weights(export_run(run, tmp_path / "w.safetensors"))
@@ -395,7 +395,7 @@ def test_diff_astar_training_runs_exports_and_plans(mode, tiny_data, tmp_path):
     """Neural A* (mode cost) and cf through differentiable A*: a tiny run, its export,
     and the planner that uses it."""
     from transpath.data import open_dataset
-    from transpath.planners import Planner
+    from transpath.planning.planners import Planner
 
     torch.set_num_threads(1)
     cfg = tiny_config(mode=mode, objective="diff-astar", epochs=1, samples_per_epoch=16,

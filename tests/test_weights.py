@@ -1,4 +1,4 @@
-"""Tests for transpath.weights: safetensors round trip and clear errors."""
+"""Tests for transpath.nn.weights: safetensors round trip and clear errors."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ import torch
 from safetensors.torch import load_file, save_file
 
 from transpath.errors import TranspathError
-from transpath.model import ModelConfig, TransPathNet, build_model, make_input
-from transpath.weights import load_weights, read_metadata, save_weights
+from transpath.nn.model import ModelConfig, TransPathNet, build_model, make_input
+from transpath.nn.weights import load_weights, read_metadata, save_weights
 
 torch.set_num_threads(1)
 

@@ -11,8 +11,8 @@ The front door (imported on first use, so ``import transpath`` stays fast)::
     a = transpath.astar(grid, (42, 12), (56, 60))                      # a SearchResult
 
 =================  =====================================================================
-``plan``           one task with a named planner (:func:`transpath.planners.plan`)
-``Planner``        a planner holding its network, for batches (:mod:`transpath.planners`)
+``plan``           one task with a named planner (:func:`transpath.planning.planners.plan`)
+``Planner``        a planner holding its network, for batches (:mod:`transpath.planning.planners`)
 ``astar``          A* and the other classic searches: ``jps``, ``solve``, ``search_batch`` ...
 ``read_map``       MovingAI files: ``read_scen``, ``write_map``, ``write_scen``
 ``example_map``    the built-in example map (``example_scen``: its tasks)
@@ -30,8 +30,8 @@ __version__ = "0.1.0"
 
 #: name -> module that defines it (loaded lazily by ``__getattr__``)
 _LAZY: dict[str, str] = {
-    "plan": "transpath.planners", "Planner": "transpath.planners",
-    "PlanResult": "transpath.planners", "PLANNER_NAMES": "transpath.planners",
+    "plan": "transpath.planning.planners", "Planner": "transpath.planning.planners",
+    "PlanResult": "transpath.planning.planners", "PLANNER_NAMES": "transpath.planning.planners",
     "astar": "transpath.search", "jps": "transpath.search", "solve": "transpath.search",
     "search_batch": "transpath.search", "SearchResult": "transpath.search",
     "read_map": "transpath.io", "read_scen": "transpath.io", "write_map": "transpath.io",

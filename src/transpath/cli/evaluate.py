@@ -102,7 +102,7 @@ _PLANNERS_HELP = (
 
 
 _SAFEGUARD_HELP = ("Learned planners stop after an expansion budget and fall back to A* "
-                   "(both searches counted; transpath.safeguard). --no-safeguard: the "
+                   "(both searches counted; transpath.planning.safeguard). --no-safeguard: the "
                    "learned search alone.")
 
 

@@ -1,7 +1,7 @@
 """``transpath solve``: plan on a MovingAI map, for one task or a whole ``.scen`` file.
 
 Orchestration only: reading files (:mod:`transpath.io`), planning the tasks with one
-:class:`~transpath.planners.Planner` (the classic algorithms are planners without a
+:class:`~transpath.planning.planners.Planner` (the classic algorithms are planners without a
 learned map), printing a table or JSON Lines, drawing a plot (:mod:`transpath.plot`).
 """
 
@@ -162,7 +162,7 @@ def solve(
         help="What plans (default astar): a classic algorithm, "
              f"{', '.join(CLASSIC_PLANNERS)} (each is described above), a learned planner, "
              f"{', '.join(LEARNED_PLANNERS)}, or oracle-<learned> on the ground truth for "
-             f"{', '.join(ORACLE_BASES)}; see transpath.planners."),
+             f"{', '.join(ORACLE_BASES)}; see transpath.planning.planners."),
     weights: str | None = typer.Option(
         None, "--weights", metavar="FILE|official",
         help="Network of --planner: a .safetensors file, or 'official' (the official "
@@ -223,7 +223,7 @@ def solve(
         err.print(f"warning: the scen tasks name map {entries[0].map!r}, "
                   f"solving them on {map_path}")
 
-    from transpath.planners import Planner, plan_on_grid
+    from transpath.planning.planners import Planner, plan_on_grid
 
     lp = Planner.from_pretrained(name.spec.name, name.weights, corner_cutting=corner_cutting)
     results = plan_on_grid(lp, grid, tasks, expanded_first=plot is not None)
@@ -308,7 +308,7 @@ def _write_plot(plot: Path, grid: np.ndarray, task: tuple, result: object, row: 
     overlay, overlay_label, overlay_range = None, "overlay", None
     mode = lp.mode  # type: ignore[attr-defined]
     if mode in NETWORK_MAPS:
-        from transpath.planners import overlay_map
+        from transpath.planning.planners import overlay_map
 
         overlay = overlay_map(result, mode)
         kind = "ground-truth" if lp.spec.oracle else "predicted"  # type: ignore[attr-defined]

@@ -170,7 +170,7 @@ def _parse_model_set(items: list[str]) -> dict[str, Any]:
     """``["KEY=VALUE", ...]`` (VALUE parsed as JSON, else kept as a string) -> dict."""
     import dataclasses
 
-    from transpath.model import ModelConfig
+    from transpath.nn.model import ModelConfig
 
     fields = {f.name for f in dataclasses.fields(ModelConfig)} - {"name", "mode"}
     out: dict[str, Any] = {}
@@ -213,8 +213,8 @@ def export(
     else:
         import tempfile
 
-        from transpath.onnx import export_onnx
-        from transpath.weights import load_weights
+        from transpath.nn.onnx import export_onnx
+        from transpath.nn.weights import load_weights
 
         if dtype != "fp32":
             raise TranspathError("--dtype: ONNX models are exported in fp32")

@@ -21,7 +21,7 @@ def fetch_official_cmd(
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
     """Download the official TransPath weights, verify and convert them to safetensors."""
-    from transpath.official import fetch_official
+    from transpath.nn.official import fetch_official
 
     paths = fetch_official(dest=dest, from_dir=from_dir, progress=not quiet)
     for mode, path in paths.items():
@@ -31,7 +31,7 @@ def fetch_official_cmd(
 @weights_app.command("info")
 def info_cmd(path: Path = typer.Argument(..., help="A .safetensors weights file.")) -> None:
     """Print a weights file's metadata (model config, source, metrics...)."""
-    from transpath.weights import load_weights
+    from transpath.nn.weights import load_weights
 
     model, metadata = load_weights(path)
     for key in sorted(metadata):

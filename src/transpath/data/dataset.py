@@ -24,7 +24,7 @@ from transpath.errors import TranspathError
 from transpath.grid import octile_map
 from transpath.search import fields as F
 
-#: The heads (target channels) of each mode; the same table as transpath.model.MODE_HEADS
+#: The heads (target channels) of each mode; the same table as transpath.nn.model.MODE_HEADS
 #: (a test asserts they agree).
 MODE_HEADS: dict[str, tuple[str, ...]] = {
     "ppm": ("ppm",), "cf": ("cf",), "h": ("h",), "field": ("cf", "h"), "cost": ("cost",),
@@ -185,7 +185,7 @@ class TorchTaskDataset:
     float32 (1, H, W): the PPM target (values >= 0.95, else 0), cf, or h*/h_scale(H, W)
     clipped to [0, 1] (1 on unreachable free cells, 0 on blocked ones); for ``field``
     (2, H, W): cf and the residual (h* - octile)/residual_scale(H, W) clipped to
-    [0, 1] (1 on unreachable free cells, 0 on blocked ones), see :mod:`transpath.model`.
+    [0, 1] (1 on unreachable free cells, 0 on blocked ones), see :mod:`transpath.nn.model`.
     ``source`` is a dataset folder or an open :class:`TaskDataset`; memory maps are
     (re)opened lazily in each worker process. ``min_hardness`` keeps only tasks
     with hardness >= it. ``ppm_floor`` (in [0.95, 1)) rescales the stored PPM values
@@ -194,7 +194,7 @@ class TorchTaskDataset:
     sharper ridge to learn (the cells on an optimal path at 1, the band around it
     falling to 0 at its edge).
 
-    ``target='path'`` (training through differentiable A*, :mod:`transpath.neural_astar`)
+    ``target='path'`` (training through differentiable A*, :mod:`transpath.nn.neural_astar`)
     makes ``y`` float32 (3, H, W) for any mode: an optimal 8-connected path's cells (1.0,
     start and goal included; one optimal path, read off h* from the start), the start
     (one-hot) and the goal (one-hot). Mode ``cost`` (Neural A*'s cost map, no ground

@@ -19,7 +19,7 @@ Metrics (per planner, over the tasks A* solves; as in the paper's Table 1):
 :data:`SUMMARY_KEYS`), ``tasks.csv`` (one row per task and planner),
 ``boxplots.png``, ``examples.png`` and ``meta.json`` (settings, runtimes, weights).
 
-Planner labels (``--planners``): a planner name (:data:`transpath.planners.PLANNER_NAMES`,
+Planner labels (``--planners``): a planner name (:data:`transpath.planning.planners.PLANNER_NAMES`,
 ``-w<weight>`` suffixes allowed, e.g. ``focal-ppm-w4``), optionally followed by
 ``@official`` or ``@FILE.safetensors`` to choose its network; the row is then
 labelled ``official-<name>`` or ``<name>@<file stem>``. This makes the ablations
@@ -52,7 +52,7 @@ import numpy as np
 
 from transpath.errors import TranspathError
 from transpath.executor import Executor
-from transpath.planners import (
+from transpath.planning.planners import (
     DEFAULT_PRECISION,
     OFFICIAL_PLANNERS,
     PLANNER_NAMES,
@@ -106,7 +106,7 @@ class Evaluation:
     ``astar_expansions``: the reference; ``network_s`` / ``search_s``: label -> total
     seconds (network wall clock, search CPU); ``group``: (N,) labels of task groups
     (e.g. a map and size) or empty strings; ``fallback``: label -> (N,) bool, the tasks
-    where the safeguard (:mod:`transpath.safeguard`) stopped the learned search and A*
+    where the safeguard (:mod:`transpath.planning.safeguard`) stopped the learned search and A*
     planned instead (a label without an entry never fell back).
     """
 
@@ -491,9 +491,9 @@ def build_planners(items: Sequence[str], *, corner_cutting: bool = True,
     when present, else the shipped weights. With ``skip_missing`` a learned planner
     whose default weights are missing is left out and a note returned instead of
     raising. ``safeguard``: the learned planners' expansion budget with A* fallback
-    (:mod:`transpath.safeguard`). Returns (label -> planner, notes).
+    (:mod:`transpath.planning.safeguard`). Returns (label -> planner, notes).
     """
-    from transpath.planners import load_planner_model
+    from transpath.planning.planners import load_planner_model
 
     planners: dict[str, Planner] = {}
     notes: list[str] = []
@@ -758,7 +758,7 @@ def run_evaluation(data: str | Path, out: str | Path, *, split: str = "test",
     its ground truth was built with). Tasks: hardness >= ``min_hardness``, with
     ``limit`` a seeded sample. ``prebuilt``: label -> planner to use instead of
     building them from ``planners``. ``safeguard``: the learned planners' expansion
-    budget (:mod:`transpath.safeguard`). ``executor``: run the tasks there in chunks of
+    budget (:mod:`transpath.planning.safeguard`). ``executor``: run the tasks there in chunks of
     ``chunk_tasks`` (:func:`evaluate_groups`; not with ``prebuilt``). Returns the
     evaluation and the written files.
     """

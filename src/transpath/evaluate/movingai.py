@@ -15,7 +15,7 @@
 * **Report** (same files as ``transpath evaluate``): tables overall, per map class
   (:func:`map_class`), per map and per map x bucket, and an end-to-end table: network
   (guidance) ms, search ms and their sum per task against A*'s search ms, all measured
-  in this run. Learned PPM planners guide these maps through :mod:`transpath.pyramid`.
+  in this run. Learned PPM planners guide these maps through :mod:`transpath.planning.pyramid`.
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ from transpath.evaluate import (
 from transpath.evaluate.ood import resolve_map
 from transpath.evaluate.tasks import Task
 from transpath.executor import Executor
-from transpath.planners import DEFAULT_PRECISION
+from transpath.planning.planners import DEFAULT_PRECISION
 
 #: The default planners of the command: the reference, Jump Point Search (the fastest
 #: classical planner here) and the PPM planners.

@@ -42,7 +42,7 @@ from transpath.evaluate import (
 )
 from transpath.evaluate.ood import OODTask, ood_tasks
 from transpath.executor import Executor
-from transpath.planners import DEFAULT_PRECISION
+from transpath.planning.planners import DEFAULT_PRECISION
 
 #: MovingAI class -> the maps of ``fetch-movingai all`` in it
 MOVINGAI_CLASSES: dict[str, tuple[str, ...]] = {
@@ -198,7 +198,7 @@ def run_evaluation_suite(out: str | Path, *, families: Sequence[str] | None = No
     """``transpath evaluate-suite``: every planner on every family and class; writes
     table.md (one table per family and size, plus the group totals), summary.json and
     the usual report files. ``safeguard``: the learned planners' expansion budget
-    (:mod:`transpath.safeguard`). ``executor``: the tasks run there, in chunks of
+    (:mod:`transpath.planning.safeguard`). ``executor``: the tasks run there, in chunks of
     ``chunk_tasks`` (:func:`~transpath.evaluate.evaluate_groups`). Returns the joined
     evaluation and the written files."""
     log = log or (lambda s: None)

@@ -8,7 +8,7 @@ from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
 from transpath.errors import TranspathError
-from transpath.model import MODES, PRESETS, ModelConfig
+from transpath.nn.model import MODES, PRESETS, ModelConfig
 
 CHECKPOINT_NAME = "last.ckpt"
 TRAIN_CONFIG_NAME = "train_config.json"
@@ -43,7 +43,7 @@ class TrainConfig:
     steps and set ``epochs`` (and, if one epoch would not fit, ``samples_per_epoch``)
     so that the whole one-cycle schedule takes about that long (see :func:`plan_epochs`).
     ``objective``: ``'direct'`` (the heads' ground truth) or ``'diff-astar'`` (Neural A*:
-    the network's map drives :class:`transpath.neural_astar.DifferentiableAstar`, the
+    the network's map drives :class:`transpath.nn.neural_astar.DifferentiableAstar`, the
     loss is L1 between its CLOSED map and an optimal path; modes ``cost`` -- Neural
     A*'s cost map -- and ``cf`` -- f = g + octile / cf). ``search_tmax``: the
     differentiable search's iterations at most, as a fraction of H * W (Neural A*'s

@@ -8,7 +8,7 @@ from typing import Any
 import lightning.pytorch as pl
 import torch
 
-from transpath.model import HEADS, ModelConfig, TransPathNet, heads, native_bf16
+from transpath.nn.model import HEADS, ModelConfig, TransPathNet, heads, native_bf16
 from transpath.train.config import TrainConfig
 from transpath.train.data import TaskDataModule, mix_seed
 
@@ -17,7 +17,7 @@ from transpath.train.data import TaskDataModule, mix_seed
 
 def resolve_train_precision(config: TrainConfig, accelerator: str) -> str:
     """Lightning's precision for ``config.precision`` on ``accelerator``: ``'auto'`` =
-    bf16 mixed where :func:`transpath.model.native_bf16` says so, else 16-bit mixed on
+    bf16 mixed where :func:`transpath.nn.model.native_bf16` says so, else 16-bit mixed on
     CUDA and 32-bit on the CPU."""
     if config.precision != "auto":
         return config.precision
@@ -96,7 +96,7 @@ class TransPathModule(pl.LightningModule):
 
     def head_errors(self, pred: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
         """Per-cell loss terms (B, C, H, W): L2 for ppm and cf, L1 for h (L2 for the
-        ``field`` h head, a residual scaled like cf, see :func:`transpath.model.residual_scale`).
+        ``field`` h head, a residual scaled like cf, see :func:`transpath.nn.model.residual_scale`).
 
         The PPM channel's cells with y > 0 are weighted by ``positive_weight``.
         """
@@ -131,7 +131,7 @@ class TransPathModule(pl.LightningModule):
                     ) -> tuple[torch.Tensor, Any]:
         """``objective='diff-astar'`` (Neural A*): run the differentiable search on the
         network's map and return (L1 between its CLOSED map and the optimal path, the
-        :class:`transpath.neural_astar.DiffAstarResult`).
+        :class:`transpath.nn.neural_astar.DiffAstarResult`).
 
         ``y`` is the ``target='path'`` triple (path, start, goal maps, see
         :class:`transpath.data.TorchTaskDataset`). Mode ``cost``: the map is Neural A*'s
@@ -139,7 +139,7 @@ class TransPathModule(pl.LightningModule):
         max(cf, CF_FLOOR), WA*+CF's key, g the path cost.
         The search runs in float32 outside autocast.
         """
-        from transpath.neural_astar import DifferentiableAstar, octile_maps
+        from transpath.nn.neural_astar import DifferentiableAstar, octile_maps
         from transpath.search import CF_FLOOR
 
         cfg = self.config

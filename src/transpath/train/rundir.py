@@ -14,7 +14,7 @@ import torch
 
 from transpath.errors import TranspathError
 from transpath.io.atomic import atomic_write_text, check_writable_folder
-from transpath.model import ModelConfig, TransPathNet
+from transpath.nn.model import ModelConfig, TransPathNet
 from transpath.train.config import (
     CHECKPOINT_NAME,
     RUNTIME_FIELDS,
@@ -78,9 +78,9 @@ def write_snapshot(run_dir: Path, module: TransPathModule, step: int,
                    val_metrics: dict[str, float]) -> Path | None:
     """``RUN_DIR/snapshots/step_XXXXXXXX.safetensors`` (fp32) for learning curves."""
     try:
-        from transpath.weights import save_weights
+        from transpath.nn.weights import save_weights
     except ImportError:  # pragma: no cover - weights I/O not installed
-        warnings.warn("transpath.weights missing: no weights snapshot written", stacklevel=2)
+        warnings.warn("transpath.nn.weights missing: no weights snapshot written", stacklevel=2)
         return None
     path = run_dir / "snapshots" / f"step_{int(step):08d}.safetensors"
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -177,10 +177,10 @@ def _init_training_hours(path: str) -> tuple[float | None, float | None]:
 
 def load_init_weights(module: TransPathModule, path: str) -> None:
     """Copy weights from a .safetensors file (``'official'``: the official port)."""
-    from transpath.weights import load_weights
+    from transpath.nn.weights import load_weights
 
     if path == "official":
-        from transpath.official import official_weights_path
+        from transpath.nn.official import official_weights_path
 
         p = official_weights_path(module.config.mode)
         if not p.is_file():
@@ -297,9 +297,9 @@ def export_run(
 
     The file's metadata holds the model config (preset, mode), grid rules
     (corner_cutting), data manifest sha256, validation metrics, samples seen and
-    training wall time; load it with :func:`transpath.weights.load_weights`.
+    training wall time; load it with :func:`transpath.nn.weights.load_weights`.
     """
-    from transpath.weights import save_weights
+    from transpath.nn.weights import save_weights
 
     run = Path(run_dir)
     if not run.is_dir():
@@ -344,7 +344,7 @@ def export_run(
         md["extra_data_manifest_sha256"] = json.dumps(extra_hashes, sort_keys=True)
     sizes = _train_map_sizes([read_run_info(run).get("data_dir"),
                               *(tcfg.get("extra_train_data", []) or [])])
-    if sizes:  # what the planners run the network on whole (transpath.pyramid.native_side)
+    if sizes:  # what the planners run the network on whole (transpath.planning.pyramid.native_side)
         md["train_map_sizes"] = json.dumps(sizes)
     out_path = Path(out)
     if out_path.parent and not out_path.parent.exists():

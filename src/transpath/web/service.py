@@ -15,7 +15,7 @@ take. The web app calls these methods from worker threads, never on its event lo
 Every request's work is bounded before it starts (:meth:`Playground.estimate`):
 grids up to :data:`MAX_CELLS` cells; a network that runs on the whole grid (cf, h*,
 Neural A*'s cost map, and PPM at most one 64 x 64 tile) up to :data:`MAX_TOKENS`
-attention tokens; PPM planners on larger grids go through :mod:`transpath.pyramid`
+attention tokens; PPM planners on larger grids go through :mod:`transpath.planning.pyramid`
 (every network input 64 x 64); searches for exports and task lengths up to
 :data:`MAX_SEARCH_CELLS` cells in all. Over the budget: :class:`OverBudget` (HTTP 413).
 A request waits at most ``time_limit_s`` for the lock (:class:`Busy`, HTTP 503),
@@ -41,7 +41,7 @@ import numpy as np
 from transpath.algorithms import OFFICIAL_PLANNERS, PLANNER_NAMES, PlannerName
 from transpath.errors import TranspathError
 from transpath.grid import validate_cell
-from transpath.planners import DEFAULT_PRECISION
+from transpath.planning.planners import DEFAULT_PRECISION
 
 #: Largest grid the playground plans on (cells); the learned planners also refuse a
 #: grid whose network pass would not fit in memory.
@@ -282,7 +282,7 @@ class Playground:
         return out
 
     def _missing_weights(self, mode: str | None) -> str | None:
-        from transpath.planners import shipped_weights_path
+        from transpath.planning.planners import shipped_weights_path
 
         if mode in self.config.weights:
             return None
@@ -291,7 +291,7 @@ class Playground:
         return None
 
     def _missing_official(self, mode: str | None) -> str | None:
-        from transpath.official import official_weights_path
+        from transpath.nn.official import official_weights_path
 
         if not official_weights_path(mode).is_file():  # type: ignore[arg-type]
             return "run `transpath weights fetch-official` first"
@@ -449,7 +449,7 @@ class Playground:
 
     # ------------------------------------------------------------------ planning
     def _planner(self, name: str, corner_cutting: bool) -> Any:
-        from transpath.planners import resolve_planner
+        from transpath.planning.planners import resolve_planner
 
         key = (name, corner_cutting)
         with self._load_lock:
@@ -469,7 +469,7 @@ class Playground:
 
         Returns ``{"cells", "method", "tokens", "attention_bytes"}``: ``method`` is
         ``"search"`` (no network; oracles add a whole-grid ground truth, linear in the
-        cells), ``"pyramid"`` (PPM through :mod:`transpath.pyramid`: 64 x 64 network
+        cells), ``"pyramid"`` (PPM through :mod:`transpath.planning.pyramid`: 64 x 64 network
         inputs) or ``"network"`` (one pass over the whole grid: ``tokens`` bottleneck
         cells, ``attention_bytes`` = tokens**2 x heads x 4 per attention map).
         """
@@ -561,7 +561,7 @@ class Playground:
     def _plan_one(self, n: str, grid: np.ndarray, s: tuple[int, int], t: tuple[int, int],
                   astar: Any, corner_cutting: bool) -> dict[str, Any]:
         """One planner's result (see :meth:`plan`); the caller holds the lock."""
-        from transpath.planners import REL_TOL, check_network_memory
+        from transpath.planning.planners import REL_TOL, check_network_memory
 
         p = self._planner(n, corner_cutting)
         mode = p.mode

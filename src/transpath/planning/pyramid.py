@@ -63,7 +63,7 @@ length (not the area). Tasks are guided in groups of at most :data:`GROUP_CELLS`
 a :class:`PyramidCache` (a planner keeps one) holds each map's pooled fractions and block
 graphs, found again by the map's content, and the zeroed level arrays the next group or
 call reuses. The coarse-level GBFS runs are the method's own search work:
-their expansions are returned (``guide_expansions``) and :class:`~transpath.planners.Planner`
+their expansions are returned (``guide_expansions``) and :class:`~transpath.planning.planners.Planner`
 adds them to the task's expansions. Coarse routes allow corner cutting by default (a
 diagonal between two pooled blocks says little about the cells inside them; forbidding it
 measured worse); the final search on the real map uses the planner's rule.
@@ -752,7 +752,7 @@ def map_key(grid: np.ndarray) -> bytes:
 class PyramidCache:
     """What :func:`pyramid_ppm` reuses across calls: per map (by :func:`map_key`) the
     pooled fractions and the block graphs, and zeroed level arrays. A
-    :class:`~transpath.planners.Planner` keeps one, so that planning again on the same map
+    :class:`~transpath.planning.planners.Planner` keeps one, so that planning again on the same map
     builds nothing twice; ``maps``: how many maps' structures are kept (least recently
     used dropped first)."""
 

@@ -32,7 +32,7 @@ weights and the ``official-`` / ``@FILE`` forms are parsed by
 :mod:`transpath.algorithms` (:func:`planner_spec`, :class:`PlannerName`). Grids are 2-D
 ``bool`` arrays indexed (row, col), True = blocked; start and goal are (row, col) cells.
 
-Networks (:class:`transpath.model.TransPathNet`) run once per batch of tasks (on
+Networks (:class:`transpath.nn.model.TransPathNet`) run once per batch of tasks (on
 CUDA when available, else the CPU), the compiled search once per task through
 :func:`transpath.search.search_batch`. Grids whose size the network cannot take
 (height/width not a multiple of ``2 ** n_downsample``) are padded at the bottom and
@@ -83,11 +83,11 @@ class PlanResult(SearchResult):
     ``predicted``: (H, W) float32 map (PPM, cf or h* in cost units; ground truth for
     oracle planners) or None; ``network_ms``: this task's share of the network time
     of its batch (0 without a network; on maps larger than one network tile it is the
-    whole guidance time of :mod:`transpath.pyramid`: network, pooling, stitching and
+    whole guidance time of :mod:`transpath.planning.pyramid`: network, pooling, stitching and
     coarse routes); ``search_ms``: its share of the compiled batch search's CPU time.
     ``guide_expansions``: the expansions of the pyramid's coarse-level route searches
     (0 otherwise); they are included in ``expansions``. ``fallback``: the learned search
-    ran out of its safeguard budget (:mod:`transpath.safeguard`) and A* planned the task;
+    ran out of its safeguard budget (:mod:`transpath.planning.safeguard`) and A* planned the task;
     ``expansions`` then counts both searches.
     """
 
@@ -138,7 +138,7 @@ def load_planner_model(mode: str, weights: str | Path | None = None, *,
     metadata, source)`` with ``source`` a short description. Raises
     :class:`TranspathError` with a hint when the file is missing or of another mode.
     """
-    from transpath.weights import load_weights
+    from transpath.nn.weights import load_weights
 
     if weights is None:
         path = shipped_weights_path(mode, corner_cutting)
@@ -154,7 +154,7 @@ def load_planner_model(mode: str, weights: str | Path | None = None, *,
         if mode == "h":
             raise TranspathError("weights 'official': the official TransPath release has no "
                                  "h* model (only ppm and cf); pass a weights file")
-        from transpath.official import load_official
+        from transpath.nn.official import load_official
 
         model, meta = load_official(mode)
         source = f"official {mode}"
@@ -199,7 +199,7 @@ def check_network_memory(config: Any, height: int, width: int, batch: int = 1) -
 
 def serves_mode(model_mode: str | None, mode: str | None) -> bool:
     """Whether a network of ``model_mode`` gives the ``mode`` map (one of its heads)."""
-    from transpath.model import MODE_HEADS
+    from transpath.nn.model import MODE_HEADS
 
     return mode is not None and mode in MODE_HEADS.get(str(model_mode), ())
 
@@ -222,7 +222,7 @@ def _check_device(device: str) -> None:
 
 
 #: Accepted ``precision`` values of the networks' inference; ``'auto'`` picks bf16 where
-#: the hardware computes it natively (:func:`transpath.model.native_bf16`).
+#: the hardware computes it natively (:func:`transpath.nn.model.native_bf16`).
 INFERENCE_PRECISIONS: tuple[str, ...] = ("fp32", "bf16", "auto")
 #: the default of every entry point (Planner, plan, evaluate*, demo, serve): fp32, the
 #: exact reference; bf16 and auto are opt-in
@@ -239,7 +239,7 @@ def resolve_precision(precision: str, device: str | None = None) -> str:
     on 128 test tasks with the official weights (benchmarks/planner_inference.py);
     fp32 is the exact reference.
     """
-    from transpath.model import native_bf16
+    from transpath.nn.model import native_bf16
 
     if precision not in INFERENCE_PRECISIONS:
         raise TranspathError(f"precision: expected one of {', '.join(INFERENCE_PRECISIONS)}, "
@@ -311,7 +311,7 @@ class Planner:
 
     ``Planner(name, model=None, weight=None, corner_cutting=True, device=None,
     precision='fp32', batch_size=64)``: ``model`` is a
-    :class:`~transpath.model.TransPathNet` of the planner's mode (required for the
+    :class:`~transpath.nn.model.TransPathNet` of the planner's mode (required for the
     learned planners ``wastar-cf``, ``focal-ppm``, ``gbfs-ppm``, ``astar-hl``; use
     :meth:`from_pretrained` to load one). ``weight`` overrides the ``wastar`` /
     ``focal-ppm`` weight. ``corner_cutting``: the move rule (True: the paper's,
@@ -324,12 +324,12 @@ class Planner:
     CPU only, where it is ~1.4x faster; benchmarks/planner_inference.py).
     PPM planners (focal-ppm, gbfs-ppm) guide grids larger than :attr:`native_side` (64,
     or the largest map side the weights were trained on) on a side through
-    :mod:`transpath.pyramid` (every network input 64x64, bounded memory);
-    ``pyramid``: a :class:`~transpath.pyramid.PyramidConfig` (None: the defaults).
+    :mod:`transpath.planning.pyramid` (every network input 64x64, bounded memory);
+    ``pyramid``: a :class:`~transpath.planning.pyramid.PyramidConfig` (None: the defaults).
     ``engine``: ``'torch'`` (default), ``'openvino'`` or ``'onnxruntime'``
-    (:mod:`transpath.engines`; CPU only, the network exported to ONNX on first use).
+    (:mod:`transpath.nn.engines`; CPU only, the network exported to ONNX on first use).
     ``safeguard``: learned planners stop after an expansion budget and fall back to A*
-    (:mod:`transpath.safeguard`; default on; ``PlanResult.fallback`` says when).
+    (:mod:`transpath.planning.safeguard`; default on; ``PlanResult.fallback`` says when).
     """
 
     def __init__(self, name: str, model: Any = None, *, weight: float | None = None,
@@ -339,13 +339,13 @@ class Planner:
                  weights_source: str | None = None,
                  weights_metadata: dict[str, Any] | None = None,
                  pyramid: Any = None, engine: str = "torch", safeguard: bool = True):
-        from transpath.engines import check_engine
+        from transpath.nn.engines import check_engine
 
         self.spec = planner_spec(name, weight)
         self.safeguard = bool(safeguard)
         self.engine = check_engine(engine)
         self._runner: Any = None
-        from transpath.pyramid import PyramidConfig
+        from transpath.planning.pyramid import PyramidConfig
 
         self.pyramid = pyramid if pyramid is not None else PyramidConfig()
         self._pyramid_cache: Any = None  # pyramid.PyramidCache, made on first use
@@ -441,7 +441,7 @@ class Planner:
 
             import torch
 
-            from transpath.engines import make_runner
+            from transpath.nn.engines import make_runner
 
             m = copy.deepcopy(self.model).to(memory_format=torch.contiguous_format)
             self._runner = make_runner(m, self.engine, self.precision)
@@ -453,7 +453,7 @@ class Planner:
         import torch
 
         from transpath.grid import octile_map
-        from transpath.model import h_is_residual, h_scale, heads, make_input, residual_scale
+        from transpath.nn.model import h_is_residual, h_scale, heads, make_input, residual_scale
 
         n, h, w = grids.shape
         div = int(self.model.config.divisor)  # type: ignore[union-attr]
@@ -506,16 +506,16 @@ class Planner:
     @property
     def native_side(self) -> int:
         """The largest map side the PPM network guides whole (larger maps go through
-        :mod:`transpath.pyramid`): ``pyramid.native`` if set, else the largest map side
+        :mod:`transpath.planning.pyramid`): ``pyramid.native`` if set, else the largest map side
         the weights were trained on (their ``train_map_sizes`` metadata; 64 when they
         do not say), never less than ``pyramid.tile``."""
-        from transpath.pyramid import native_side
+        from transpath.planning.pyramid import native_side
 
         return native_side(self.pyramid, self.weights_metadata)
 
     def uses_pyramid(self, shape: tuple[int, int]) -> bool:
-        """Whether this planner guides a grid of ``shape`` with :mod:`transpath.pyramid`."""
-        from transpath.pyramid import needs_pyramid
+        """Whether this planner guides a grid of ``shape`` with :mod:`transpath.planning.pyramid`."""
+        from transpath.planning.pyramid import needs_pyramid
 
         return self.mode == "ppm" and needs_pyramid(shape, self.native_side)
 
@@ -523,7 +523,7 @@ class Planner:
                       ) -> tuple[list[np.ndarray], float, np.ndarray]:
         """(maps, network seconds, guide expansions per task) for N tasks: ``glist`` a list
         of validated grids, ``starts``/``goals`` (N, 2) int64 (see :meth:`predict`)."""
-        from transpath.pyramid import PyramidCache, pyramid_ppm
+        from transpath.planning.pyramid import PyramidCache, pyramid_ppm
 
         groups: dict[tuple[int, int], list[int]] = {}
         large: list[int] = []
@@ -657,8 +657,8 @@ class Planner:
         budgets = None
         resume = False
         if self.safeguard and self.spec.learned and mlist is not None:
-            from transpath.safeguard import RESUMES
-            from transpath.safeguard import budgets as safeguard_budgets
+            from transpath.planning.safeguard import RESUMES
+            from transpath.planning.safeguard import budgets as safeguard_budgets
 
             budgets = safeguard_budgets(self.spec.base, self.spec.mode, glist, s, t, mlist)
             resume = self.spec.base in RESUMES

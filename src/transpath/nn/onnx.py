@@ -1,7 +1,7 @@
-"""ONNX export of a :class:`~transpath.model.TransPathNet` (``transpath export --format onnx``).
+"""ONNX export of a :class:`~transpath.nn.model.TransPathNet` (``transpath export --format onnx``).
 
 The exported graph takes ``x``: float32 (B, 2, H, W) -- the input of
-:func:`transpath.model.make_input` (channel 0: 1.0 = blocked; channel 1: one-hot start
+:func:`transpath.nn.model.make_input` (channel 0: 1.0 = blocked; channel 1: one-hot start
 and goal, or the goal only for goal-only modes) -- and returns ``y``: float32
 (B, heads, H, W), the network's maps before any planner-side scaling, the same as
 ``model(x)`` in fp32. Batch, height and width are dynamic (H and W multiples of

@@ -33,8 +33,8 @@ import torch
 from transpath.errors import TranspathError
 from transpath.io.atomic import check_writable_folder, made_folder
 from transpath.io.download import copy_verified, download_verified
-from transpath.model import ModelConfig, TransPathNet, coordinate_grid
-from transpath.weights import load_weights, save_weights
+from transpath.nn.model import ModelConfig, TransPathNet, coordinate_grid
+from transpath.nn.weights import load_weights, save_weights
 
 OFFICIAL_REPO = "AIRI-Institute/TransPath"
 OFFICIAL_COMMIT = "7e471c8981ac96996eb5806083b9539477c631a0"

@@ -1,8 +1,8 @@
-"""Inference engines a :class:`~transpath.planners.Planner` can run its network on.
+"""Inference engines a :class:`~transpath.planning.planners.Planner` can run its network on.
 
 * ``torch`` (default): the module itself (eager; bf16 autocast and channels-last as the
   planner asks).
-* ``openvino``: the network exported to ONNX (:func:`transpath.onnx.export_onnx`) and
+* ``openvino``: the network exported to ONNX (:func:`transpath.nn.onnx.export_onnx`) and
   compiled by OpenVINO for the CPU with dynamic batch, height and width; the planner's
   precision becomes OpenVINO's inference precision (``bf16`` runs on AMX where the CPU has
   it). ``pip install openvino onnx``.
@@ -39,7 +39,7 @@ def check_engine(engine: str) -> str:
 
 def _onnx_bytes(model: Any) -> bytes:
     """The model as an ONNX file's bytes (exported through a temporary folder)."""
-    from transpath.onnx import export_onnx
+    from transpath.nn.onnx import export_onnx
 
     with tempfile.TemporaryDirectory(prefix="transpath-onnx-") as folder:
         return export_onnx(model, Path(folder) / "model.onnx").read_bytes()

@@ -4,7 +4,7 @@ A transpath weights file is a plain ``.safetensors`` file (no pickle anywhere)
 whose metadata (str -> str) holds at least:
 
 * ``transpath_format``: format version (currently ``"1"``);
-* ``config``: the :class:`~transpath.model.ModelConfig` as JSON (preset name, mode...);
+* ``config``: the :class:`~transpath.nn.model.ModelConfig` as JSON (preset name, mode...);
 * ``dtype``: ``"fp32"`` or ``"fp16"`` (how the tensors are stored).
 
 Callers add their own keys through ``extra_metadata``, e.g. ``corner_cutting``,
@@ -25,7 +25,7 @@ from safetensors.torch import save_file
 
 from transpath.errors import TranspathError
 from transpath.io.atomic import atomic_path
-from transpath.model import ModelConfig, TransPathNet
+from transpath.nn.model import ModelConfig, TransPathNet
 
 FORMAT_VERSION = "1"
 RESERVED_KEYS = ("transpath_format", "config", "dtype")
@@ -147,7 +147,7 @@ def check_weights(path: str | os.PathLike[str]) -> tuple[ModelConfig, dict[str, 
     """Check a weights file without building its network: ``(config, metadata)``.
 
     The metadata and config are checked (:func:`read_metadata`, the config's bounds in
-    :data:`~transpath.model.CONFIG_LIMITS`), the network's size against
+    :data:`~transpath.nn.model.CONFIG_LIMITS`), the network's size against
     :data:`MAX_PARAMETERS`, and the file's tensor names and shapes against the config --
     all from the file's header and a network on torch's ``meta`` device, so a crafted
     file costs neither time nor memory. Raises :class:`TranspathError` naming the file.

@@ -19,7 +19,7 @@ What the output means depends on ``mode``:
 * ``'cf'``:  correction factor cf(n) = octile(n, goal) / h*(n);
 * ``'h'``:   h*(n) / :func:`h_scale` (height, width) -- the A*+HL baseline.
 * ``'cost'``: Neural A*'s per-cell guidance cost in [0, 1] (start + goal input), added to
-  g at every step of the search (:mod:`transpath.neural_astar`, the ``neural-astar``
+  g at every step of the search (:mod:`transpath.nn.neural_astar`, the ``neural-astar``
   planner); it has no ground truth and is trained through differentiable A*;
 * ``'field'``: one network, two heads (channels cf, h) from one forward pass on the
   goal-only input (one prediction serves every start). Its ``h`` head is a residual
@@ -32,7 +32,7 @@ Presets (:meth:`ModelConfig.preset`):
 
 * ``'paper'``: the official TransPath architecture (AIRI-Institute/TransPath @ 7e471c8)
   exactly; the official ``focal.pth`` / ``cf.pth`` state dicts load into it one-to-one
-  (see :mod:`transpath.official`). 944,769 learnable parameters; the official files hold
+  (see :mod:`transpath.nn.official`). 944,769 learnable parameters; the official files hold
   945,281 values because they also store the two fixed 8x8x4 coordinate grids
   (2 x 256 values), which here are recomputed for the actual feature-map size.
 * ``'compact'``: a CPU-friendly channel pyramid 16-32-64-128 (narrow at full
@@ -96,7 +96,7 @@ def uses_start(mode: str) -> bool:
 def native_bf16(device: str = "cpu") -> bool:
     """Whether ``device`` computes bf16 natively: CUDA with bf16 support, or a CPU with
     AVX512-BF16 or AMX. The one probe behind ``precision='auto'``, of the planners'
-    inference (:func:`transpath.planners.resolve_precision`) and of training alike."""
+    inference (:func:`transpath.planning.planners.resolve_precision`) and of training alike."""
     if str(device).startswith("cuda"):
         return bool(torch.cuda.is_available() and torch.cuda.is_bf16_supported())
     cpu = getattr(torch, "cpu", None)
