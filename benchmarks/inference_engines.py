@@ -29,7 +29,7 @@ import numpy as np
 import torch
 
 from transpath.nn.model import make_input
-from transpath.planning.planners import load_planner_model
+from transpath.planning.network import load_planner_model
 
 
 def inputs(b: int, size: int, seed: int) -> np.ndarray:

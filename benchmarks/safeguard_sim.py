@@ -91,7 +91,7 @@ def main() -> None:
     astar = Planner("astar")
     ks = [float(k) for k in args.ks.split(",")]
     for name in args.planners.split(","):
-        from transpath.planning.planners import weights_in_dir
+        from transpath.planning.network import weights_in_dir
 
         spec = planner_spec(name)
         w = weights_in_dir(args.weights_dir, spec.mode) if args.weights_dir else None

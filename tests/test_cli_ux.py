@@ -103,7 +103,7 @@ def test_non_ascii_map_cells_are_named(tmp_path):
 def test_weights_and_data_paths_say_what_they_are(tmp_path):
     from transpath.data import open_dataset
     from transpath.nn.weights import read_metadata
-    from transpath.planning.planners import load_planner_model
+    from transpath.planning.network import load_planner_model
 
     with pytest.raises(TranspathError, match="is a folder, not a weights file"):
         load_planner_model("ppm", tmp_path)
@@ -237,7 +237,7 @@ def test_fetch_movingai_verifies_and_is_found_by_name(tmp_path, monkeypatch):
 
 def test_huge_map_for_the_network_is_refused_before_allocating(tmp_path):
     from transpath.nn.model import ModelConfig
-    from transpath.planning.planners import check_network_memory
+    from transpath.planning.network import check_network_memory
 
     cfg = ModelConfig.preset("compact", "ppm")
     check_network_memory(cfg, 256, 256)  # 1,024 tokens: fine

@@ -10,7 +10,8 @@ import torch
 from transpath.errors import TranspathError
 from transpath.grid import path_cost
 from transpath.nn.model import make_input
-from transpath.planning.planners import Planner, load_planner_model
+from transpath.planning.network import load_planner_model
+from transpath.planning.planners import Planner
 
 
 def _inputs(b, h, w, seed=0):
@@ -49,7 +50,7 @@ def test_onnx_export_matches_torch(tmp_path, ppm_model):
 def test_export_cli(tmp_path):
     pytest.importorskip("onnx")
     out = tmp_path / "ppm.onnx"
-    from transpath.planning.planners import shipped_weights_path
+    from transpath.planning.network import shipped_weights_path
 
     r = subprocess.run([sys.executable, "-m", "transpath.cli", "export",
                         str(shipped_weights_path("ppm")), "--format", "onnx", "--out", str(out)],

@@ -201,7 +201,7 @@ def test_run_evaluation_compare_official(tiny_data, tmp_path, monkeypatch):
 
 
 def test_default_run_skips_missing_weights(tiny_data, tmp_path, monkeypatch):
-    import transpath.planning.planners as P
+    import transpath.planning.network as P
 
     monkeypatch.setattr(P, "shipped_weights_path", lambda mode, cc=True: tmp_path / f"{mode}.st")
     notes = []
@@ -324,7 +324,7 @@ def test_run_evaluation_ood(tmp_path):
 
 
 def test_demo_with_and_without_weights(tmp_path, tiny_weights, monkeypatch):
-    import transpath.planning.planners as P
+    import transpath.planning.network as P
     from transpath.evaluate.demo import run_demo
 
     monkeypatch.setattr(P, "shipped_weights_path", lambda mode, cc=True: tmp_path / f"{mode}.st")

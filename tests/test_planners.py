@@ -12,14 +12,13 @@ from transpath.errors import TranspathError
 from transpath.grid import path_cost
 from transpath.nn.model import ModelConfig, TransPathNet, h_scale
 from transpath.nn.weights import save_weights
+from transpath.planning.network import resolve_precision, shipped_weights_path
 from transpath.planning.planners import (
     PLANNER_NAMES,
     Planner,
     ground_truth_map,
     planner_spec,
     resolve_planner,
-    resolve_precision,
-    shipped_weights_path,
 )
 from transpath.search import astar
 
@@ -186,7 +185,7 @@ def test_model_requirements(weights_dir):
 
 
 def test_missing_shipped_weights_clear_error(monkeypatch, tmp_path):
-    import transpath.planning.planners as P
+    import transpath.planning.network as P
 
     monkeypatch.setattr(P, "shipped_weights_path",
                         lambda mode, cc=True: tmp_path / f"{mode}.safetensors")
@@ -209,7 +208,7 @@ def test_shipped_weights_follow_the_move_rule():
 
 
 def test_weights_in_dir_prefers_the_mode_file_then_the_shared_one(tmp_path):
-    from transpath.planning.planners import weights_in_dir
+    from transpath.planning.network import weights_in_dir
 
     assert weights_in_dir(tmp_path, "cf") is None
     (tmp_path / "field.safetensors").write_bytes(b"x")
@@ -437,7 +436,8 @@ def test_every_entry_point_defaults_to_one_precision():
 
     cli_eval = importlib.import_module("transpath.cli.evaluate")
     cli_serve = importlib.import_module("transpath.cli.serve")  # the package shadows both
-    from transpath.planning.planners import DEFAULT_PRECISION, Planner, plan
+    from transpath.planning.network import DEFAULT_PRECISION
+    from transpath.planning.planners import Planner, plan
     from transpath.web.service import PlaygroundConfig
 
     assert DEFAULT_PRECISION == "fp32"

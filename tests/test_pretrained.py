@@ -10,7 +10,8 @@ import torch
 
 from transpath.nn.model import out_channels
 from transpath.nn.weights import load_weights
-from transpath.planning.planners import Planner, serves_mode, shipped_weights_path
+from transpath.planning.network import serves_mode, shipped_weights_path
+from transpath.planning.planners import Planner
 
 SHIPPED = ["ppm", "cf", "h"]  # the modes whose weights this release ships (all of them)
 

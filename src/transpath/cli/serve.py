@@ -23,7 +23,7 @@ def _parse_weights(items: list[str]) -> dict[str, str]:
 def _check_weights(files: dict[str, str]) -> None:
     """Load each ``--weights`` file once at startup: a bad, crafted or wrong-mode file is
     refused in one line before the server listens, not inside a request."""
-    from transpath.planning.planners import load_planner_model
+    from transpath.planning.network import load_planner_model
 
     for mode, path in files.items():
         try:

@@ -52,8 +52,8 @@ import numpy as np
 
 from transpath.errors import TranspathError
 from transpath.executor import Executor
+from transpath.planning.network import DEFAULT_PRECISION, weights_in_dir
 from transpath.planning.planners import (
-    DEFAULT_PRECISION,
     OFFICIAL_PLANNERS,
     PLANNER_NAMES,
     REL_TOL,
@@ -63,7 +63,6 @@ from transpath.planning.planners import (
     PlanResult,
     ground_truth_map,
     planner_spec,
-    weights_in_dir,
 )
 
 #: Keys of each planner's entry in summary.json, in order.
@@ -493,7 +492,7 @@ def build_planners(items: Sequence[str], *, corner_cutting: bool = True,
     raising. ``safeguard``: the learned planners' expansion budget with A* fallback
     (:mod:`transpath.planning.safeguard`). Returns (label -> planner, notes).
     """
-    from transpath.planning.planners import load_planner_model
+    from transpath.planning.network import load_planner_model
 
     planners: dict[str, Planner] = {}
     notes: list[str] = []

@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from transpath.errors import TranspathError
-from transpath.planning.planners import DEFAULT_PRECISION
+from transpath.planning.network import DEFAULT_PRECISION
 
 #: Base maps of the demo dataset (8:1:1 -> 16 train, 2 val, 2 test).
 DEMO_BASE_MAPS = 20

@@ -43,7 +43,7 @@ from transpath.evaluate import (
 from transpath.evaluate.ood import resolve_map
 from transpath.evaluate.tasks import Task
 from transpath.executor import Executor
-from transpath.planning.planners import DEFAULT_PRECISION
+from transpath.planning.network import DEFAULT_PRECISION
 
 #: The default planners of the command: the reference, Jump Point Search (the fastest
 #: classical planner here) and the PPM planners.

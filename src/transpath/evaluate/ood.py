@@ -54,7 +54,7 @@ from transpath.evaluate import (
 from transpath.evaluate.tasks import Task
 from transpath.executor import Executor
 from transpath.grid import rescale_grid
-from transpath.planning.planners import DEFAULT_PRECISION
+from transpath.planning.network import DEFAULT_PRECISION
 
 #: The paper's out-of-distribution maps.
 DEFAULT_OOD_MAPS: tuple[str, ...] = ("Berlin_1_256", "maze512-32-0", "BigGameHunters")

@@ -42,7 +42,7 @@ from transpath.evaluate import (
 )
 from transpath.evaluate.ood import OODTask, ood_tasks
 from transpath.executor import Executor
-from transpath.planning.planners import DEFAULT_PRECISION
+from transpath.planning.network import DEFAULT_PRECISION
 
 #: MovingAI class -> the maps of ``fetch-movingai all`` in it
 MOVINGAI_CLASSES: dict[str, tuple[str, ...]] = {

@@ -96,7 +96,7 @@ def uses_start(mode: str) -> bool:
 def native_bf16(device: str = "cpu") -> bool:
     """Whether ``device`` computes bf16 natively: CUDA with bf16 support, or a CPU with
     AVX512-BF16 or AMX. The one probe behind ``precision='auto'``, of the planners'
-    inference (:func:`transpath.planning.planners.resolve_precision`) and of training alike."""
+    inference (:func:`transpath.planning.network.resolve_precision`) and of training alike."""
     if str(device).startswith("cuda"):
         return bool(torch.cuda.is_available() and torch.cuda.is_bf16_supported())
     cpu = getattr(torch, "cpu", None)

@@ -41,7 +41,7 @@ import numpy as np
 from transpath.algorithms import OFFICIAL_PLANNERS, PLANNER_NAMES, PlannerName
 from transpath.errors import TranspathError
 from transpath.grid import validate_cell
-from transpath.planning.planners import DEFAULT_PRECISION
+from transpath.planning.network import DEFAULT_PRECISION
 
 #: Largest grid the playground plans on (cells); the learned planners also refuse a
 #: grid whose network pass would not fit in memory.
@@ -282,7 +282,7 @@ class Playground:
         return out
 
     def _missing_weights(self, mode: str | None) -> str | None:
-        from transpath.planning.planners import shipped_weights_path
+        from transpath.planning.network import shipped_weights_path
 
         if mode in self.config.weights:
             return None
@@ -561,7 +561,8 @@ class Playground:
     def _plan_one(self, n: str, grid: np.ndarray, s: tuple[int, int], t: tuple[int, int],
                   astar: Any, corner_cutting: bool) -> dict[str, Any]:
         """One planner's result (see :meth:`plan`); the caller holds the lock."""
-        from transpath.planning.planners import REL_TOL, check_network_memory
+        from transpath.planning.network import check_network_memory
+        from transpath.planning.planners import REL_TOL
 
         p = self._planner(n, corner_cutting)
         mode = p.mode
