@@ -2,7 +2,7 @@
 # The generalisation stages of the shipped networks: warm restarts on TMP + diverse2 +
 # whole-map procedural families (data: scripts/gen_data.sh), starting from the outputs of
 # scripts/train_shipped.sh (out/shipped/{ppm,field}.safetensors; PPM_INIT / FIELD_INIT
-# override). ppm: stage 3 (ppm_g1, session 9). field (PPM_ONLY=0): stages 2 and 3
+# override). ppm: stage 3 (ppm_g1, session 9) and stage 4 (ppm_n128, session 12). field (PPM_ONLY=0): stages 2 and 3
 # (field_g1, session 9; field_g2, session 10). Resumable: rerun after an interruption
 # (each stage resumes its run folder).
 set -euo pipefail
@@ -21,6 +21,15 @@ mkdir -p out/general
 stage ppm_g1 --mode ppm --preset compact --data data/tmp --extra-data data/diverse2 \
     --extra-data data/families --init "${PPM_INIT:-out/shipped/ppm.safetensors}" --ppm-floor 0.95 \
     --epochs 2 --samples-per-epoch 24000 --lr 5e-4 --grad-clip 1.0 --mask-blocked \
+    --train-min-hardness 1.02 --no-channels-last --checkpoint-minutes 5 --no-progress
+# Session 12: the ppm's fourth stage, from ppm_g1, adding whole 128x128 family maps
+# (data/families128, listed twice: twice its share of the batches; each batch holds maps of
+# one size). 50.0 min at 1 thread. The export records train_map_sizes [64, 128], and
+# GBFS+PPM then guides maps up to 128x128 with one network call (transpath.planning.pyramid).
+stage ppm_n128 --mode ppm --preset compact --data data/tmp --extra-data data/diverse2 \
+    --extra-data data/families --extra-data data/families128 --extra-data data/families128 \
+    --init out/general/ppm_g1.safetensors --ppm-floor 0.95 \
+    --epochs 2 --samples-per-epoch 14016 --lr 3e-4 --grad-clip 1.0 --mask-blocked \
     --train-min-hardness 1.02 --no-channels-last --checkpoint-minutes 5 --no-progress
 # Session 11: the no-corner-cutting ppm (MovingAI/GPPC rule) from ppm_g1, on TMP and the
 # whole-map families both built without corner cutting (NOCC=1 bash scripts/gen_data.sh);

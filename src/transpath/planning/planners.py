@@ -297,12 +297,13 @@ class Planner:
     @property
     def native_side(self) -> int:
         """The largest map side the PPM network guides whole (larger maps go through
-        :mod:`transpath.planning.pyramid`): ``pyramid.native`` if set, else the largest map side
-        the weights were trained on (their ``train_map_sizes`` metadata; 64 when they
-        do not say), never less than ``pyramid.tile``."""
+        :mod:`transpath.planning.pyramid`): ``pyramid.native`` if set, else, for the
+        planners of ``pyramid.native_planners`` (GBFS+PPM), the largest map side the weights
+        were trained on (their ``train_map_sizes`` metadata; 64 when they do not say),
+        never less than ``pyramid.tile``."""
         from transpath.planning.pyramid import native_side
 
-        return native_side(self.pyramid, self.weights_metadata)
+        return native_side(self.pyramid, self.weights_metadata, self.spec.base)
 
     def uses_pyramid(self, shape: tuple[int, int]) -> bool:
         """Whether this planner guides a grid of ``shape`` with :mod:`transpath.planning.pyramid`."""

@@ -106,8 +106,14 @@ class PyramidConfig:
     tube_from: int = 4  # only where the top level pools at least this many cells a side
     skip_levels: bool = True  # from the top level's block route straight to full size
     #: maps up to this side go through the network whole, not the pyramid (None: the
-    #: largest side the weights were trained on, see native_side)
+    #: largest side the weights were trained on, for the planners of native_planners;
+    #: see native_side)
     native: int | None = None
+    #: the planners that guide maps up to the weights' training size whole by default.
+    #: Measured (docs/results, session 12; weights trained on 64 and 128, suite at 128):
+    #: GBFS+PPM 67.9% -> 38.9% of A*'s expansions (cost 100.2% -> 105.0%); FS+PPM 76.1%
+    #: -> 79.0%, 120.3% on the held-out families, so it keeps the pyramid
+    native_planners: tuple[str, ...] = ("gbfs-ppm",)
 
     def __post_init__(self) -> None:
         if self.tile < 8 or self.tile % 8:
@@ -130,15 +136,19 @@ class PyramidConfig:
             raise TranspathError(f"pyramid: native must be in 8..4096, got {self.native}")
 
 
-def native_side(cfg: PyramidConfig, weights_metadata: dict | None = None) -> int:
+def native_side(cfg: PyramidConfig, weights_metadata: dict | None = None,
+                planner: str | None = None) -> int:
     """The largest map side guided by one network call on the whole map: ``cfg.native``
-    if set, else the largest of the weights' ``train_map_sizes`` (metadata written by
-    ``transpath export``; 64 when absent or unreadable), at least ``cfg.tile``."""
+    if set, else, for a ``planner`` (base name) of ``cfg.native_planners`` or None, the
+    largest of the weights' ``train_map_sizes`` (metadata written by ``transpath export``;
+    64 when absent or unreadable); at least ``cfg.tile``, at most 256."""
     import json
 
     if cfg.native is not None:
         return max(cfg.native, cfg.tile)
     side = cfg.tile
+    if planner is not None and planner not in cfg.native_planners:
+        return side
     raw = (weights_metadata or {}).get("train_map_sizes")
     if raw:
         try:
