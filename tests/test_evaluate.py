@@ -347,13 +347,17 @@ def test_demo_with_and_without_weights(tmp_path, tiny_weights, monkeypatch):
 
 def test_planners_share_a_network_pass_only_with_the_same_pyramid():
     """Two PPM planners on one model share predictions in an evaluation only when their
-    pyramid settings agree (on a large grid those shape the map)."""
+    pyramid settings and the largest side they guide whole agree (on a large grid those
+    shape the map)."""
     from transpath.evaluate.core import _net_key
     from transpath.planning.planners import Planner
     from transpath.planning.pyramid import PyramidConfig
 
     a = Planner.from_pretrained("gbfs-ppm", device="cpu")
-    b = Planner("focal-ppm", a.model)
-    c = Planner("focal-ppm", a.model, pyramid=PyramidConfig(tube=0.0))
+    md = a.weights_metadata
+    b = Planner("gbfs-ppm", a.model, weights_metadata=md)
+    c = Planner("gbfs-ppm", a.model, weights_metadata=md, pyramid=PyramidConfig(tube=0.0))
+    d = Planner("focal-ppm", a.model, weights_metadata=md)  # keeps the pyramid above 64
     assert _net_key(a) == _net_key(b)
     assert _net_key(a) != _net_key(c)
+    assert (a.native_side, d.native_side) == (128, 64) and _net_key(a) != _net_key(d)

@@ -264,10 +264,10 @@ def _pick_examples(hardness: np.ndarray, k: int) -> list[int]:
 
 def _net_key(p: Planner) -> tuple:
     """Planners with the same key share one network pass (the mode too: one 'field'
-    network serves two planners with different heads; the pyramid's settings too: they
-    shape the map of a large grid)."""
+    network serves two planners with different heads; the pyramid's settings and the
+    largest map side guided whole too: they shape the map of a large grid)."""
     return (id(p.model), p.mode, p.precision, str(p.device), p.channels_last, p.engine,
-            p.pyramid)
+            p.pyramid, p.native_side)
 
 
 def _warm_networks(planners: Mapping[str, Planner], task: Any) -> None:
