@@ -138,6 +138,7 @@ def _check_cards_match_the_palette(d, grid, start, goal, overlays: bool) -> dict
 
     cards = d.execute_script(CARD_SCRIPT, list(palette.PATH))
     res = d.execute_script("return state.lastResult;")
+    seen = 0  # expanded cells away from the paths that the comparison saw
     for r in res["results"]:
         got = np.asarray(cards[r["planner"]]["centres"], float).reshape(grid.shape + (3,))
         exp = unpack_mask(r["expanded"], grid.shape) if r["expanded"] else None
@@ -150,7 +151,10 @@ def _check_cards_match_the_palette(d, grid, start, goal, overlays: bool) -> dict
         diff = np.abs(got - want).max(axis=2)[keep]
         assert diff.max() <= 1.5, f"{r['planner']}: {int((diff > 1.5).sum())} cells off"
         if exp is not None:
-            assert (exp & keep).sum() > 0  # the comparison saw expanded cells
+            seen += int((exp & keep).sum())
+    # some planner expanded cells away from its path (a learned one may expand only the
+    # path and its neighbours), so the colours of expanded cells were compared
+    assert seen > 0
     return cards
 
 
