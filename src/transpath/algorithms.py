@@ -105,12 +105,14 @@ class PlannerKind:
     per-cell map it searches on (:data:`NETWORK_MAPS`, ``'goal'`` or None); ``listed``:
     among :data:`PLANNER_NAMES` (evaluated and offered by default); ``weighted``: takes a
     ``-w<weight>`` (None: where its algorithm does; ``astar`` is plain A*, weighted A*
-    is ``wastar``)."""
+    is ``wastar``); ``weight``: its default weight (None: its algorithm's). A weighted
+    planner's cost bound is its weight."""
 
     algorithm: str
     map: str | None = None
     listed: bool = True
     weighted: bool | None = None
+    weight: float | None = None
 
     @property
     def takes_weight(self) -> bool:
@@ -124,6 +126,8 @@ PLANNERS: dict[str, PlannerKind] = {
     "jps": PlannerKind("jps"),
     "wastar": PlannerKind("wastar"),
     "wastar-cf": PlannerKind("wastar_cf", "cf"),
+    # WA*+PPM: f = g + octile * (w - (w - 1) * PPM), run as WA*+CF on cf = 1 / (w - (w-1) PPM)
+    "wastar-ppm": PlannerKind("wastar_cf", "ppm", weighted=True, weight=DEFAULT_WEIGHT),
     "focal-ppm": PlannerKind("focal_search", "ppm"),
     "gbfs-ppm": PlannerKind("gbfs", "ppm"),
     "astar-hl": PlannerKind("astar_heuristic", "h"),
@@ -140,6 +144,10 @@ PLANNER_NAMES: tuple[str, ...] = (
     *(k for k, v in PLANNERS.items() if v.listed),
     *(f"oracle-{k}" for k, v in PLANNERS.items() if v.listed and v.map in ORACLE_MAPS),
 )
+#: The planners of the generalisation suite's default report (``transpath evaluate-suite``;
+#: oracle rows only on request: they need ground truth).
+SUITE_PLANNERS: tuple[str, ...] = ("astar", "wastar", "wastar-cf", "wastar-ppm", "focal-ppm",
+                                   "gbfs-ppm", "astar-hl")
 #: Learned planners that have official TransPath weights (``weights="official"``).
 OFFICIAL_PLANNERS: tuple[str, ...] = ("wastar-cf", "focal-ppm", "gbfs-ppm")
 #: The weighted planners (they take a ``-w<weight>`` suffix).
@@ -196,20 +204,24 @@ def planner_spec(name: str, weight: float | None = None) -> PlannerSpec:
     if kind is None or (oracle and (kind.map not in ORACLE_MAPS or not kind.listed)):
         choices = ", ".join(PLANNER_NAMES)
         raise TranspathError(f"planner: unknown name {name!r}; choose from {choices} "
-                             "(wastar / focal-ppm take a -w<weight> suffix, e.g. focal-ppm-w4)")
+                             f"({' / '.join(WEIGHTED_PLANNERS)} take a -w<weight> suffix, "
+                             "e.g. focal-ppm-w4)")
     alg = ALGORITHMS[kind.algorithm]
     weighted = kind.takes_weight
     if suffix_w is not None and weight is not None and suffix_w != float(weight):
         raise TranspathError(f"planner {name!r}: weight {weight:g} contradicts the name")
-    w = suffix_w if suffix_w is not None else (alg.weight if weight is None else float(weight))
-    if (suffix_w is not None or weight is not None) and not weighted and w != alg.weight:
-        raise TranspathError(f"planner {name!r}: only wastar and focal-ppm take a weight")
+    default_w = alg.weight if kind.weight is None else kind.weight
+    w = suffix_w if suffix_w is not None else (default_w if weight is None else float(weight))
+    if (suffix_w is not None or weight is not None) and not weighted and w != default_w:
+        raise TranspathError(f"planner {name!r}: only {', '.join(WEIGHTED_PLANNERS)} take a "
+                             "weight")
     if not (math.isfinite(w) and w >= 1.0):
         raise TranspathError(f"planner {name!r}: weight must be a number >= 1, got {w:g}")
     canonical = ("oracle-" if oracle else "") + rest
-    if weighted and w != alg.weight:
+    if weighted and w != default_w:
         canonical += f"-w{w:g}"
-    return PlannerSpec(canonical, alg.name, kind.map, oracle, w, alg.bound_for(w), weighted)
+    bound = w if weighted else alg.bound_for(w)
+    return PlannerSpec(canonical, alg.name, kind.map, oracle, w, bound, weighted)
 
 
 @dataclass(frozen=True)

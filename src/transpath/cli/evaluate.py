@@ -13,7 +13,7 @@ from typing import Any
 
 import typer
 
-from transpath.algorithms import PLANNER_NAMES
+from transpath.algorithms import PLANNER_NAMES, SUITE_PLANNERS
 from transpath.errors import TranspathError
 from transpath.io.atomic import check_writable_folder
 
@@ -324,8 +324,8 @@ def evaluate_suite(
     movingai_tasks: int = typer.Option(64, "--movingai-tasks", min=1,
                                        help="Tasks per MovingAI class and size."),
     planners: list[str] | None = typer.Option(
-        None, "--planners", help="Planner labels (default: astar wastar wastar-cf focal-ppm "
-                                 "gbfs-ppm astar-hl)."),
+        None, "--planners", help="Planner labels (default: "
+                                 f"{' '.join(SUITE_PLANNERS)})."),
     weights_dir: Path | None = typer.Option(None, "--weights-dir", metavar="DIR",
                                             help="Folder with ppm.safetensors and "
                                                  "field.safetensors (default: shipped)."),

@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from transpath.algorithms import SUITE_PLANNERS
 from transpath.data.families import FAMILIES, HELDOUT_FAMILIES, family_map
 from transpath.errors import TranspathError
 from transpath.evaluate import (
@@ -53,9 +54,8 @@ MOVINGAI_CLASSES: dict[str, tuple[str, ...]] = {
     "room": ("8room_000", "32room_000"),
 }
 DEFAULT_SIZES: tuple[int, ...] = (64, 128)
-#: the planners of the default report (oracle rows only on request: they need ground truth)
-DEFAULT_PLANNERS: tuple[str, ...] = ("astar", "wastar", "wastar-cf", "focal-ppm", "gbfs-ppm",
-                                     "astar-hl")
+#: the planners of the default report
+DEFAULT_PLANNERS: tuple[str, ...] = SUITE_PLANNERS
 
 
 def family_tasks(family: str, size: int, n_maps: int, tasks_per_map: int, *, seed: int = 0,

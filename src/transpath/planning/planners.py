@@ -10,6 +10,9 @@ name                   search                                   per-cell map bou
                        points; the cost of A*)
 ``wastar``             weighted A*, f = g + 2 * octile          --           2x
 ``wastar-cf``          WA*+CF, f = g + octile / cf              cf (network) --
+``wastar-ppm``         WA*+PPM, f = g + octile * (2 - PPM):     PPM          2x
+                       A*'s heuristic on the predicted path,
+                       WA*'s (w = 2) off it (:func:`ppm_cf`)
 ``focal-ppm``          Focal Search w = 2, PPM as the secondary PPM          2x
 ``gbfs-ppm``           GBFS: max PPM first, smaller f on ties   PPM          --
 ``astar-hl``           A*+HL, f = g + h (learned h*)            h*           --
@@ -25,8 +28,8 @@ name                   search                                   per-cell map bou
 =====================  =======================================  ===========  ========
 
 The last four rows are the other classic algorithms of ``transpath solve`` (not among
-:data:`PLANNER_NAMES`, the planners evaluated by default). ``wastar``, ``focal-ppm``,
-``oracle-focal-ppm`` and ``focal`` take a ``-w<weight>`` suffix (``focal-ppm-w4`` is
+:data:`PLANNER_NAMES`, the planners evaluated by default). ``wastar``, ``wastar-ppm``, ``focal-ppm``,
+their ``oracle-`` rows and ``focal`` take a ``-w<weight>`` suffix (``focal-ppm-w4`` is
 Focal Search with w = 4, the paper's ablation); the bound is then that weight. Names,
 weights and the ``official-`` / ``@FILE`` forms are parsed by
 :mod:`transpath.algorithms` (:func:`planner_spec`, :class:`PlannerName`). Grids are 2-D
@@ -131,6 +134,18 @@ def _as_grids(grids: Any) -> list[np.ndarray]:
     if isinstance(grids, np.ndarray) and grids.ndim == 2:
         raise TranspathError("grids: expected (N, H, W) or a list of grids; use plan() for one")
     return [validate_grid(g, f"grids[{i}]") for i, g in enumerate(grids)]
+
+
+def ppm_cf(ppm: np.ndarray, weight: float) -> np.ndarray:
+    """WA*+PPM's search map: the cf of :func:`transpath.search.search_batch`'s ``wastar_cf``
+    (f = g + octile / cf) that makes f = g + octile * (w - (w - 1) * PPM), i.e.
+    cf = 1 / (w - (w - 1) * PPM), PPM clipped to [0, 1]. A cell the network puts on the
+    path (PPM 1) keeps A*'s heuristic, one it rules out (PPM 0) gets weighted A*'s
+    ``weight`` x octile, so the heuristic is at most ``weight`` x octile and the cost at
+    most ``weight`` x optimal. ``ppm``: (H, W) float; returns float32 (H, W) in
+    [1 / weight, 1]."""
+    p = np.clip(np.asarray(ppm, dtype=np.float64), 0.0, 1.0)
+    return (1.0 / (float(weight) - (float(weight) - 1.0) * p)).astype(np.float32)
 
 
 def ground_truth_map(mode: str, *, ppm: np.ndarray | None = None, cf: np.ndarray | None = None,
@@ -416,7 +431,7 @@ class Planner:
         tasks'. Returns one :class:`PlanResult` per task (``predicted``: None for the
         goal-closeness planners ``focal`` and ``gbfs``, whose map is not learned).
         """
-        from transpath.search import chunk_ranges, goal_closeness
+        from transpath.search import WEIGHTED, chunk_ranges, goal_closeness
 
         glist = _as_grids(grids)
         n = len(glist)
@@ -454,12 +469,15 @@ class Planner:
 
             budgets = safeguard_budgets(self.spec.base, self.spec.mode, glist, s, t, mlist)
             resume = self.spec.base in RESUMES
+        smaps = mlist
+        if self.spec.base == "wastar-ppm" and mlist is not None:
+            smaps = [ppm_cf(m, self.spec.weight) for m in mlist]
+        weight = self.spec.weight if self.spec.algorithm in WEIGHTED else None
         res = []
         for lo, hi in chunk_ranges([g.size for g in glist], SEARCH_CHUNK_CELLS):
             res += self._search(self.spec.algorithm, glist[lo:hi], s[lo:hi], t[lo:hi],
-                                None if mlist is None else mlist[lo:hi], want[lo:hi],
-                                self.spec.weight if self.spec.weighted else None,
-                                None if budgets is None else budgets[lo:hi], resume)
+                                None if smaps is None else smaps[lo:hi], want[lo:hi],
+                                weight, None if budgets is None else budgets[lo:hi], resume)
         fallback = np.zeros(n, dtype=bool)
         if budgets is not None and resume:  # went on as A* past the budget: counted
             fallback = np.array([r.expansions > b for r, b in zip(res, budgets, strict=True)])

@@ -6,8 +6,8 @@ can expand many times more nodes than A*. The safeguard (on by default,
 
 1. the learned search runs with an expansion budget ``B``
    (:func:`transpath.search.search_batch`'s ``budgets``);
-2. if it expands ``B`` nodes without reaching the goal, A* takes over. For WA*+CF and
-   A*+HL (A*'s queue, closed nodes re-opened: :data:`RESUMES`) A* goes on from the
+2. if it expands ``B`` nodes without reaching the goal, A* takes over. For WA*+CF,
+   WA*+PPM and A*+HL (A*'s queue, closed nodes re-opened: :data:`RESUMES`) A* goes on from the
    learned search's state (``on_budget="astar"``: its open nodes re-keyed to g + octile,
    its closed ones kept), so the nodes both would expand are paid once; for GBFS+PPM and
    FS+PPM (other queues, GBFS never re-opens) A* plans the task from scratch.
@@ -58,12 +58,13 @@ RULES: dict[str, BudgetRule] = {
     "wastar-cf": BudgetRule("octile", 32.0),
     "gbfs-ppm": BudgetRule("estimate", 8.0),
     "focal-ppm": BudgetRule("estimate", 32.0),
+    "wastar-ppm": BudgetRule("estimate", 32.0),
     "astar-hl": BudgetRule("estimate", 128.0),
 }
 
 
 #: planner base names whose search goes on as A* at the budget instead of restarting
-RESUMES: frozenset[str] = frozenset({"wastar-cf", "astar-hl"})
+RESUMES: frozenset[str] = frozenset({"wastar-cf", "wastar-ppm", "astar-hl"})
 
 
 def octile_distance(starts: np.ndarray, goals: np.ndarray) -> np.ndarray:

@@ -64,7 +64,8 @@ MIN_HARDNESS = 1.05
 
 #: Display names of the planners.
 LABELS: dict[str, str] = {
-    "astar": "A*", "jps": "JPS", "wastar": "WA* (w=2)", "wastar-cf": "WA*+CF", "focal-ppm": "FS+PPM",
+    "astar": "A*", "jps": "JPS", "wastar": "WA* (w=2)", "wastar-cf": "WA*+CF",
+    "wastar-ppm": "WA*+PPM", "focal-ppm": "FS+PPM",
     "gbfs-ppm": "GBFS+PPM", "astar-hl": "A*+HL", "neural-astar": "Neural A*",
 }
 #: One line per planner family for the page (keys: base names, without ``oracle-``).
@@ -76,6 +77,9 @@ DESCRIPTIONS: dict[str, str] = {
     "wastar": "Weighted A*: f = g + 2 x octile; fewer expansions, cost at most 2x optimal.",
     "wastar-cf": "WA*+CF (TransPath): f = g + octile / cf, with the correction factor "
                  "cf = octile / h* predicted by the network.",
+    "wastar-ppm": "WA*+PPM: f = g + octile x (2 - PPM): A*'s heuristic on the cells the "
+                  "network puts on the path, weighted A*'s (w = 2) off it; cost at most 2x "
+                  "optimal.",
     "focal-ppm": "Focal Search (TransPath): among the cells with f <= 2 x the best f, "
                  "expands the one with the highest predicted path probability (PPM); "
                  "cost at most 2x optimal.",
