@@ -84,7 +84,12 @@ def test_planner_names_and_bounds():
     assert specs["wastar-cf"].mode == "cf" and specs["astar-hl"].mode == "h"
     assert all(specs[n].oracle and not specs[n].learned for n in PLANNER_NAMES if "oracle" in n)
     assert [n for n in PLANNER_NAMES if specs[n].learned] == [
-        "wastar-cf", "focal-ppm", "gbfs-ppm", "astar-hl", "neural-astar"]
+        "wastar-cf", "wastar-ppm", "focal-ppm", "gbfs-ppm", "astar-hl", "neural-astar"]
+    wp = specs["wastar-ppm"]
+    assert (wp.algorithm, wp.mode, wp.weight, wp.bound) == ("wastar_cf", "ppm", 2.0, 2.0)
+    w3 = planner_spec("wastar-ppm-w3")
+    assert (w3.name, w3.weight, w3.bound) == ("wastar-ppm-w3", 3.0, 3.0)
+    assert planner_spec("wastar-ppm", weight=2).name == "wastar-ppm"
     na = specs["neural-astar"]
     assert (na.algorithm, na.mode, na.bound) == ("astar_costmap", "cost", None)
     w4 = planner_spec("focal-ppm-w4")
@@ -237,7 +242,7 @@ def test_official_missing_is_clear(monkeypatch, tmp_path):
 
 
 @pytest.mark.parametrize("name", ["wastar-cf", "focal-ppm", "gbfs-ppm", "astar-hl",
-                                  "focal-ppm-w4"])
+                                  "focal-ppm-w4", "wastar-ppm", "wastar-ppm-w4"])
 def test_learned_planners_valid_paths_and_bounds(weights_dir, name):
     grids, starts, goals = random_tasks(6, (32, 32), 0.25, seed=1)
     spec = planner_spec(name)
@@ -256,6 +261,45 @@ def test_learned_planners_valid_paths_and_bounds(weights_dir, name):
     assert results[0].network_ms > 0
     assert len({(r.network_ms, r.search_ms) for r in results}) == 1
     assert all(r.network_ms == 0.0 for r in Planner("astar").plan_batch(grids, starts, goals))
+
+
+def test_wastar_ppm_is_astar_on_the_ppm_weighted_heuristic():
+    """WA*+PPM (the cf kernel on ppm_cf) against A* on the explicit heuristic map
+    octile * (w - (w - 1) * PPM): the same search, two implementations. PPM 1 everywhere
+    is A*, PPM 0 everywhere is WA* with the planner's weight; any PPM keeps cost <= w x
+    optimal."""
+    from transpath.grid import octile_map
+    from transpath.planning.planners import ppm_cf
+    from transpath.search import search_batch
+
+    grids, starts, goals = random_tasks(12, (40, 40), 0.3, seed=7)
+    rng = np.random.default_rng(3)
+    for w in (2.0, 3.5):
+        p = Planner("wastar-ppm", tiny_model("ppm"), weight=w, device="cpu", safeguard=False)
+        ppms = [rng.random(g.shape).astype(np.float32) ** 3 for g in grids]
+        res = p.plan_batch(grids, starts, goals, maps=ppms)
+        hmaps = [(octile_map(g.shape, t) * (w - (w - 1) * m)).astype(np.float32)
+                 for g, t, m in zip(grids, goals, ppms, strict=True)]
+        ref = search_batch("astar_heuristic", list(grids), starts, goals, hmaps)
+        opt = [astar(g, s, t).cost for g, s, t in zip(grids, starts, goals, strict=True)]
+        for r, q, o in zip(res, ref, opt, strict=True):
+            assert r.cost == pytest.approx(q.cost, abs=1e-9)
+            assert abs(r.expansions - q.expansions) <= max(2, q.expansions // 50)
+            assert o - 1e-9 <= r.cost <= w * o + 1e-9
+        # PPM 1: A*'s heuristic (optimal); PPM 0: WA*'s. The cf kernel adds a float h to
+        # the exact g, so it breaks some of the ties that A*'s exact octile f keeps
+        # (search/_kernels.py): the counts are compared in total, to 8%
+        ones = p.plan_batch(grids, starts, goals, maps=[np.ones(g.shape, np.float32) for g in grids])
+        zeros = p.plan_batch(grids, starts, goals, maps=[np.zeros(g.shape, np.float32) for g in grids])
+        a = search_batch("astar", list(grids), starts, goals)
+        wa = search_batch("wastar", list(grids), starts, goals, weight=w)
+        assert [r.cost for r in ones] == pytest.approx([r.cost for r in a], abs=1e-9)
+        for mine, theirs in ((ones, a), (zeros, wa)):
+            got, want = sum(r.expansions for r in mine), sum(r.expansions for r in theirs)
+            assert abs(got - want) <= 0.08 * want, (w, got, want)
+        assert sum(r.expansions for r in zeros) < 0.8 * sum(r.expansions for r in a)
+    cf = ppm_cf(np.array([[0.0, 0.5, 1.0, 2.0, -1.0]]), 2.0)
+    assert cf.dtype == np.float32 and cf.tolist()[0] == pytest.approx([0.5, 1 / 1.5, 1, 1, 0.5])
 
 
 def test_predict_shapes_ranges_and_padding(weights_dir):
