@@ -220,16 +220,14 @@ class Planner:
         if int(batch_size) < 1:
             raise TranspathError(f"batch_size: must be >= 1, got {batch_size}")
         self.corner_cutting = bool(corner_cutting)
-        self.precision = resolve_precision(precision) if precision == "auto" else precision
-        if self.precision not in ("fp32", "bf16"):
+        # a planner without a network keeps the precision it was given (reported only)
+        self._precision = resolve_precision(precision) if precision == "auto" else precision
+        if self._precision not in ("fp32", "bf16"):
             raise TranspathError(f"precision: expected one of {', '.join(INFERENCE_PRECISIONS)}, "
                                  f"got {precision!r}")
         self.batch_size = int(batch_size)
         self.weights_source = weights_source
         self.weights_metadata = dict(weights_metadata or {})
-        self.model = None
-        self.device = None
-        self.channels_last = False
         if self.spec.learned:
             if model is None:
                 raise TranspathError(
@@ -249,10 +247,6 @@ class Planner:
                 batch_size=self.batch_size, engine=self.engine,
                 channels_last=(not str(device).startswith("cuda")
                                if channels_last is None else bool(channels_last)))
-            self.precision = self.net.precision
-            self.model = self.net.model
-            self.device = self.net.device
-            self.channels_last = self.net.channels_last
         elif model is not None:
             raise TranspathError(f"planner {self.spec.name!r} uses no network; drop the model")
 
@@ -289,6 +283,26 @@ class Planner:
     def mode(self) -> str | None:
         """Per-cell map kind the search uses ('ppm', 'cf', 'h') or None."""
         return self.spec.mode
+
+    @property
+    def model(self) -> Any:
+        """The network (a :class:`~transpath.nn.model.TransPathNet`), None without one."""
+        return None if self.net is None else self.net.model
+
+    @property
+    def device(self) -> str | None:
+        """The network's torch device, None without a network."""
+        return None if self.net is None else self.net.device
+
+    @property
+    def precision(self) -> str:
+        """The network's precision, 'fp32' or 'bf16' (resolved from 'auto')."""
+        return self._precision if self.net is None else self.net.precision
+
+    @property
+    def channels_last(self) -> bool:
+        """Whether the network runs in channels-last memory format."""
+        return False if self.net is None else self.net.channels_last
 
     def __repr__(self) -> str:
         src = f", weights={self.weights_source!r}" if self.weights_source else ""
