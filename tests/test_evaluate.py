@@ -210,7 +210,7 @@ def test_default_run_skips_missing_weights(tiny_data, tmp_path, monkeypatch):
     summary = json.loads((tmp_path / "e" / "summary.json").read_text())
     assert list(summary) == [n for n in PLANNER_NAMES if not planner_spec(n).learned]
     n_learned = sum(planner_spec(n).learned for n in PLANNER_NAMES)
-    assert len(notes) == n_learned == 5 and all("no shipped weights" in n for n in notes)
+    assert len(notes) == n_learned == 6 and all("no shipped weights" in n for n in notes)
     with pytest.raises(TranspathError, match="no shipped weights"):  # asked for explicitly
         run_evaluation(tiny_data, tmp_path / "f", planners=["focal-ppm"], limit=4,
                        progress=False)

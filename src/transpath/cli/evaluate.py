@@ -55,6 +55,18 @@ def _extras(ctx: typer.Context) -> list[str]:
     return list(ctx.args)
 
 
+def _run_and_report(run: Any, ex_opts: tuple[str, str | None, int | None, int], *args: Any,
+                    **kwargs: Any) -> None:
+    """Run one evaluation (``run``: a ``run_evaluation*`` function) on the executor of
+    ``ex_opts`` (``--executor``, ``--address``, ``--workers``, ``--chunk-tasks``), notes on
+    stderr, then print its table and the files written."""
+    kind, address, workers, chunk_tasks = ex_opts
+    with _executor(kind, address, workers) as ex:
+        _, files = run(*args, log=lambda s: typer.echo(s, err=True), executor=ex,
+                       chunk_tasks=chunk_tasks, **kwargs)
+    _report(files)
+
+
 def _executor_options() -> dict:
     """``--executor``, ``--address``, ``--workers``, ``--chunk-tasks`` (one set per command)."""
     return {
@@ -76,6 +88,18 @@ def _executor_options() -> dict:
 
 
 _EXEC = _executor_options()
+#: the options every evaluation command takes the same way
+_RUN = {
+    "out": typer.Option(..., "--out", metavar="OUT_DIR", help="Folder for the report."),
+    "device": typer.Option(None, "--device",
+                           help="torch device (default: cuda if available, else cpu)."),
+    "precision": typer.Option("fp32", "--precision",
+                              help="Network precision: fp32 (the default everywhere), bf16 "
+                                   "or auto (bf16 where the hardware has it)."),
+    "batch_size": typer.Option(64, "--batch-size", min=1, help="Tasks per network call."),
+    "threads": typer.Option(None, "--threads", help="torch CPU threads."),
+    "progress": typer.Option(True, "--progress/--no-progress", help="Progress bars."),
+}
 
 
 @contextlib.contextmanager
@@ -110,7 +134,7 @@ def evaluate(
     ctx: typer.Context,
     data: Path = typer.Option(..., "--data", metavar="DIR",
                               help="Dataset folder (built by `transpath data build`)."),
-    out: Path = typer.Option(..., "--out", metavar="OUT_DIR", help="Folder for the report."),
+    out: Path = _RUN["out"],
     split: str = typer.Option("test", "--split", help="Split: train, val or test."),
     planners: list[str] | None = typer.Option(None, "--planners", help=_PLANNERS_HELP),
     limit: int | None = typer.Option(None, "--limit", min=1, metavar="N",
@@ -133,15 +157,13 @@ def evaluate(
     corner_cutting: bool | None = typer.Option(
         None, "--corner-cutting/--no-corner-cutting",
         help="Move rule (default: the one the dataset was built with)."),
-    device: str | None = typer.Option(None, "--device", help="torch device (default: cuda "
-                                      "if available, else cpu)."),
-    precision: str = typer.Option("fp32", "--precision",
-                                  help="Network precision: fp32, bf16 or auto."),
-    batch_size: int = typer.Option(64, "--batch-size", min=1, help="Tasks per network call."),
+    device: str | None = _RUN["device"],
+    precision: str = _RUN["precision"],
+    batch_size: int = _RUN["batch_size"],
     examples: int = typer.Option(4, "--examples", min=0, help="Tasks drawn in examples.png."),
     seed: int = typer.Option(0, "--seed", help="Seed of the --limit sample."),
-    threads: int | None = typer.Option(None, "--threads", help="torch CPU threads."),
-    progress: bool = typer.Option(True, "--progress/--no-progress", help="Progress bars."),
+    threads: int | None = _RUN["threads"],
+    progress: bool = _RUN["progress"],
     safeguard: bool = typer.Option(True, "--safeguard/--no-safeguard", help=_SAFEGUARD_HELP),
     executor: str = _EXEC["executor"],
     address: str | None = _EXEC["address"],
@@ -165,19 +187,17 @@ def evaluate(
     items = _split_list(planners, _extras(ctx))
     if ablation:
         items = (items or list(PLANNER_NAMES)) + ["focal-ppm-w4", "oracle-focal-ppm-w4"]
-    with _executor(executor, address, workers) as ex:
-        _, files = run_evaluation(
-            data, out, split=split, planners=items, limit=limit, min_hardness=min_hardness,
-            compare=compare, weights_dir=weights_dir, corner_cutting=corner_cutting,
-            device=device, precision=precision, batch_size=batch_size, n_examples=examples,
-            seed=seed, progress=progress, safeguard=safeguard,
-            log=lambda s: typer.echo(s, err=True), executor=ex, chunk_tasks=chunk_tasks)
-    _report(files)
+    _run_and_report(
+        run_evaluation, (executor, address, workers, chunk_tasks),
+        data, out, split=split, planners=items, limit=limit, min_hardness=min_hardness,
+        compare=compare, weights_dir=weights_dir, corner_cutting=corner_cutting,
+        device=device, precision=precision, batch_size=batch_size, n_examples=examples,
+        seed=seed, progress=progress, safeguard=safeguard)
 
 
 def evaluate_ood(
     ctx: typer.Context,
-    out: Path = typer.Option(..., "--out", metavar="OUT_DIR", help="Folder for the report."),
+    out: Path = _RUN["out"],
     maps: list[str] | None = typer.Option(
         None, "--maps", metavar="MAP",
         help="MovingAI .map files or names (space- or comma-separated, or repeated). Default: "
@@ -200,12 +220,12 @@ def evaluate_ood(
     min_hardness: float = typer.Option(1.05, "--min-hardness", help="Task hardness floor."),
     corner_cutting: bool = typer.Option(True, "--corner-cutting/--no-corner-cutting",
                                         help="Move rule (default: the paper's, allowed)."),
-    device: str | None = typer.Option(None, "--device", help="torch device."),
-    precision: str = typer.Option("fp32", "--precision", help="fp32, bf16 or auto."),
-    batch_size: int = typer.Option(64, "--batch-size", min=1, help="Tasks per network call."),
+    device: str | None = _RUN["device"],
+    precision: str = _RUN["precision"],
+    batch_size: int = _RUN["batch_size"],
     seed: int = typer.Option(0, "--seed", help="Task seed."),
-    threads: int | None = typer.Option(None, "--threads", help="torch CPU threads."),
-    progress: bool = typer.Option(True, "--progress/--no-progress", help="Progress bars."),
+    threads: int | None = _RUN["threads"],
+    progress: bool = _RUN["progress"],
     executor: str = _EXEC["executor"],
     address: str | None = _EXEC["address"],
     workers: int | None = _EXEC["workers"],
@@ -233,20 +253,18 @@ def evaluate_ood(
         size_list = [int(s) for s in size_items] if size_items else list(DEFAULT_SIZES)
     except ValueError:
         raise TranspathError(f"--sizes: expected integers, got {size_items}") from None
-    with _executor(executor, address, workers) as ex:
-        _, files = run_evaluation_ood(
-            out, maps=_split_list(maps, map_extra), sizes=size_list, n_tasks=tasks,
-            planners=_split_list(planners), compare=compare, weights_dir=weights_dir,
-            min_hardness=min_hardness, method=resample, threshold=threshold,
-            corner_cutting=corner_cutting, device=device, precision=precision,
-            batch_size=batch_size, seed=seed, progress=progress,
-            log=lambda s: typer.echo(s, err=True), executor=ex, chunk_tasks=chunk_tasks)
-    _report(files)
+    _run_and_report(
+        run_evaluation_ood, (executor, address, workers, chunk_tasks),
+        out, maps=_split_list(maps, map_extra), sizes=size_list, n_tasks=tasks,
+        planners=_split_list(planners), compare=compare, weights_dir=weights_dir,
+        min_hardness=min_hardness, method=resample, threshold=threshold,
+        corner_cutting=corner_cutting, device=device, precision=precision,
+        batch_size=batch_size, seed=seed, progress=progress)
 
 
 def evaluate_movingai(
     ctx: typer.Context,
-    out: Path = typer.Option(..., "--out", metavar="OUT_DIR", help="Folder for the report."),
+    out: Path = _RUN["out"],
     maps: list[str] | None = typer.Option(
         None, "--maps", metavar="MAP",
         help="MovingAI .map files or names (space- or comma-separated, or repeated), looked "
@@ -271,13 +289,13 @@ def evaluate_movingai(
     corner_cutting: bool = typer.Option(False, "--corner-cutting/--no-corner-cutting",
                                         help="Move rule (default: forbidden, as in the .scen "
                                              "optimal lengths)."),
-    device: str | None = typer.Option(None, "--device", help="torch device."),
-    precision: str = typer.Option("fp32", "--precision", help="fp32 (default: the exact reference), bf16 or auto (bf16 where the hardware has it)."),
-    batch_size: int = typer.Option(64, "--batch-size", min=1, help="Tasks per network call."),
+    device: str | None = _RUN["device"],
+    precision: str = _RUN["precision"],
+    batch_size: int = _RUN["batch_size"],
     engine: str = typer.Option("torch", "--engine",
                                help="Network engine: torch, openvino or onnxruntime (CPU)."),
-    threads: int | None = typer.Option(None, "--threads", help="torch CPU threads."),
-    progress: bool = typer.Option(True, "--progress/--no-progress", help="Progress bars."),
+    threads: int | None = _RUN["threads"],
+    progress: bool = _RUN["progress"],
     executor: str = _EXEC["executor"],
     address: str | None = _EXEC["address"],
     workers: int | None = _EXEC["workers"],
@@ -296,18 +314,16 @@ def evaluate_movingai(
     if extra and maps is None:
         raise TranspathError(f"unexpected argument {extra[0]!r} (use --maps)")
     map_list = _split_list(maps, extra) or default_maps()
-    with _executor(executor, address, workers) as ex:
-        _, files = run_evaluation_movingai(
-            out, map_list, scens=_split_list(scen), buckets=buckets, per_bucket=per_bucket,
-            min_hardness=min_hardness, planners=_split_list(planners), weights_dir=weights_dir,
-            corner_cutting=corner_cutting, device=device, precision=precision,
-            batch_size=batch_size, engine=engine, progress=progress,
-            log=lambda s: typer.echo(s, err=True), executor=ex, chunk_tasks=chunk_tasks)
-    _report(files)
+    _run_and_report(
+        run_evaluation_movingai, (executor, address, workers, chunk_tasks),
+        out, map_list, scens=_split_list(scen), buckets=buckets, per_bucket=per_bucket,
+        min_hardness=min_hardness, planners=_split_list(planners), weights_dir=weights_dir,
+        corner_cutting=corner_cutting, device=device, precision=precision,
+        batch_size=batch_size, engine=engine, progress=progress)
 
 
 def evaluate_suite(
-    out: Path = typer.Option(..., "--out", metavar="OUT_DIR", help="Folder for the report."),
+    out: Path = _RUN["out"],
     families: str | None = typer.Option(
         None, "--families",
         help="Procedural families, comma-separated (random, caves, maze, rooms, city, shapes; "
@@ -331,11 +347,11 @@ def evaluate_suite(
                                                  "field.safetensors (default: shipped)."),
     corner_cutting: bool = typer.Option(True, "--corner-cutting/--no-corner-cutting",
                                         help="Move rule (default: the paper's)."),
-    precision: str = typer.Option("fp32", "--precision", help="fp32, bf16 or auto."),
-    batch_size: int = typer.Option(64, "--batch-size", min=1, help="Tasks per network call."),
+    precision: str = _RUN["precision"],
+    batch_size: int = _RUN["batch_size"],
     seed: int = typer.Option(0, "--seed", help="Benchmark seed (same seed: same tasks)."),
-    threads: int | None = typer.Option(None, "--threads", help="torch CPU threads."),
-    progress: bool = typer.Option(True, "--progress/--no-progress", help="Progress bars."),
+    threads: int | None = _RUN["threads"],
+    progress: bool = _RUN["progress"],
     safeguard: bool = typer.Option(True, "--safeguard/--no-safeguard", help=_SAFEGUARD_HELP),
     executor: str = _EXEC["executor"],
     address: str | None = _EXEC["address"],
@@ -354,16 +370,14 @@ def evaluate_suite(
     fams = parse_list(families, tuple(FAMILIES), tuple(FAMILIES), "--families")
     classes = parse_list(movingai, tuple(MOVINGAI_CLASSES), tuple(MOVINGAI_CLASSES),
                          "--movingai")
-    with _executor(executor, address, workers) as ex:
-        _, files = run_evaluation_suite(
-            out, families=fams, movingai=classes, sizes=sizes,
-            maps_per_family=maps_per_family, tasks_per_map=tasks_per_map,
-            movingai_tasks_per_class=movingai_tasks, planners=_split_list(planners),
-            weights_dir=weights_dir, corner_cutting=corner_cutting,
-            precision=precision, batch_size=batch_size, seed=seed, progress=progress,
-            safeguard=safeguard, log=lambda s: typer.echo(s, err=True), executor=ex,
-            chunk_tasks=chunk_tasks)
-    _report(files)
+    _run_and_report(
+        run_evaluation_suite, (executor, address, workers, chunk_tasks),
+        out, families=fams, movingai=classes, sizes=sizes,
+        maps_per_family=maps_per_family, tasks_per_map=tasks_per_map,
+        movingai_tasks_per_class=movingai_tasks, planners=_split_list(planners),
+        weights_dir=weights_dir, corner_cutting=corner_cutting,
+        precision=precision, batch_size=batch_size, seed=seed, progress=progress,
+        safeguard=safeguard)
 
 
 def demo(
@@ -379,7 +393,7 @@ def demo(
                                        "reference), bf16 or auto (bf16 where supported)."),
     threads: int | None = typer.Option(None, "--threads",
                                        help="torch CPU threads (default: up to 2)."),
-    progress: bool = typer.Option(True, "--progress/--no-progress", help="Progress bars."),
+    progress: bool = _RUN["progress"],
 ) -> None:
     """Run every planner on a small test set built on the spot (no download).
 
