@@ -109,6 +109,9 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--repeats", type=int, default=20)
     ap.add_argument("--no-compile", action="store_true", help="skip torch.compile")
+    ap.add_argument("--only", default=None,
+                    help="comma-separated engine names to run (default: all), e.g. "
+                         "'torch eager fp32,onnxruntime fp32'")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     from transpath.nn.onnx import export_onnx
@@ -131,6 +134,13 @@ def main() -> None:
     }
     if args.no_compile:
         engines.pop("torch.compile bf16 + channels_last")
+    if args.only:
+        keep = [x.strip() for x in args.only.split(",")]
+        unknown = [k for k in keep if k not in engines]
+        if unknown or "torch eager fp32" not in keep:
+            raise SystemExit(f"--only: expected engine names including 'torch eager fp32' "
+                             f"(the reference), from {', '.join(engines)}")
+        engines = {k: v for k, v in engines.items() if k in keep}
     cases = {"64x64 batch 1": inputs(1, 64, 0), "64x64 batch 64": inputs(64, 64, 1),
              "512x512 batch 1": inputs(1, 512, 2)}
     reference: dict[str, tuple[float, np.ndarray]] = {}

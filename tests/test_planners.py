@@ -20,7 +20,7 @@ from transpath.planning.planners import (
     planner_spec,
     resolve_planner,
 )
-from transpath.search import astar
+from transpath.search import astar, dijkstra
 
 torch.set_num_threads(1)
 
@@ -300,6 +300,36 @@ def test_wastar_ppm_is_astar_on_the_ppm_weighted_heuristic():
         assert sum(r.expansions for r in zeros) < 0.8 * sum(r.expansions for r in a)
     cf = ppm_cf(np.array([[0.0, 0.5, 1.0, 2.0, -1.0]]), 2.0)
     assert cf.dtype == np.float32 and cf.tolist()[0] == pytest.approx([0.5, 1 / 1.5, 1, 1, 0.5])
+
+
+def test_astar_hl_weights_the_learned_h():
+    """A*+HL searches f = g + w * h (w = 1.02 by default; astar-hl-w1: the plain one),
+    exactly A* on the scaled map; its name keeps no bound (the learned h is not admissible)."""
+    from transpath.algorithms import HL_WEIGHT
+    from transpath.search import search_batch
+
+    assert planner_spec("astar-hl").weight == HL_WEIGHT == 1.02
+    assert planner_spec("astar-hl").bound is None and planner_spec("astar-hl-w1").bound is None
+    assert planner_spec("astar-hl-w1").name == "astar-hl-w1"
+    grids, starts, goals = random_tasks(10, (40, 40), 0.3, seed=11)
+    hs = [np.where(np.isfinite(d := dijkstra(g, tuple(t))), d, 0.0).astype(np.float32)
+          for g, t in zip(grids, goals, strict=True)]
+    rng = np.random.default_rng(0)
+    noisy = [h * rng.uniform(0.9, 1.1, h.shape).astype(np.float32) for h in hs]
+    for name, w in (("astar-hl", 1.02), ("astar-hl-w1", 1.0), ("astar-hl-w1.5", 1.5)):
+        p = Planner(name, tiny_model("h"), device="cpu", safeguard=False)
+        got = p.plan_batch(grids, starts, goals, maps=noisy)
+        ref = search_batch("astar_heuristic", list(grids), starts, goals,
+                           [(h * np.float32(w)).astype(np.float32) for h in noisy])
+        assert [r.expansions for r in got] == [r.expansions for r in ref]
+        assert [r.cost for r in got] == [r.cost for r in ref]
+        assert all(np.array_equal(a.path, b.path) for a, b in zip(got, ref, strict=True))
+    # the weight changes the search: fewer expansions than the plain one on these maps
+    plain = Planner("astar-hl-w1", tiny_model("h"), device="cpu", safeguard=False)
+    heavy = Planner("astar-hl-w1.5", tiny_model("h"), device="cpu", safeguard=False)
+    e1 = sum(r.expansions for r in plain.plan_batch(grids, starts, goals, maps=noisy))
+    e2 = sum(r.expansions for r in heavy.plan_batch(grids, starts, goals, maps=noisy))
+    assert e2 < e1
 
 
 def test_predict_shapes_ranges_and_padding(weights_dir):

@@ -27,6 +27,12 @@ from transpath.errors import TranspathError
 
 #: Default suboptimality weight of WA* and Focal Search (the paper's w = 2).
 DEFAULT_WEIGHT = 2.0
+#: A*+HL's default weight on the learned h* (f = g + w * h): 2% more than the network's
+#: estimate makes the search prefer the deeper of nearly tied nodes. Measured (session 13,
+#: docs/results/archive): TMP 43.2% -> 34.8% of A*'s expansions at 100.08% -> 100.10% cost;
+#: lower on every class of the generalisation suite at up to +0.4 cost points.
+#: ``astar-hl-w1`` is the unweighted search.
+HL_WEIGHT = 1.02
 
 
 @dataclass(frozen=True)
@@ -105,14 +111,20 @@ class PlannerKind:
     per-cell map it searches on (:data:`NETWORK_MAPS`, ``'goal'`` or None); ``listed``:
     among :data:`PLANNER_NAMES` (evaluated and offered by default); ``weighted``: takes a
     ``-w<weight>`` (None: where its algorithm does; ``astar`` is plain A*, weighted A*
-    is ``wastar``); ``weight``: its default weight (None: its algorithm's). A weighted
-    planner's cost bound is its weight."""
+    is ``wastar``); ``weight``: its default weight (None: its algorithm's); ``bounded``:
+    a weighted planner's cost bound is its weight (its heuristic is an admissible one times
+    at most the weight; False for a learned heuristic, which has no bound);
+    ``transform``: how the per-cell map becomes the search's map (None: as it is;
+    ``'ppm-cf'``: :func:`transpath.planning.planners.ppm_cf` with the weight; ``'scale'``:
+    times the weight)."""
 
     algorithm: str
     map: str | None = None
     listed: bool = True
     weighted: bool | None = None
     weight: float | None = None
+    bounded: bool = True
+    transform: str | None = None
 
     @property
     def takes_weight(self) -> bool:
@@ -127,10 +139,12 @@ PLANNERS: dict[str, PlannerKind] = {
     "wastar": PlannerKind("wastar"),
     "wastar-cf": PlannerKind("wastar_cf", "cf"),
     # WA*+PPM: f = g + octile * (w - (w - 1) * PPM), run as WA*+CF on cf = 1 / (w - (w-1) PPM)
-    "wastar-ppm": PlannerKind("wastar_cf", "ppm", weighted=True, weight=DEFAULT_WEIGHT),
+    "wastar-ppm": PlannerKind("wastar_cf", "ppm", weighted=True, weight=DEFAULT_WEIGHT,
+                              transform="ppm-cf"),
     "focal-ppm": PlannerKind("focal_search", "ppm"),
     "gbfs-ppm": PlannerKind("gbfs", "ppm"),
-    "astar-hl": PlannerKind("astar_heuristic", "h"),
+    "astar-hl": PlannerKind("astar_heuristic", "h", weighted=True, weight=HL_WEIGHT,
+                            bounded=False, transform="scale"),
     "neural-astar": PlannerKind("astar_costmap", "cost"),
     # the other classic algorithms of ``transpath solve`` (focal / gbfs on goal closeness)
     "focal": PlannerKind("focal_search", "goal", listed=False),
@@ -220,7 +234,7 @@ def planner_spec(name: str, weight: float | None = None) -> PlannerSpec:
     canonical = ("oracle-" if oracle else "") + rest
     if weighted and w != default_w:
         canonical += f"-w{w:g}"
-    bound = w if weighted else alg.bound_for(w)
+    bound = w if weighted and kind.bounded else alg.bound_for(w)
     return PlannerSpec(canonical, alg.name, kind.map, oracle, w, bound, weighted)
 
 

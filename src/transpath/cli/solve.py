@@ -21,6 +21,7 @@ from transpath.algorithms import (
     ORACLE_MAPS,
     PLANNERS,
     SOLVE_ALGORITHMS,
+    WEIGHTED_PLANNERS,
     PlannerName,
 )
 from transpath.errors import TranspathError
@@ -111,7 +112,7 @@ def _parse_planner(name: str, weight: float | None, weights: str | None) -> Plan
             if weight == parsed.spec.weight:
                 weight = None
             else:
-                raise TranspathError(f"--weight applies to wastar and focal (and focal-ppm) "
+                raise TranspathError(f"--weight applies to {', '.join(WEIGHTED_PLANNERS)} "
                                      f"only, not {parsed.spec.name}")
         elif not (math.isfinite(weight) and weight >= 1.0):
             raise TranspathError(f"--weight: must be a number >= 1, got {weight}")

@@ -15,7 +15,8 @@ name                   search                                   per-cell map bou
                        WA*'s (w = 2) off it (:func:`ppm_cf`)
 ``focal-ppm``          Focal Search w = 2, PPM as the secondary PPM          2x
 ``gbfs-ppm``           GBFS: max PPM first, smaller f on ties   PPM          --
-``astar-hl``           A*+HL, f = g + h (learned h*)            h*           --
+``astar-hl``           A*+HL, f = g + 1.02 h (learned h*;       h*           --
+                       ``astar-hl-w1``: f = g + h)
 ``neural-astar``       Neural A*: A*, g summing move + cost     cost         --
                        map per cell, f = g + octile
 ``oracle-<learned>``   the same search on the **ground-truth** map (cf, PPM, h*)
@@ -28,7 +29,7 @@ name                   search                                   per-cell map bou
 =====================  =======================================  ===========  ========
 
 The last four rows are the other classic algorithms of ``transpath solve`` (not among
-:data:`PLANNER_NAMES`, the planners evaluated by default). ``wastar``, ``wastar-ppm``, ``focal-ppm``,
+:data:`PLANNER_NAMES`, the planners evaluated by default). ``wastar``, ``wastar-ppm``, ``focal-ppm``, ``astar-hl``,
 their ``oracle-`` rows and ``focal`` take a ``-w<weight>`` suffix (``focal-ppm-w4`` is
 Focal Search with w = 4, the paper's ablation); the bound is then that weight. Names,
 weights and the ``official-`` / ``@FILE`` forms are parsed by
@@ -59,6 +60,7 @@ from transpath.algorithms import (  # noqa: F401 - the names' vocabulary, re-exp
     OFFICIAL_PLANNERS,
     ORACLE_MAPS,
     PLANNER_NAMES,
+    PLANNERS,
     PlannerName,
     PlannerSpec,
     planner_spec,
@@ -148,6 +150,18 @@ def ppm_cf(ppm: np.ndarray, weight: float) -> np.ndarray:
     return (1.0 / (float(weight) - (float(weight) - 1.0) * p)).astype(np.float32)
 
 
+def search_maps(spec: PlannerSpec, maps: Sequence[np.ndarray]) -> list[np.ndarray]:
+    """The maps the search of planner ``spec`` runs on, from its per-cell maps (the
+    network's or the ground truth's): :func:`ppm_cf` for WA*+PPM, the maps times the weight
+    for A*+HL (``PlannerKind.transform``), else the maps themselves."""
+    kind = PLANNERS[spec.base]
+    if kind.transform == "ppm-cf":
+        return [ppm_cf(m, spec.weight) for m in maps]
+    if kind.transform == "scale" and spec.weight != 1.0:
+        return [(np.asarray(m, dtype=np.float32) * np.float32(spec.weight)) for m in maps]
+    return list(maps)
+
+
 def ground_truth_map(mode: str, *, ppm: np.ndarray | None = None, cf: np.ndarray | None = None,
                      hstar: np.ndarray | None = None, threshold: float = 0.95) -> np.ndarray:
     """The oracle map of ``mode`` from ground truth, as the search gets it; float32 (H, W).
@@ -180,7 +194,8 @@ class Planner:
     ``Planner(name, model=None, weight=None, corner_cutting=True, device=None,
     precision='fp32', batch_size=64)``: ``model`` is a
     :class:`~transpath.nn.model.TransPathNet` of the planner's mode (required for the
-    learned planners ``wastar-cf``, ``focal-ppm``, ``gbfs-ppm``, ``astar-hl``; use
+    learned planners ``wastar-cf``, ``wastar-ppm``, ``focal-ppm``, ``gbfs-ppm``, ``astar-hl``,
+    ``neural-astar``; use
     :meth:`from_pretrained` to load one). ``weight`` overrides the ``wastar`` /
     ``focal-ppm`` weight. ``corner_cutting``: the move rule (True: the paper's,
     only a diagonal move's target must be free). ``device``: torch device (None:
@@ -190,9 +205,10 @@ class Planner:
     one call never holds more cells than ``batch_size`` 64x64 grids).
     ``channels_last``: run the network in channels-last memory format (None: on the
     CPU only, where it is ~1.4x faster; benchmarks/planner_inference.py).
-    PPM planners (focal-ppm, gbfs-ppm) guide grids larger than :attr:`native_side` (64,
-    or the largest map side the weights were trained on) on a side through
-    :mod:`transpath.planning.pyramid` (every network input 64x64, bounded memory);
+    PPM planners (wastar-ppm, focal-ppm, gbfs-ppm) guide grids larger than
+    :attr:`native_side` on a side (64; for the planners of ``pyramid.native_planners``,
+    gbfs-ppm and wastar-ppm, the largest map side the weights were trained on, at most 256)
+    through :mod:`transpath.planning.pyramid` (every network input 64x64, bounded memory);
     ``pyramid``: a :class:`~transpath.planning.pyramid.PyramidConfig` (None: the defaults).
     ``engine``: ``'torch'`` (default), ``'openvino'`` or ``'onnxruntime'``
     (:mod:`transpath.nn.engines`; CPU only, the network exported to ONNX on first use).
@@ -257,8 +273,9 @@ class Planner:
         """Build planner ``name`` with its network loaded.
 
         ``weights``: None = the weights shipped with the package
-        (``transpath/pretrained/{ppm,cf,h}.safetensors``: focal-ppm and gbfs-ppm use
-        ppm, wastar-cf cf, astar-hl h), ``"official"`` = the official TransPath
+        (``transpath/pretrained/``: the PPM planners use ppm.safetensors, or
+        ppm_nocc.safetensors without corner cutting; wastar-cf and astar-hl field.safetensors;
+        neural-astar neural_astar.safetensors), ``"official"`` = the official TransPath
         weights (ppm and cf only), or a path to a ``.safetensors`` file. Planners
         without a network ignore ``weights=None`` and reject anything else.
         ``kwargs`` go to :class:`Planner`.
@@ -483,9 +500,7 @@ class Planner:
 
             budgets = safeguard_budgets(self.spec.base, self.spec.mode, glist, s, t, mlist)
             resume = self.spec.base in RESUMES
-        smaps = mlist
-        if self.spec.base == "wastar-ppm" and mlist is not None:
-            smaps = [ppm_cf(m, self.spec.weight) for m in mlist]
+        smaps = None if mlist is None else search_maps(self.spec, mlist)
         weight = self.spec.weight if self.spec.algorithm in WEIGHTED else None
         res = []
         for lo, hi in chunk_ranges([g.size for g in glist], SEARCH_CHUNK_CELLS):
