@@ -93,3 +93,35 @@ def test_planner_engines_agree_with_torch(engine, ppm_model):
 def test_engine_errors():
     with pytest.raises(TranspathError, match="engine: expected one of"):
         Planner("astar", engine="tensorrt")
+
+
+def test_auto_engine_picks_the_fastest_installed(monkeypatch, ppm_model):
+    import importlib.util
+
+    from transpath.nn import engines
+
+    real = importlib.util.find_spec
+
+    def only(*present):
+        monkeypatch.setattr(importlib.util, "find_spec",
+                            lambda name, *a: real(name, *a) if name in present else None)
+
+    only("onnx", "onnxruntime", "openvino")
+    assert engines.resolve_engine("auto") == "onnxruntime"
+    assert engines.resolve_engine("auto", "cuda") == "torch"
+    assert engines.resolve_engine("openvino") == "openvino"
+    only("onnx", "openvino")
+    assert engines.resolve_engine("auto") == "openvino"
+    only("onnxruntime", "openvino")  # no onnx: nothing to export with
+    assert engines.resolve_engine("auto") == "torch"
+    only()
+    assert engines.resolve_engine("auto") == "torch"
+    assert Planner("gbfs-ppm", ppm_model, engine="auto").engine == "torch"
+    assert Planner("astar", engine="auto").engine == "torch"
+    monkeypatch.undo()
+    if real("onnx") is not None and real("onnxruntime") is not None:
+        p = Planner("gbfs-ppm", ppm_model, engine="auto", device="cpu")
+        assert p.engine == "onnxruntime"
+        g, s, t = _inputs(3, 64, 64, seed=5)
+        ref = Planner("gbfs-ppm", ppm_model).predict(g, s, t)
+        assert np.abs(p.predict(g, s, t) - ref).max() < 2e-3

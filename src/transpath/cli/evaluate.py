@@ -293,7 +293,8 @@ def evaluate_movingai(
     precision: str = _RUN["precision"],
     batch_size: int = _RUN["batch_size"],
     engine: str = typer.Option("torch", "--engine",
-                               help="Network engine: torch, openvino or onnxruntime (CPU)."),
+                               help="Network engine: torch, openvino, onnxruntime (CPU) or auto "
+                                    "(the fastest installed: onnxruntime, openvino, torch)."),
     threads: int | None = _RUN["threads"],
     progress: bool = _RUN["progress"],
     executor: str = _EXEC["executor"],

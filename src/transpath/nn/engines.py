@@ -8,6 +8,18 @@
   it). ``pip install openvino onnx``.
 * ``onnxruntime``: the same ONNX file on ONNX Runtime's CPU provider, fp32.
   ``pip install onnxruntime onnx``.
+* ``auto``: the fastest of them that is installed, on the CPU (:func:`resolve_engine`):
+  onnxruntime, then openvino, then torch; torch on a GPU.
+
+Why torch stays the default (issue 27, measured in session 13, `benchmarks/
+inference_engines.py`, 1 thread): ONNX Runtime fp32 runs the shipped ppm at 1.9x torch
+fp32's maps/s at 64x64 batch 64 (2.6x at batch 1, 3.0x on a 512x512 map) with PPMs within
+2e-6 of torch's, and OpenVINO fp32 at 1.5x / 1.9x / 3.5x. But a default that follows what
+happens to be installed would make a run's expansions depend on the machine's optional
+packages (a 1e-6 PPM difference can reorder GBFS's ties), and the ONNX export costs ~2 s per
+network and process on first use, more than a one-off CLI query spends in the network. So
+``engine='auto'`` (``--engine auto``) is one argument away for long runs, and the reference
+numbers stay torch's.
 
 ``benchmarks/inference_engines.py`` measures them side by side (maps/s and the largest
 PPM difference to torch fp32); docs/results has the numbers. A runner takes the float32
@@ -26,7 +38,11 @@ import numpy as np
 
 from transpath.errors import TranspathError
 
-ENGINES: tuple[str, ...] = ("torch", "openvino", "onnxruntime")
+ENGINES: tuple[str, ...] = ("torch", "openvino", "onnxruntime", "auto")
+#: ``engine='auto'``'s order of preference on the CPU (measured: see the module docstring)
+AUTO_ORDER: tuple[str, ...] = ("onnxruntime", "openvino")
+#: the Python package each engine needs (besides onnx for the export)
+_PACKAGES = {"onnxruntime": "onnxruntime", "openvino": "openvino"}
 Runner = Callable[[np.ndarray], np.ndarray]
 
 
@@ -35,6 +51,22 @@ def check_engine(engine: str) -> str:
     if engine not in ENGINES:
         raise TranspathError(f"engine: expected one of {', '.join(ENGINES)}, got {engine!r}")
     return engine
+
+
+def resolve_engine(engine: str, device: str | None = "cpu") -> str:
+    """``engine`` itself, or for ``'auto'`` the first of :data:`AUTO_ORDER` whose package
+    (and onnx, for the export) is installed when ``device`` is the CPU, else ``'torch'``."""
+    import importlib.util
+
+    check_engine(engine)
+    if engine != "auto":
+        return engine
+    if str(device or "cpu") != "cpu" or importlib.util.find_spec("onnx") is None:
+        return "torch"
+    for name in AUTO_ORDER:
+        if importlib.util.find_spec(_PACKAGES[name]) is not None:
+            return name
+    return "torch"
 
 
 def _onnx_bytes(model: Any) -> bytes:
@@ -49,8 +81,9 @@ def make_runner(model: Any, engine: str, precision: str = "fp32", threads: int |
                 ) -> Runner:
     """A callable running ``model`` (a TransPathNet on the CPU) on ``engine``."""
     check_engine(engine)
-    if engine == "torch":
-        raise TranspathError("make_runner: the torch engine runs the module directly")
+    if engine in ("torch", "auto"):
+        raise TranspathError(f"make_runner: engine {engine!r}: the torch engine runs the "
+                             "module directly; resolve 'auto' first (resolve_engine)")
     import torch
 
     n = int(threads or torch.get_num_threads())

@@ -210,8 +210,9 @@ class Planner:
     gbfs-ppm and wastar-ppm, the largest map side the weights were trained on, at most 256)
     through :mod:`transpath.planning.pyramid` (every network input 64x64, bounded memory);
     ``pyramid``: a :class:`~transpath.planning.pyramid.PyramidConfig` (None: the defaults).
-    ``engine``: ``'torch'`` (default), ``'openvino'`` or ``'onnxruntime'``
-    (:mod:`transpath.nn.engines`; CPU only, the network exported to ONNX on first use).
+    ``engine``: ``'torch'`` (default), ``'openvino'``, ``'onnxruntime'`` or ``'auto'`` (the
+    fastest installed; :mod:`transpath.nn.engines`, which says why torch is the default;
+    CPU only, the network exported to ONNX on first use).
     ``safeguard``: learned planners stop after an expansion budget and fall back to A*
     (:mod:`transpath.planning.safeguard`; default on; ``PlanResult.fallback`` says when).
     """
@@ -223,7 +224,7 @@ class Planner:
                  weights_source: str | None = None,
                  weights_metadata: dict[str, Any] | None = None,
                  pyramid: Any = None, engine: str = "torch", safeguard: bool = True):
-        from transpath.nn.engines import check_engine
+        from transpath.nn.engines import check_engine, resolve_engine
 
         self.spec = planner_spec(name, weight)
         self.safeguard = bool(safeguard)
@@ -255,6 +256,7 @@ class Planner:
                                      f"network, got one for {got!r}")
             device = device or default_device()
             check_device(device)
+            self.engine = resolve_engine(self.engine, str(device))
             if self.engine != "torch" and str(device) != "cpu":
                 raise TranspathError(f"engine {self.engine}: runs on the CPU only "
                                      f"(device {device!r}); use engine='torch'")
@@ -265,6 +267,8 @@ class Planner:
                                if channels_last is None else bool(channels_last)))
         elif model is not None:
             raise TranspathError(f"planner {self.spec.name!r} uses no network; drop the model")
+        else:
+            self.engine = "torch" if self.engine == "auto" else self.engine
 
     # ------------------------------------------------------------------ construction
     @classmethod
