@@ -85,7 +85,8 @@ DESCRIPTIONS: dict[str, str] = {
                  "cost at most 2x optimal.",
     "gbfs-ppm": "Greedy best-first on the predicted path probability map (PPM): very few "
                 "expansions, no cost bound.",
-    "astar-hl": "A*+HL: A* with the network's learned cost-to-go h* as the heuristic.",
+    "astar-hl": "A*+HL: A* with the network's learned cost-to-go h* as the heuristic, "
+                "weighted 1.02 (the deeper of nearly tied cells first).",
     "neural-astar": "Neural A*: A* on g plus a learned per-cell cost map (trained through "
                     "differentiable A*).",
     "oracle": "(oracle): the same search on the true map computed from the goal, the "
