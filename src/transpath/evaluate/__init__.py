@@ -32,6 +32,7 @@ from transpath.evaluate.core import (
     md_table,
     parse_planner_label,
     run_evaluation,
+    run_meta,
     select_tasks,
     tasks_csv,
     write_report,
@@ -41,7 +42,7 @@ from transpath.evaluate.tasks import Task
 __all__ = [
     "CHUNK_TASKS", "HARDNESS_BUCKETS", "OFFICIAL_LABELS", "PLANNER_NAMES", "REFERENCE",
     "SUMMARY_KEYS", "Evaluation", "Example", "LazyTasks", "PlannerRecipe", "Task",
-    "build_planners", "check_out_dir", "default_planner_labels", "environment_info",
+    "build_planners", "check_out_dir", "default_planner_labels", "environment_info", "run_meta",
     "evaluate_groups", "evaluate_planners", "format_table", "md_table",
     "parse_planner_label", "run_evaluation", "select_tasks", "tasks_csv", "write_report",
 ]

@@ -724,6 +724,22 @@ def check_out_dir(out: str | Path) -> Path:
     return out
 
 
+def run_meta(command: str, plist: Mapping[str, Planner], *, executor: Executor | None,
+             started: float, skipped: Sequence[str] | None = None, **fields: Any
+             ) -> dict[str, Any]:
+    """A report's ``meta.json``: ``command``, the command's own ``fields``, then what every
+    evaluation records -- the executor, the planners by label, the skipped ones
+    (``skipped``; None: not recorded), the environment and the elapsed seconds since
+    ``started`` (a ``time.perf_counter()`` value)."""
+    meta: dict[str, Any] = {"command": command, **fields,
+                            "executor": "local" if executor is None else executor.name,
+                            "planners": {k: p.name for k, p in plist.items()}}
+    if skipped is not None:
+        meta["skipped"] = list(skipped)
+    meta.update(environment=environment_info(), elapsed_s=time.perf_counter() - started)
+    return meta
+
+
 def environment_info() -> dict[str, Any]:
     """Versions and threads, for meta.json."""
     import torch
@@ -800,17 +816,13 @@ def run_evaluation(data: str | Path, out: str | Path, *, split: str = "test",
                             batch_size=batch_size, n_examples=n_examples,
                             chunk_tasks=chunk_tasks, progress=progress,
                             desc=f"evaluate {split}")
-    meta = {
-        "command": "evaluate", "data": str(data), "split": split,
-        "data_manifest_sha256": manifest_sha256(data), "tasks": ev.n,
-        "min_hardness": min_hardness, "limit": limit, "seed": seed,
-        "corner_cutting": cc, "batch_size": batch_size, "safeguard": safeguard,
-        "executor": "local" if executor is None else executor.name,
-        "precision": next((p.precision for p in plist.values() if p.spec.learned), precision),
-        "device": next((str(p.device) for p in plist.values() if p.device), "cpu"),
-        "planners": {k: p.name for k, p in plist.items()}, "skipped": notes,
-        "environment": environment_info(), "elapsed_s": time.perf_counter() - started,
-    }
+    meta = run_meta(
+        "evaluate", plist, executor=executor, started=started, skipped=notes,
+        data=str(data), split=split, data_manifest_sha256=manifest_sha256(data), tasks=ev.n,
+        min_hardness=min_hardness, limit=limit, seed=seed, corner_cutting=cc,
+        batch_size=batch_size, safeguard=safeguard,
+        precision=next((p.precision for p in plist.values() if p.spec.learned), precision),
+        device=next((str(p.device) for p in plist.values() if p.device), "cpu"))
     title = title or (f"transpath evaluate: {Path(data).name} ({split}), {ev.n} tasks with "
                       f"hardness >= {min_hardness:g}")
     files = write_report(ev, out, title=title, meta=meta, task_ids=idx)

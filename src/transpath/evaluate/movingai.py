@@ -34,10 +34,10 @@ from transpath.evaluate import (
     Evaluation,
     PlannerRecipe,
     check_out_dir,
-    environment_info,
     evaluate_groups,
     format_table,
     md_table,
+    run_meta,
     write_report,
 )
 from transpath.evaluate.ood import resolve_map
@@ -247,18 +247,14 @@ def run_evaluation_movingai(out: str | Path, maps: Sequence[str | Path], *,
     summary = {"overall": total.summary(), **{f"class:{c}": ev.summary() for c, ev in classes},
                **{name: ev.summary() for name, ev in per_map},
                **{name: ev.summary() for name, ev in per_bucket_ev}}
-    meta = {
-        "command": "evaluate-movingai", "maps": [str(p) for p, _, _ in todo],
-        "scens": [str(s) for _, s, _ in todo], "buckets": buckets, "per_bucket": per_bucket,
-        "min_hardness": min_hardness, "left_out": left_out,
-        "tasks": {name: ev.n for name, ev in per_map}, "corner_cutting": corner_cutting,
-        "batch_size": batch_size, "precision": precision, "engine": engine,
-        "executor": "local" if executor is None else executor.name,
-        "planners": {k: p.name for k, p in plist.items()},
-        "pyramid": {k: dataclasses.asdict(p.pyramid) for k, p in plist.items()
-                    if p.mode == "ppm"},
-        "environment": environment_info(), "elapsed_s": time.perf_counter() - started,
-    }
+    meta = run_meta(
+        "evaluate-movingai", plist, executor=executor, started=started,
+        maps=[str(p) for p, _, _ in todo], scens=[str(s) for _, s, _ in todo],
+        buckets=buckets, per_bucket=per_bucket, min_hardness=min_hardness, left_out=left_out,
+        tasks={name: ev.n for name, ev in per_map}, corner_cutting=corner_cutting,
+        batch_size=batch_size, precision=precision, engine=engine,
+        pyramid={k: dataclasses.asdict(p.pyramid) for k, p in plist.items()
+                 if p.mode == "ppm"})
     title = (f"transpath evaluate-movingai: {', '.join(p.stem for p, _, _ in todo)} at native "
              f"size ({'longest ' + str(buckets) if buckets else 'all'} buckets, hardness >= "
              f"{min_hardness:g})")

@@ -46,9 +46,9 @@ from transpath.evaluate import (
     PlannerRecipe,
     check_out_dir,
     default_planner_labels,
-    environment_info,
     evaluate_groups,
     format_table,
+    run_meta,
     write_report,
 )
 from transpath.evaluate.tasks import Task
@@ -197,16 +197,12 @@ def run_evaluation_ood(out: str | Path, *, maps: Sequence[str | Path] | None = N
     for name, ev in groups:
         tables += "\n" + format_table(ev, name, caption=False)
     summary = {"overall": total.summary(), **{name: ev.summary() for name, ev in groups}}
-    meta = {
-        "command": "evaluate-ood", "maps": [str(p) for p in paths], "sizes": sizes,
-        "tasks_per_map_and_size": n_tasks,
-        "tasks": {name: ev.n for name, ev in groups}, "min_hardness": min_hardness,
-        "resample": {"method": method, "threshold": threshold}, "seed": seed,
-        "corner_cutting": corner_cutting, "batch_size": batch_size, "precision": precision,
-        "executor": "local" if executor is None else executor.name,
-        "planners": {k: p.name for k, p in plist.items()}, "skipped": notes,
-        "environment": environment_info(), "elapsed_s": time.perf_counter() - started,
-    }
+    meta = run_meta(
+        "evaluate-ood", plist, executor=executor, started=started, skipped=notes,
+        maps=[str(p) for p in paths], sizes=sizes, tasks_per_map_and_size=n_tasks,
+        tasks={name: ev.n for name, ev in groups}, min_hardness=min_hardness,
+        resample={"method": method, "threshold": threshold}, seed=seed,
+        corner_cutting=corner_cutting, batch_size=batch_size, precision=precision)
     title = (f"transpath evaluate-ood: {', '.join(p.stem for p in paths)} at "
              f"{', '.join(f'{s}x{s}' for s in sizes)} ({method} resampling)")
     files = write_report(total, out, title=title, meta=meta, tables=tables, summary=summary)

@@ -37,8 +37,8 @@ from transpath.evaluate import (
     PlannerRecipe,
     check_out_dir,
     default_planner_labels,
-    environment_info,
     evaluate_groups,
+    run_meta,
     write_report,
 )
 from transpath.evaluate.ood import OODTask, ood_tasks
@@ -247,16 +247,13 @@ def run_evaluation_suite(out: str | Path, *, families: Sequence[str] | None = No
     for _, name, ev in groups:
         tables += suite_table(ev, name) + "\n"
         summary[name] = suite_summary(ev)
-    meta = {
-        "command": "evaluate-suite", "families": list(fams), "movingai": list(classes),
-        "sizes": sizes, "maps_per_family": maps_per_family, "tasks_per_map": tasks_per_map,
-        "movingai_tasks_per_class": movingai_tasks_per_class, "seed": seed,
-        "tasks": {name: ev.n for _, name, ev in groups}, "corner_cutting": corner_cutting,
-        "batch_size": batch_size, "precision": precision, "safeguard": safeguard,
-        "executor": "local" if executor is None else executor.name,
-        "planners": {k: p.name for k, p in plist.items()}, "skipped": notes,
-        "environment": environment_info(), "elapsed_s": time.perf_counter() - started,
-    }
+    meta = run_meta(
+        "evaluate-suite", plist, executor=executor, started=started, skipped=notes,
+        families=list(fams), movingai=list(classes), sizes=sizes,
+        maps_per_family=maps_per_family, tasks_per_map=tasks_per_map,
+        movingai_tasks_per_class=movingai_tasks_per_class, seed=seed,
+        tasks={name: ev.n for _, name, ev in groups}, corner_cutting=corner_cutting,
+        batch_size=batch_size, precision=precision, safeguard=safeguard)
     title = (f"transpath evaluate-suite: {len(groups)} tables "
              f"({', '.join(f'{s}x{s}' for s in sizes)})")
     files = write_report(total, out, title=title, meta=meta, tables=tables, summary=summary)
