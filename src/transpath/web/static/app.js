@@ -450,7 +450,7 @@ async function init() {
     api("/palette"), api("/planners"), api("/maps/classes"), api("/maps/examples")]);
   PAL = palette;
   const list = $("planner-list");
-  const defaults = new Set(["astar", "gbfs-ppm", "focal-ppm", "wastar-cf"]);
+  const defaults = new Set(["astar", "gbfs-ppm", "wastar-ppm", "focal-ppm", "astar-hl"]);
   for (const p of planners) {
     const label = document.createElement("label");
     const box = document.createElement("input");
