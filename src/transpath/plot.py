@@ -114,6 +114,19 @@ def draw_task(ax: Axes, shape: tuple[int, int], path: np.ndarray | None,
                 markeredgecolor=EDGE, markeredgewidth=1.0 * scale, zorder=5)
 
 
+def overlay_map(predicted: np.ndarray | None, mode: str | None) -> np.ndarray | None:
+    """A planner's per-cell map (``PlanResult.predicted``, (H, W) float) scaled to [0, 1]
+    for drawing: PPM and cf as they are (clipped), h* divided by its maximum; None when
+    there is no map."""
+    if predicted is None or mode is None:
+        return None
+    a = np.asarray(predicted, dtype=np.float64)
+    if mode == "h":
+        top = float(a.max(initial=0.0))
+        a = a / top if top > 0 else a
+    return np.clip(a, 0.0, 1.0)
+
+
 def plot_search(grid: np.ndarray, result: object | None = None, ax: Axes | None = None,
                 overlay: np.ndarray | None = None, title: str | None = None, *,
                 start: Sequence[int] | None = None, goal: Sequence[int] | None = None,

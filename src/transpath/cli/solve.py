@@ -309,9 +309,9 @@ def _write_plot(plot: Path, grid: np.ndarray, task: tuple, result: object, row: 
     overlay, overlay_label, overlay_range = None, "overlay", None
     mode = lp.mode  # type: ignore[attr-defined]
     if mode in NETWORK_MAPS:
-        from transpath.planning.planners import overlay_map
+        from transpath.plot import overlay_map
 
-        overlay = overlay_map(result, mode)
+        overlay = overlay_map(result.predicted, mode)  # type: ignore[attr-defined]
         kind = "ground-truth" if lp.spec.oracle else "predicted"  # type: ignore[attr-defined]
         overlay_label = f"{kind} " + {"ppm": "PPM (path probability)", "cf": "cf = h / h*",
                                       "h": "h* (cost to goal)"}.get(mode, f"{mode} map")

@@ -634,14 +634,3 @@ def plan_on_grid(planner: Planner, grid: np.ndarray, tasks: Sequence[tuple[Seque
         res = planner.plan_batch([g] * len(part), starts, goals, return_expanded=want)
         out += [r if lo + i == 0 else replace(r, predicted=None) for i, r in enumerate(res)]
     return out
-
-
-def overlay_map(result: PlanResult, mode: str | None) -> np.ndarray | None:
-    """A result's per-cell map scaled to [0, 1] for drawing (h* divided by its maximum)."""
-    if result.predicted is None or mode is None:
-        return None
-    a = np.asarray(result.predicted, dtype=np.float64)
-    if mode == "h":
-        top = float(a.max(initial=0.0))
-        a = a / top if top > 0 else a
-    return np.clip(a, 0.0, 1.0)
