@@ -54,8 +54,6 @@ MOVINGAI_CLASSES: dict[str, tuple[str, ...]] = {
     "room": ("8room_000", "32room_000"),
 }
 DEFAULT_SIZES: tuple[int, ...] = (64, 128)
-#: the planners of the default report
-DEFAULT_PLANNERS: tuple[str, ...] = SUITE_PLANNERS
 
 
 def family_tasks(family: str, size: int, n_maps: int, tasks_per_map: int, *, seed: int = 0,
@@ -220,7 +218,7 @@ def run_evaluation_suite(out: str | Path, *, families: Sequence[str] | None = No
     if not todo:
         raise TranspathError("evaluate-suite: no tasks in any family or class")
     items = list(planners) if planners is not None else [
-        p for p in DEFAULT_PLANNERS if p in default_planner_labels()]
+        p for p in SUITE_PLANNERS if p in default_planner_labels()]
     recipe = PlannerRecipe(tuple(items), corner_cutting=corner_cutting,
                            weights_dir=None if weights_dir is None else str(weights_dir),
                            device=device, precision=precision, batch_size=batch_size,

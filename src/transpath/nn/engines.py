@@ -41,8 +41,6 @@ from transpath.errors import TranspathError
 ENGINES: tuple[str, ...] = ("torch", "openvino", "onnxruntime", "auto")
 #: ``engine='auto'``'s order of preference on the CPU (measured: see the module docstring)
 AUTO_ORDER: tuple[str, ...] = ("onnxruntime", "openvino")
-#: the Python package each engine needs (besides onnx for the export)
-_PACKAGES = {"onnxruntime": "onnxruntime", "openvino": "openvino"}
 Runner = Callable[[np.ndarray], np.ndarray]
 
 
@@ -54,8 +52,8 @@ def check_engine(engine: str) -> str:
 
 
 def resolve_engine(engine: str, device: str | None = "cpu") -> str:
-    """``engine`` itself, or for ``'auto'`` the first of :data:`AUTO_ORDER` whose package
-    (and onnx, for the export) is installed when ``device`` is the CPU, else ``'torch'``."""
+    """``engine`` itself, or for ``'auto'`` the first of :data:`AUTO_ORDER` whose package (same
+    name; and onnx, for the export) is installed when ``device`` is the CPU, else ``'torch'``."""
     import importlib.util
 
     check_engine(engine)
@@ -64,7 +62,7 @@ def resolve_engine(engine: str, device: str | None = "cpu") -> str:
     if str(device or "cpu") != "cpu" or importlib.util.find_spec("onnx") is None:
         return "torch"
     for name in AUTO_ORDER:
-        if importlib.util.find_spec(_PACKAGES[name]) is not None:
+        if importlib.util.find_spec(name) is not None:
             return name
     return "torch"
 

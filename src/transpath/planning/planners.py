@@ -196,8 +196,8 @@ class Planner:
     :class:`~transpath.nn.model.TransPathNet` of the planner's mode (required for the
     learned planners ``wastar-cf``, ``wastar-ppm``, ``focal-ppm``, ``gbfs-ppm``, ``astar-hl``,
     ``neural-astar``; use
-    :meth:`from_pretrained` to load one). ``weight`` overrides the ``wastar`` /
-    ``focal-ppm`` weight. ``corner_cutting``: the move rule (True: the paper's,
+    :meth:`from_pretrained` to load one). ``weight`` overrides the weight of a weighted
+    planner (``wastar``, ``wastar-ppm``, ``focal-ppm``, ``astar-hl``, ``focal``). ``corner_cutting``: the move rule (True: the paper's,
     only a diagonal move's target must be free). ``device``: torch device (None:
     CUDA if available, else CPU). ``precision``: ``'fp32'`` or ``'bf16'`` (autocast;
     ``'auto'`` = bf16 where supported, see :func:`resolve_precision`).
