@@ -43,6 +43,7 @@ import numpy as np
 from numba import njit
 from numba.cpython.unsafe.numbers import trailing_zeros
 
+from transpath.search._jit import bind_globals
 from transpath.search._jps import (
     _DC,
     _DR,
@@ -309,51 +310,55 @@ def _append(paths, total, src, plen):
     return paths, total + plen
 
 
+#: the guided kernel the batch template calls; each batch kernel binds its own variant here
+#: (``transpath.search._jit.bind_globals``: a closure over a dispatcher would miss numba's
+#: cache in every new process)
+_variant = None
+
+
+def _jps_guided_batch(grids, gidx, H, W, starts, goals, cc, fw, hmaps, scores, cf_floor,
+                     reopen, spin, want_expanded, g, cnt, parent, state, todo, done,
+                     path_tmp, ka, kb, kc, pg, rows, cols, sink):
+    """The kernel on N tasks, task i on ``grids[gidx[i]]`` ((G, H*W) bool; ``starts`` /
+    ``goals`` unpadded flat); ``hmaps`` / ``scores`` (N, H*W) or (1, 1) when unused;
+    ``pg`` / ``rows`` / ``cols`` as :func:`._jps.jps_batch`. Returns (found, cost,
+    expansions, scanned, offsets, paths, expanded)."""
+    N = gidx.shape[0]
+    HW = H * W
+    found = np.zeros(N, np.bool_)
+    cost = np.empty(N, np.float64)
+    exps = np.empty(N, np.int64)
+    scans = np.empty(N, np.int64)
+    offsets = np.zeros(N + 1, np.int64)
+    paths = np.empty(1024, np.int64)
+    expanded = np.zeros((N, HW if want_expanded else 0), np.bool_)
+    use_h = hmaps.shape[1] == HW
+    use_s = scores.shape[1] == HW
+    for j in range(grids.shape[0]):
+        encode(grids[j], H, W, pg[j], rows[j], cols[j])
+    total = 0
+    for i in range(N):
+        j = gidx[i]
+        hm = hmaps[i] if use_h else hmaps[0]
+        sm = scores[i] if use_s else scores[0]
+        fd, cst, ex, scn, plen = _variant(pg[j], rows[j], cols[j], H, W, starts[i], goals[i],
+                                        cc, fw, hm, sm, cf_floor, reopen, spin, g, cnt,
+                                        parent, state, todo, done, expanded[i], path_tmp,
+                                        ka, kb, kc, sink)
+        found[i] = fd
+        cost[i] = cst
+        exps[i] = ex
+        scans[i] = scn
+        paths, total = _append(paths, total, path_tmp, plen)
+        offsets[i + 1] = total
+    return found, cost, exps, scans, offsets, paths[:total], expanded
+
+
+
 def _batch_kernel(QM: int, HM: int):
     """The batch kernel of one guided variant, named ``jps_guided_batch_q{QM}_h{HM}``."""
-    kernel = _KERNELS[(QM, HM)]
-
-    def jps_guided_batch(grids, gidx, H, W, starts, goals, cc, fw, hmaps, scores, cf_floor,
-                         reopen, spin, want_expanded, g, cnt, parent, state, todo, done,
-                         path_tmp, ka, kb, kc, pg, rows, cols, sink):
-        """The kernel on N tasks, task i on ``grids[gidx[i]]`` ((G, H*W) bool; ``starts`` /
-        ``goals`` unpadded flat); ``hmaps`` / ``scores`` (N, H*W) or (1, 1) when unused;
-        ``pg`` / ``rows`` / ``cols`` as :func:`._jps.jps_batch`. Returns (found, cost,
-        expansions, scanned, offsets, paths, expanded)."""
-        N = gidx.shape[0]
-        HW = H * W
-        found = np.zeros(N, np.bool_)
-        cost = np.empty(N, np.float64)
-        exps = np.empty(N, np.int64)
-        scans = np.empty(N, np.int64)
-        offsets = np.zeros(N + 1, np.int64)
-        paths = np.empty(1024, np.int64)
-        expanded = np.zeros((N, HW if want_expanded else 0), np.bool_)
-        use_h = hmaps.shape[1] == HW
-        use_s = scores.shape[1] == HW
-        for j in range(grids.shape[0]):
-            encode(grids[j], H, W, pg[j], rows[j], cols[j])
-        total = 0
-        for i in range(N):
-            j = gidx[i]
-            hm = hmaps[i] if use_h else hmaps[0]
-            sm = scores[i] if use_s else scores[0]
-            fd, cst, ex, scn, plen = kernel(pg[j], rows[j], cols[j], H, W, starts[i], goals[i],
-                                            cc, fw, hm, sm, cf_floor, reopen, spin, g, cnt,
-                                            parent, state, todo, done, expanded[i], path_tmp,
-                                            ka, kb, kc, sink)
-            found[i] = fd
-            cost[i] = cst
-            exps[i] = ex
-            scans[i] = scn
-            paths, total = _append(paths, total, path_tmp, plen)
-            offsets[i + 1] = total
-        return found, cost, exps, scans, offsets, paths[:total], expanded
-
     name = f"jps_guided_batch_q{QM}_h{HM}"
-    jps_guided_batch.__name__ = name
-    jps_guided_batch.__qualname__ = name
-    return njit(cache=True)(jps_guided_batch)
+    return njit(cache=True)(bind_globals(_jps_guided_batch, name, _variant=_KERNELS[(QM, HM)]))
 
 
 _BATCHES = {pair: _batch_kernel(*pair) for pair in MODE_PAIRS}

@@ -8,6 +8,8 @@ it call :func:`require_shared` and skip cleanly with a message when it is absent
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -80,3 +82,48 @@ def tiny_data(tmp_path_factory: pytest.TempPathFactory) -> Path:
     build_dataset(out, BuildConfig(source="procedural", base_maps=20, tasks_per_map=2, seed=3),
                   progress=False)
     return out
+
+
+# -----------------------------------------------------------------------------
+# The benchmarks' guided-JPS kernels (tests/test_guided_jps.py) take ~2 minutes to compile on a
+# cold numba cache (a fresh clone: CI). The suite runs on one core most of the time, so when
+# those tests are selected a background process compiles the kernels into their cache on the
+# other core from the start of the run, and the tests wait for it (they would compile the
+# kernels themselves if it failed: nothing depends on it but time).
+WARM_GUIDED_JPS = """
+import sys
+sys.path.insert(0, sys.argv[1])
+import numpy as np
+from guided_jps_lib import GUIDED, guided_jps_batch
+grid = np.zeros((4, 4), bool)
+for alg in GUIDED:
+    guided_jps_batch(alg, [grid], np.array([(0, 0)]), np.array([(3, 3)]),
+                     None if alg == "jps" else [np.ones((4, 4))])
+"""
+_guided_warm: subprocess.Popen | None = None
+
+
+def pytest_collection_finish(session: pytest.Session) -> None:
+    global _guided_warm
+    if any(item.path.name == "test_guided_jps.py" for item in session.items):
+        env = {**os.environ, "NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+        _guided_warm = subprocess.Popen(
+            [sys.executable, "-c", WARM_GUIDED_JPS, str(ROOT / "benchmarks")], env=env,
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
+    if _guided_warm is not None and _guided_warm.poll() is None:
+        _guided_warm.kill()
+        _guided_warm.wait()
+
+
+@pytest.fixture(scope="session")
+def guided_jps_compiled() -> None:
+    """Wait (at most 10 minutes) for the background compile of the guided-JPS kernels."""
+    if _guided_warm is not None:
+        try:
+            _guided_warm.wait(timeout=600)
+        except subprocess.TimeoutExpired:
+            _guided_warm.kill()
+            _guided_warm.wait()

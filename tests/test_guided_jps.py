@@ -22,6 +22,12 @@ from transpath.search import astar, jps
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 from guided_jps_lib import guided_jps_batch  # noqa: E402
 
+
+@pytest.fixture(autouse=True, scope="module")
+def _compiled(guided_jps_compiled):
+    """The kernels, compiled in the background since the start of the run (tests/conftest.py)."""
+
+
 SETTINGS = settings(max_examples=60, deadline=None,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 

@@ -100,5 +100,51 @@ print(used, var, bool(K.best_first.signatures), bool(K.best_first_batch.signatur
     from transpath.search import _kernels as K
 
     pair = {"gbfs": (K.Q_GBFS, K.H_OCTILE), "astar": (K.Q_ASTAR, K.H_OCTILE)}[name]
-    assert r.stdout.split("] ", 2)[:2] == [f"[{pair}", f"[{pair}"]
+    used, var = r.stdout.split("] ", 2)[:2]
+    # its batch kernel; its single-call variant at most (a batch loaded from the cache
+    # links the variant's code without loading the variant's dispatcher)
+    assert used == f"[{pair}" and var in (f"[{pair}", "[")
     assert r.stdout.strip().endswith("False False False False")
+
+
+def test_no_kernel_closes_over_another_kernel():
+    """numba keys a cached function on its closure's pickled contents, and a dispatcher
+    pickles with a per-process id: a kernel closing over one would miss its cache in every
+    new process (as the batch kernels did until session 14). Factories bind such names as
+    globals (``_jit.bind_globals``)."""
+    from numba.core.dispatcher import Dispatcher
+
+    from transpath.search import _jps, _kernels
+
+    kernels = [v for mod in (_kernels, _jps) for x in vars(mod).values()
+               for v in (x.values() if isinstance(x, dict) else [x])
+               if isinstance(v, Dispatcher)]
+    assert len(kernels) > 20
+    for k in kernels:
+        for cell in k.py_func.__closure__ or ():
+            assert isinstance(cell.cell_contents, (bool, int, float, str)), \
+                (k.py_func.__qualname__, type(cell.cell_contents))
+    with pytest.raises(ValueError, match="closure"):
+        _jit.bind_globals((lambda y: (lambda: y))(1), "x")
+
+
+@pytest.mark.usefixtures("search_warm")  # this process compiled or loaded every kernel
+def test_a_second_process_compiles_nothing():
+    """After a warm-up, a fresh process running every algorithm, single calls and batches
+    (``warmup()``), loads every kernel from the cache: no compile notice, no cache miss."""
+    code = """
+from numba.core.dispatcher import Dispatcher
+from transpath.search import _jps, _kernels, warmup
+warmup()
+misses = sorted(v.py_func.__qualname__ for mod in (_kernels, _jps) for x in vars(mod).values()
+                for v in (x.values() if isinstance(x, dict) else [x])
+                if isinstance(v, Dispatcher) and sum(v.stats.cache_misses.values()))
+print("MISSES", misses)
+"""
+    env = {k: v for k, v in os.environ.items()}
+    env.update(PYTHONPATH=str(ROOT / "src"), OMP_NUM_THREADS="1", NUMBA_NUM_THREADS="1")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                       timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "MISSES []" in r.stdout, r.stdout
+    assert "transpath:" not in r.stderr, r.stderr

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import socket
 import subprocess
 import sys
 import textwrap
@@ -38,27 +39,48 @@ SCRIPT = textwrap.dedent("""
 """)
 
 
-def _run(script, run, data, resume: bool, max_minutes: str) -> dict:
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _start(script, run, data, resume: bool, max_minutes: str) -> subprocess.Popen:
+    """One launch (rank 0, which starts rank 1) on a port of its own, so that two can run
+    at once."""
     env = {**os.environ, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
-           "NUMBA_NUM_THREADS": "1", "PL_DISABLE_FORK": "1"}
+           "NUMBA_NUM_THREADS": "1", "PL_DISABLE_FORK": "1", "MASTER_ADDR": "127.0.0.1",
+           "MASTER_PORT": str(_free_port())}
     env.pop("LOCAL_RANK", None)
-    p = subprocess.run([sys.executable, str(script), str(run), str(data), "1" if resume else "0",
-                        max_minutes], env=env, capture_output=True, text=True, timeout=300)
-    assert p.returncode == 0, p.stderr[-3000:]
-    lines = [ln for ln in p.stdout.splitlines() if ln.startswith("RESULT ")]
-    assert len(lines) == 1, p.stdout[-2000:] + p.stderr[-2000:]
+    return subprocess.Popen([sys.executable, str(script), str(run), str(data),
+                             "1" if resume else "0", max_minutes], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _result(p: subprocess.Popen) -> dict:
+    try:
+        out, err = p.communicate(timeout=300)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        raise
+    assert p.returncode == 0, err[-3000:]
+    lines = [ln for ln in out.splitlines() if ln.startswith("RESULT ")]
+    assert len(lines) == 1, out[-2000:] + err[-2000:]
     return json.loads(lines[0][7:])
 
 
 def test_ddp_two_processes_checkpoint_and_resume(tiny_data, tmp_path):
     script = tmp_path / "ddp_fit.py"
     script.write_text(SCRIPT)
-    # 32 samples per epoch over 2 ranks x batch 4 -> 4 steps per epoch, 8 in all
-    full = _run(script, tmp_path / "full", tiny_data, False, "none")
+    # 32 samples per epoch over 2 ranks x batch 4 -> 4 steps per epoch, 8 in all. The
+    # uninterrupted run and the one stopped on time run side by side (one core each, most of
+    # a launch being imports), then the resume.
+    full_run = _start(script, tmp_path / "full", tiny_data, False, "none")
+    part_run = _start(script, tmp_path / "part", tiny_data, False, "1e-6")
+    full, part = _result(full_run), _result(part_run)
     assert full == {"step": 8, "samples": 64, "stopped_on_time": False}
-    part = _run(script, tmp_path / "part", tiny_data, False, "1e-6")
     assert part["stopped_on_time"] and part["step"] == 1
-    done = _run(script, tmp_path / "part", tiny_data, True, "none")
+    done = _result(_start(script, tmp_path / "part", tiny_data, True, "none"))
     assert done["step"] == 8 and done["samples"] == 64
     from safetensors.torch import load_file
 

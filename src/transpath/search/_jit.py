@@ -13,6 +13,11 @@ Imported by :mod:`transpath.search._kernels` before any kernel is decorated.
   used only for files of this package; if that folder cannot be written, numba's
   default locators take over (``__pycache__`` beside the sources, then numba's own
   user-wide folder).
+* **Factories**: a kernel built by a factory must not close over another kernel. numba keys
+  a cached function on the pickled contents of its closure, and a dispatcher pickles with an
+  id drawn afresh in each process, so such a kernel missed its cache in every new process
+  (recompiling, and adding one more entry to its cache file each time).
+  :func:`bind_globals` gives the copy global names instead.
 * **Notice**: the first time in a process that numba actually compiles one of
   transpath's functions (a cache miss, not a cache load) one line goes to stderr.
 """
@@ -21,7 +26,10 @@ from __future__ import annotations
 
 import os
 import sys
+import types
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from numba.core import config, event
 
@@ -113,6 +121,25 @@ class _CompileNotice(event.Listener):
 
     def on_end(self, ev: event.Event) -> None:
         pass
+
+
+def bind_globals(fn: Callable[..., Any], name: str, **names: Any) -> Callable[..., Any]:
+    """A copy of the plain function ``fn`` named ``name`` (``__name__`` and ``__qualname__``:
+    a cache file of its own) in which the global ``names`` resolve to the given objects.
+
+    What a kernel factory would capture in a closure goes in as a global, so that numba's
+    cache key (the code and the closure's contents, not the globals) is the same in every
+    process. ``fn`` must have no closure of its own."""
+    if fn.__code__.co_freevars:
+        raise ValueError(f"bind_globals: {fn.__qualname__} has a closure "
+                         f"({', '.join(fn.__code__.co_freevars)})")
+    scope = dict(fn.__globals__)
+    scope.update(names)
+    out = types.FunctionType(fn.__code__, scope, name, fn.__defaults__, None)
+    out.__qualname__ = name
+    out.__doc__ = fn.__doc__
+    out.__module__ = fn.__module__
+    return out
 
 
 def notice_line() -> str:

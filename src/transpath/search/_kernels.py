@@ -80,7 +80,7 @@ from numba import njit, types
 from numba.cpython.unsafe.numbers import trailing_zeros
 from numba.extending import intrinsic
 
-from transpath.search import _jit  # noqa: F401 - the cache folder and compile notice, first
+from transpath.search._jit import bind_globals  # first: the cache folder, the compile notice
 
 SQRT2 = math.sqrt(2.0)
 OCT = SQRT2 - 1.0
@@ -711,58 +711,62 @@ def _append_path(paths, total, src, plen):
     return paths, total + plen
 
 
+#: the search the batch template calls; each batch kernel binds its own variant here
+#: (:func:`._jit.bind_globals`)
+_variant = best_first
+
+
+def _best_first_batch(grids, gidx, H, W, starts, goals, qmode, hmode, hweight, fw, hmaps,
+                     scores, cf_floor, cc, reopen, want_expanded, g, hval, cnt, parent,
+                     state, path_tmp, ka, kb, kc, moves, budgets, resume):
+    """Run ``_variant`` (:func:`best_first` or one of its variants) on N tasks: task i searches ``grids[gidx[i]]`` ((G, H*W)).
+
+    ``hmaps``/``scores``: (N, H*W), or (1, 1) when unused. Work buffers as for
+    :func:`best_first` (at least H*W cells; ``state`` a stamp array; ``kb``/``kc`` of
+    one row unless Q_FOCAL) and ``moves`` ((G, H*W) uint8, overwritten with each
+    grid's legal moves): passed in so that repeated batches reuse memory. ``budgets``:
+    (N,) int64 expansion limits (:func:`best_first`'s ``budget``), or size 0;
+    ``resume``: go on as A* at the budget (:func:`best_first`). Returns
+    (found, cost, expansions, offsets, paths, expanded) with task i's path in
+    ``paths[offsets[i]:offsets[i + 1]]``."""
+    N = gidx.shape[0]
+    HW = H * W
+    found = np.zeros(N, np.bool_)
+    cost = np.empty(N, np.float64)
+    exps = np.empty(N, np.int64)
+    offsets = np.zeros(N + 1, np.int64)
+    paths = np.empty(1024, np.int64)
+    expanded = np.zeros((N, HW if want_expanded else 0), np.bool_)
+    use_h = hmaps.shape[1] == HW
+    use_s = scores.shape[1] == HW
+    use_b = budgets.shape[0] == N
+    for j in range(grids.shape[0]):
+        legal_moves(grids[j], H, W, cc, moves[j])
+    total = 0
+    for i in range(N):
+        hm = hmaps[i] if use_h else hmaps[0]
+        sm = scores[i] if use_s else scores[0]
+        fd, cst, ex, plen = _variant(
+            moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
+            cf_floor, reopen, g, hval, cnt, parent, state, expanded[i], path_tmp,
+            ka, kb, kc, budgets[i] if use_b else np.int64(0), resume)
+        found[i] = fd
+        cost[i] = cst
+        exps[i] = ex
+        paths, total = _append_path(paths, total, path_tmp, plen)
+        offsets[i + 1] = total
+    return found, cost, exps, offsets, paths[:total], expanded
+
+
 def _batch_kernel(QM: int, HM: int):
     """The batch kernel of one :func:`best_first` variant (``best_first_for(QM, HM)``),
     compiled on its first call only: a batch of one algorithm compiles that algorithm's
     search and nothing else. Named ``best_first_batch_q{QM}_h{HM}`` (a cache file of its
-    own, as the variants)."""
-    kernel = best_first_for(QM, HM)
-
-    def best_first_batch(grids, gidx, H, W, starts, goals, qmode, hmode, hweight, fw, hmaps,
-                         scores, cf_floor, cc, reopen, want_expanded, g, hval, cnt, parent,
-                         state, path_tmp, ka, kb, kc, moves, budgets, resume):
-        """Run :func:`best_first` on N tasks: task i searches ``grids[gidx[i]]`` ((G, H*W)).
-
-        ``hmaps``/``scores``: (N, H*W), or (1, 1) when unused. Work buffers as for
-        :func:`best_first` (at least H*W cells; ``state`` a stamp array; ``kb``/``kc`` of
-        one row unless Q_FOCAL) and ``moves`` ((G, H*W) uint8, overwritten with each
-        grid's legal moves): passed in so that repeated batches reuse memory. ``budgets``:
-        (N,) int64 expansion limits (:func:`best_first`'s ``budget``), or size 0;
-        ``resume``: go on as A* at the budget (:func:`best_first`). Returns
-        (found, cost, expansions, offsets, paths, expanded) with task i's path in
-        ``paths[offsets[i]:offsets[i + 1]]``."""
-        N = gidx.shape[0]
-        HW = H * W
-        found = np.zeros(N, np.bool_)
-        cost = np.empty(N, np.float64)
-        exps = np.empty(N, np.int64)
-        offsets = np.zeros(N + 1, np.int64)
-        paths = np.empty(1024, np.int64)
-        expanded = np.zeros((N, HW if want_expanded else 0), np.bool_)
-        use_h = hmaps.shape[1] == HW
-        use_s = scores.shape[1] == HW
-        use_b = budgets.shape[0] == N
-        for j in range(grids.shape[0]):
-            legal_moves(grids[j], H, W, cc, moves[j])
-        total = 0
-        for i in range(N):
-            hm = hmaps[i] if use_h else hmaps[0]
-            sm = scores[i] if use_s else scores[0]
-            fd, cst, ex, plen = kernel(
-                moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
-                cf_floor, reopen, g, hval, cnt, parent, state, expanded[i], path_tmp,
-                ka, kb, kc, budgets[i] if use_b else np.int64(0), resume)
-            found[i] = fd
-            cost[i] = cst
-            exps[i] = ex
-            paths, total = _append_path(paths, total, path_tmp, plen)
-            offsets[i + 1] = total
-        return found, cost, exps, offsets, paths[:total], expanded
-
+    own, as the variants). The variant is bound as a global, not captured in a closure:
+    a closure over a dispatcher misses numba's cache in every new process."""
     name = f"best_first_batch_q{QM}_h{HM}".replace("-", "m")
-    best_first_batch.__name__ = name
-    best_first_batch.__qualname__ = name
-    return njit(cache=True)(best_first_batch)
+    return njit(cache=True)(bind_globals(_best_first_batch, name,
+                                         _variant=best_first_for(QM, HM)))
 
 
 _BATCHES = {pair: _batch_kernel(*pair) for pair in MODE_PAIRS}
