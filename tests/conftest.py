@@ -85,45 +85,63 @@ def tiny_data(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 # -----------------------------------------------------------------------------
-# The benchmarks' guided-JPS kernels (tests/test_guided_jps.py) take ~2 minutes to compile on a
-# cold numba cache (a fresh clone: CI). The suite runs on one core most of the time, so when
-# those tests are selected a background process compiles the kernels into their cache on the
-# other core from the start of the run, and the tests wait for it (they would compile the
-# kernels themselves if it failed: nothing depends on it but time).
-WARM_GUIDED_JPS = """
+# Kernels that only tests use take minutes to compile on a cold numba cache (a fresh clone:
+# CI): the benchmarks' guided-JPS kernels (tests/test_guided_jps.py, ~2 minutes) and the
+# generic search kernel with its modes at run time (tests/test_search.py, ~15 s). The suite
+# runs on one core most of the time, so when those tests are selected a background process
+# compiles the kernels into their caches on the other core from the start of the run, and
+# the tests wait for it (fixture ``background_kernels``). Nothing depends on it but time: if
+# it failed, the tests would compile the kernels themselves.
+BACKGROUND_COMPILE = """
 import sys
-sys.path.insert(0, sys.argv[1])
 import numpy as np
-from guided_jps_lib import GUIDED, guided_jps_batch
-grid = np.zeros((4, 4), bool)
-for alg in GUIDED:
-    guided_jps_batch(alg, [grid], np.array([(0, 0)]), np.array([(3, 3)]),
-                     None if alg == "jps" else [np.ones((4, 4))])
+from transpath.search import _kernels as K
+if "search" in sys.argv[2:]:  # the generic kernel, with test_search.py's argument types
+    h, w = 4, 4
+    hw = h * w
+    moves = np.empty(hw, np.uint8)
+    K.legal_moves(np.zeros(hw, bool), h, w, True, moves)
+    K.best_first(moves, h, w, 0, hw - 1, K.Q_ASTAR, K.H_OCTILE, 1.0, 1.0, np.zeros(1),
+                 np.zeros(1), 1e-3, True, np.empty(hw), np.empty(hw), np.empty(hw, np.int64),
+                 np.empty(hw, np.int64), np.zeros(hw + 1, np.uint32), np.zeros(0, np.bool_),
+                 np.empty(hw, np.int64), np.empty((K.heap_capacity(hw), 3), np.uint64),
+                 np.empty((1, 3), np.uint64), np.empty((1, 4), np.uint64))
+if "guided_jps" in sys.argv[2:]:
+    sys.path.insert(0, sys.argv[1])
+    from guided_jps_lib import GUIDED, guided_jps_batch
+    grid = np.zeros((4, 4), bool)
+    for alg in GUIDED:
+        guided_jps_batch(alg, [grid], np.array([(0, 0)]), np.array([(3, 3)]),
+                         None if alg == "jps" else [np.ones((4, 4))])
 """
-_guided_warm: subprocess.Popen | None = None
+#: test file -> what the background process compiles for it
+BACKGROUND_FOR = {"test_guided_jps.py": "guided_jps", "test_search.py": "search"}
+_background: subprocess.Popen | None = None
 
 
 def pytest_collection_finish(session: pytest.Session) -> None:
-    global _guided_warm
-    if any(item.path.name == "test_guided_jps.py" for item in session.items):
+    global _background
+    wanted = sorted({BACKGROUND_FOR[item.path.name] for item in session.items
+                     if item.path.name in BACKGROUND_FOR})
+    if wanted:
         env = {**os.environ, "NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
-        _guided_warm = subprocess.Popen(
-            [sys.executable, "-c", WARM_GUIDED_JPS, str(ROOT / "benchmarks")], env=env,
-            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        _background = subprocess.Popen(
+            [sys.executable, "-c", BACKGROUND_COMPILE, str(ROOT / "benchmarks"), *wanted],
+            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
 def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
-    if _guided_warm is not None and _guided_warm.poll() is None:
-        _guided_warm.kill()
-        _guided_warm.wait()
+    if _background is not None and _background.poll() is None:
+        _background.kill()
+        _background.wait()
 
 
 @pytest.fixture(scope="session")
-def guided_jps_compiled() -> None:
-    """Wait (at most 10 minutes) for the background compile of the guided-JPS kernels."""
-    if _guided_warm is not None:
+def background_kernels() -> None:
+    """Wait (at most 10 minutes) for the background compile of the test-only kernels."""
+    if _background is not None:
         try:
-            _guided_warm.wait(timeout=600)
+            _background.wait(timeout=600)
         except subprocess.TimeoutExpired:
-            _guided_warm.kill()
-            _guided_warm.wait()
+            _background.kill()
+            _background.wait()

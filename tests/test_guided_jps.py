@@ -24,7 +24,7 @@ from guided_jps_lib import guided_jps_batch  # noqa: E402
 
 
 @pytest.fixture(autouse=True, scope="module")
-def _compiled(guided_jps_compiled):
+def _compiled(background_kernels):
     """The kernels, compiled in the background since the start of the run (tests/conftest.py)."""
 
 

@@ -288,6 +288,7 @@ def test_astar_ties_exactly_on_open_grids(task, cc):
     np.testing.assert_array_equal(b.path, res.path)
 
 
+@pytest.mark.usefixtures("background_kernels")  # the generic kernel: tests/conftest.py
 def test_astar_ties_exactly_on_a_64x256_grid():
     """Issue 25's case: 6,822 expansions with float g sums; one optimal path's 256 cells now,
     for every corner rule, in both directions and through every entry point."""

@@ -3,10 +3,10 @@ and Jump Point Search against A* on the same lines.
 
 The shared data holds 15 maps with 40,384 scenario lines in buckets of 10 (about
 2.3 billion A* expansions in all, 15-30 minutes on one core; the three 512x512
-mazes are 85% of it). By default each map is checked on at most ~120 buckets
-spread over its whole length range (every ``ceil(buckets / 120)``-th bucket and
-the last; all buckets of 5 of the 15 maps), one line per bucket (the one at
-position ``bucket % 10``): 1,313 lines. Set ``TRANSPATH_MOVINGAI_FULL=1`` to
+mazes are 85% of it). By default each map is checked on at most ~60 buckets
+spread over its whole length range (every ``ceil(buckets / 60)``-th bucket and
+the last; all buckets of 2 of the 15 maps), one line per bucket (the one at
+position ``bucket % 10``): 753 lines (CI then checks every line). Set ``TRANSPATH_MOVINGAI_FULL=1`` to
 check every line of every map.
 
 JPS must give A*'s cost on every checked line (to 1e-9), without corner cutting (the
@@ -26,7 +26,7 @@ from transpath.io.movingai import read_map, read_scen
 from transpath.search import search_batch
 
 FULL = os.environ.get("TRANSPATH_MOVINGAI_FULL") == "1"
-MAX_BUCKETS = 120
+MAX_BUCKETS = 60
 
 
 def _scen_files() -> list[str]:
