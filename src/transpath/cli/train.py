@@ -38,6 +38,13 @@ def train(
         "(repeatable; e.g. one built with --source diverse)."),
     devices: str | None = typer.Option(None, "--devices", help="Number of devices or 'auto' "
                                        "(default: auto = all GPUs, 1 CPU process)."),
+    teacher: str | None = typer.Option(
+        None, "--teacher", help="Distil: this .safetensors network of the same mode (any "
+        "architecture, e.g. the shipped one) gives the training targets, blended with the "
+        "ground truth by --distill-weight."),
+    distill_weight: float | None = typer.Option(
+        None, "--distill-weight", help="With --teacher: the teacher's share of the target, "
+        "in (0, 1] (default: 1 = the teacher's map alone)."),
     init: Path | None = typer.Option(None, "--init", help="Start from these weights "
                                      "(.safetensors of the same architecture, any mode, e.g. "
                                      "h from cf; 'official': the official TransPath weights, "
@@ -135,6 +142,8 @@ def train(
     if devices is not None:
         given["devices"] = int(devices) if devices.isdigit() else devices
     given = {k: v for k, v in given.items() if v is not None}
+    if teacher is not None and not Path(teacher).is_file():
+        raise FileNotFoundError(f"--teacher {teacher}: no such file")
     if init is not None and str(init) != "official" and not init.is_file():
         raise FileNotFoundError(f"--init {init}: no such file")
 

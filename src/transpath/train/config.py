@@ -50,6 +50,10 @@ class TrainConfig:
     Tmax); ``search_tau``: its softmax temperature (None: sqrt(W), Neural A*'s);
     ``search_checkpoint``: keep the search's state for backward only every this many
     iterations and recompute the rest (bounded memory on large maps; None: keep all).
+    ``teacher``: distillation: a ``.safetensors`` network of the same mode (any
+    architecture) whose output on each training input becomes the target, blended with
+    the ground truth as ``distill_weight * teacher + (1 - distill_weight) * truth``
+    (validation still scores against the ground truth).
     """
 
     mode: str = "ppm"
@@ -83,6 +87,8 @@ class TrainConfig:
     max_minutes: float | None = None
     plan_minutes: float | None = None
     init_weights: str | None = None
+    teacher: str | None = None
+    distill_weight: float = 1.0
     progress: bool | None = None
     objective: str = "direct"
     search_tmax: float = 0.25
@@ -160,6 +166,16 @@ class TrainConfig:
                 or not any(self.head_weights):
             raise TranspathError("train config: head_weights must be 3 numbers >= 0 (ppm, cf, "
                                  f"h), not all 0; got {self.head_weights}")
+        if isinstance(self.distill_weight, bool) or not (
+                isinstance(self.distill_weight, (int, float)) and 0 < self.distill_weight <= 1):
+            raise TranspathError(f"train config: distill_weight must be in (0, 1], got "
+                                 f"{self.distill_weight!r}")
+        if self.teacher is not None:
+            if self.objective != "direct":
+                raise TranspathError("train config: --teacher needs --objective direct")
+            if self.positive_weight != 1.0:
+                raise TranspathError("train config: --teacher: positive_weight must be 1 (a "
+                                     "teacher's map has no zero cells to tell apart)")
         if self.grad_clip is not None and not self.grad_clip > 0:
             raise TranspathError(f"train config: grad_clip must be > 0, got {self.grad_clip}")
 

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import time
+from pathlib import Path
 from typing import Any
 
 import lightning.pytorch as pl
 import torch
 
+from transpath.errors import TranspathError
 from transpath.nn.model import HEADS, ModelConfig, TransPathNet, heads, native_bf16
 from transpath.train.config import TrainConfig
 from transpath.train.data import TaskDataModule, mix_seed
@@ -24,6 +26,24 @@ def resolve_train_precision(config: TrainConfig, accelerator: str) -> str:
     if native_bf16(accelerator):
         return "bf16-mixed"
     return "16-mixed" if accelerator == "cuda" else "32-true"
+
+
+def load_teacher(path: str, model_config: ModelConfig) -> TransPathNet:
+    """The frozen teacher network of a distillation run (``TrainConfig.teacher``): a
+    .safetensors file (its config and shapes checked before anything is built) of the
+    run's mode, any architecture; eval mode, no gradients."""
+    from transpath.nn.weights import load_weights
+
+    p = Path(path)
+    if not p.is_file():
+        raise FileNotFoundError(f"--teacher {p}: no such file")
+    model, _ = load_weights(p)
+    if (model.config.mode, model.config.in_channels) != (model_config.mode,
+                                                         model_config.in_channels):
+        raise TranspathError(f"--teacher {p}: a {model.config.mode!r} network; this run "
+                             f"trains {model_config.mode!r} (the teacher must have its mode)")
+    model.eval().requires_grad_(False)
+    return model
 
 
 class TransPathModule(pl.LightningModule):
@@ -49,6 +69,12 @@ class TransPathModule(pl.LightningModule):
         self._sps: float | None = None
         self._t_last: float | None = None
         self._compiled: Any = None
+        # distillation: the frozen teacher, kept out of the module tree (object.__setattr__)
+        # so that checkpoints and the state dict hold the student only
+        teacher = None
+        if config.teacher:
+            teacher = load_teacher(config.teacher, self.model_config)
+        object.__setattr__(self, "_teacher", teacher)
 
     # --- clock -----------------------------------------------------------------
     def wall_seconds(self) -> float:
@@ -70,6 +96,8 @@ class TransPathModule(pl.LightningModule):
         self._t0, self._c0 = time.perf_counter(), time.process_time()
         if self.channels_last:
             self.model.to(memory_format=torch.channels_last)
+        if self._teacher is not None:
+            self._teacher.to(self.device)
         if self.config.compile and self._compiled is None:
             # kept out of the module tree (object.__setattr__): the state dict stays the model's
             object.__setattr__(self, "_compiled", torch.compile(self.model))
@@ -165,11 +193,21 @@ class TransPathModule(pl.LightningModule):
             loss = (out.histories - y[:, 0]).abs().mean()
         return loss, out
 
+    def targets(self, x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
+        """The training targets of a batch: the ground truth ``y``, or with a teacher
+        ``distill_weight * teacher(x) + (1 - distill_weight) * y`` (float32)."""
+        if self._teacher is None:
+            return y
+        with torch.no_grad():
+            t = self._teacher(x).float()
+        w = float(self.config.distill_weight)
+        return t if w == 1.0 else w * t + (1.0 - w) * y
+
     def step_loss(self, x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
         """The training loss of a batch under the configured objective."""
         if self.config.objective == "diff-astar":
             return self.search_loss(self(x), x, y)[0]
-        return self.loss(self(x), y, x)
+        return self.loss(self(x), self.targets(x, y), x)
 
     def on_train_batch_start(self, batch: Any, batch_idx: int) -> None:
         # dropout masks depend on (seed, step, rank) only -> exact resume

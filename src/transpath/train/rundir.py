@@ -257,19 +257,23 @@ def _checkpoint_val_metrics(ckpt: dict[str, Any], run: Path, step: int) -> dict[
 
 
 def _add_init_chain(md: dict[str, str], tcfg: dict[str, Any], info: dict[str, Any]) -> None:
-    """A warm start counts the training that made its starting weights: the budget is
-    "from scratch", so training_hours sums this run and its --init chain."""
-    init = tcfg.get("init_weights")
-    if not init:
-        return
-    own_h = float(info.get("wall_seconds", 0.0)) / 3600.0
-    own_cpu = float(info.get("cpu_seconds", 0.0)) / 3600.0
-    prev_h, prev_cpu = _init_training_hours(str(init))
-    md["init_weights"] = str(init)
-    md["init_training_hours"] = "unknown" if prev_h is None else f"{prev_h:.3f}"
-    if prev_h is not None:
-        md["training_hours"] = f"{own_h + prev_h:.3f}"
-        md["training_cpu_hours"] = f"{own_cpu + (prev_cpu or 0.0):.3f}"
+    """A warm start counts the training that made its starting weights, and a distilled
+    network its teacher's: the budget is "from scratch", so training_hours sums this run,
+    its --init chain and its --teacher's."""
+    h = float(info.get("wall_seconds", 0.0)) / 3600.0
+    cpu = float(info.get("cpu_seconds", 0.0)) / 3600.0
+    for key, label in (("init_weights", "init"), ("teacher", "teacher")):
+        src = tcfg.get(key)
+        if not src:
+            continue
+        prev_h, prev_cpu = _init_training_hours(str(src))
+        md[key] = str(src)
+        md[f"{label}_training_hours"] = "unknown" if prev_h is None else f"{prev_h:.3f}"
+        if prev_h is not None:
+            h += prev_h
+            cpu += prev_cpu or 0.0
+            md["training_hours"] = f"{h:.3f}"
+            md["training_cpu_hours"] = f"{cpu:.3f}"
 
 
 def _train_map_sizes(folders: list[Any]) -> list[int]:
