@@ -64,7 +64,8 @@ from transpath.search._kernels import (
     Q_GBFS,
     REOPEN_EPS,
     _octile,
-    begin_search,
+    append_path,
+    batch_results,
     bits_value,
     entry_id,
     fbits,
@@ -74,6 +75,7 @@ from transpath.search._kernels import (
     heap_push,
     heap_top,
     is_live,
+    open_start,
     sbits,
     uidx,
 )
@@ -127,10 +129,7 @@ def _guided_kernel(QM: int, HM: int):
         tC = t - (tR - 1) * W + 1
         ps = sR * Wp + sC
         pt = tR * Wp + tC
-        op = begin_search(state)
-        closed = op + 1
-        state[ps] = op
-        g[ps] = 0.0
+        op, closed = open_start(state, g, ps)
         cnt[ps] = 0
         parent[ps] = -1
         todo[ps] = 0xFF
@@ -299,17 +298,6 @@ def _guided_kernel(QM: int, HM: int):
 _KERNELS = {pair: _guided_kernel(*pair) for pair in MODE_PAIRS}
 
 
-@njit(cache=True)
-def _append(paths, total, src, plen):
-    """Append ``src[:plen]`` to the growable ``paths``; returns (paths, new total)."""
-    if total + plen > paths.shape[0]:
-        bigger = np.empty(max(2 * paths.shape[0], total + plen), np.int64)
-        bigger[:total] = paths[:total]
-        paths = bigger
-    paths[total:total + plen] = src[:plen]
-    return paths, total + plen
-
-
 #: the guided kernel the batch template calls; each batch kernel binds its own variant here
 #: (``transpath.search._jit.bind_globals``: a closure over a dispatcher would miss numba's
 #: cache in every new process)
@@ -325,13 +313,8 @@ def _jps_guided_batch(grids, gidx, H, W, starts, goals, cc, fw, hmaps, scores, c
     expansions, scanned, offsets, paths, expanded)."""
     N = gidx.shape[0]
     HW = H * W
-    found = np.zeros(N, np.bool_)
-    cost = np.empty(N, np.float64)
-    exps = np.empty(N, np.int64)
+    found, cost, exps, offsets, paths, expanded = batch_results(N, HW, want_expanded)
     scans = np.empty(N, np.int64)
-    offsets = np.zeros(N + 1, np.int64)
-    paths = np.empty(1024, np.int64)
-    expanded = np.zeros((N, HW if want_expanded else 0), np.bool_)
     use_h = hmaps.shape[1] == HW
     use_s = scores.shape[1] == HW
     for j in range(grids.shape[0]):
@@ -341,15 +324,11 @@ def _jps_guided_batch(grids, gidx, H, W, starts, goals, cc, fw, hmaps, scores, c
         j = gidx[i]
         hm = hmaps[i] if use_h else hmaps[0]
         sm = scores[i] if use_s else scores[0]
-        fd, cst, ex, scn, plen = _variant(pg[j], rows[j], cols[j], H, W, starts[i], goals[i],
-                                        cc, fw, hm, sm, cf_floor, reopen, spin, g, cnt,
-                                        parent, state, todo, done, expanded[i], path_tmp,
-                                        ka, kb, kc, sink)
-        found[i] = fd
-        cost[i] = cst
-        exps[i] = ex
-        scans[i] = scn
-        paths, total = _append(paths, total, path_tmp, plen)
+        found[i], cost[i], exps[i], scans[i], plen = _variant(
+            pg[j], rows[j], cols[j], H, W, starts[i], goals[i], cc, fw, hm, sm, cf_floor,
+            reopen, spin, g, cnt, parent, state, todo, done, expanded[i], path_tmp, ka, kb, kc,
+            sink)
+        paths, total = append_path(paths, total, path_tmp, plen)
         offsets[i + 1] = total
     return found, cost, exps, scans, offsets, paths[:total], expanded
 

@@ -88,6 +88,15 @@ def _executor_options() -> dict:
 
 
 _EXEC = _executor_options()
+
+
+def _maps_option(default: str) -> Any:
+    """The ``--maps`` option of the MovingAI evaluations; ``default`` ends its help."""
+    return typer.Option(
+        None, "--maps", metavar="MAP",
+        help="MovingAI .map files or names (space- or comma-separated, or repeated), looked "
+             "up in $TRANSPATH_MOVINGAI_DIR, then `transpath data fetch-movingai`'s cache "
+             f"(~/.cache/transpath/movingai). Default: {default}")
 #: the options every evaluation command takes the same way
 _RUN = {
     "out": typer.Option(..., "--out", metavar="OUT_DIR", help="Folder for the report."),
@@ -198,11 +207,7 @@ def evaluate(
 def evaluate_ood(
     ctx: typer.Context,
     out: Path = _RUN["out"],
-    maps: list[str] | None = typer.Option(
-        None, "--maps", metavar="MAP",
-        help="MovingAI .map files or names (space- or comma-separated, or repeated). Default: "
-             "Berlin_1_256 maze512-32-0 BigGameHunters, looked up in $TRANSPATH_MOVINGAI_DIR, "
-             "then `transpath data fetch-movingai`'s cache (~/.cache/transpath/movingai)."),
+    maps: list[str] | None = _maps_option("Berlin_1_256 maze512-32-0 BigGameHunters."),
     sizes: list[str] | None = typer.Option(None, "--sizes", metavar="N",
                                            help="Rescaled sizes (default 64 128)."),
     tasks: int = typer.Option(1000, "--tasks", min=1, help="Tasks per map and size."),
@@ -265,11 +270,7 @@ def evaluate_ood(
 def evaluate_movingai(
     ctx: typer.Context,
     out: Path = _RUN["out"],
-    maps: list[str] | None = typer.Option(
-        None, "--maps", metavar="MAP",
-        help="MovingAI .map files or names (space- or comma-separated, or repeated), looked "
-             "up in $TRANSPATH_MOVINGAI_DIR, then `transpath data fetch-movingai`'s cache "
-             "(~/.cache/transpath/movingai). Default: every map of the first of those folders."),
+    maps: list[str] | None = _maps_option("every map of the first of those folders."),
     scen: list[str] | None = typer.Option(
         None, "--scen", metavar="SCEN",
         help="The .scen file of each map, in the same order (default: ../scen/<map>.scen "

@@ -58,9 +58,11 @@ import numpy as np
 from numba import njit
 from numba.cpython.unsafe.numbers import leading_zeros, trailing_zeros
 
+from transpath.search._jit import bind_globals
 from transpath.search._kernels import (
     SQRT2,
-    begin_search,
+    append_path,
+    batch_results,
     entry_id,
     fbits,
     gbits,
@@ -69,6 +71,7 @@ from transpath.search._kernels import (
     heap_push,
     heap_top,
     is_live,
+    open_start,
     uidx,
 )
 
@@ -299,18 +302,36 @@ def _count_f(cnt, R, C, tR, tC):
             + (np.float64(cnt & _LOW) + np.float64(lo)) * SQRT2)
 
 
-@njit(cache=True, _nrt=False)
-def jps(pg, rows, cols, H, W, s, t, cc, g, cnt, parent, state, expanded, path_out, keys):
-    """JPS from ``s`` to ``t`` (flat indices into the *unpadded* H x W grid) on the
-    encoded grid ``pg`` / ``rows`` / ``cols`` (:func:`encode`).
+@njit(cache=True, inline="always", _nrt=False)
+def _table_steps(dist, un, k, dr, dc, gr, gc, adr, adc):
+    """JPS+'s jump from padded cell ``un`` in direction ``k`` (``dr``, ``dc``) read from
+    its table row ``dist[un]``, stopped at the goal's line where it lies within reach
+    (``gr``, ``gc``: the signs towards the goal; ``adr``, ``adc``: its distances); the
+    steps to the jump point, or 0 for none."""
+    kd = np.int64(dist[un, k])
+    gd = 0
+    if k < 4:
+        if dr == 0:
+            gd = adc if (gr == 0 and gc == dc) else 0
+        else:
+            gd = adr if (gc == 0 and gr == dr) else 0
+    elif gr == dr and gc == dc:
+        gd = adr if adr < adc else adc
+    if gd > 0 and gd <= abs(kd):
+        return gd
+    return kd if kd > 0 else 0
 
-    ``cc``: corner cutting. ``g``, ``cnt``, ``parent``, ``state`` (stamps), ``keys``
-    (3-word heap, ``heap_capacity`` of the padded cells) and ``path_out`` (int64):
-    buffers of at least (H + 2) * (W + 2) entries (``state`` one more).
-    ``expanded``: bool, H*W to mark the expanded jump points, or size 0.
-    Returns (found, cost, expansions, scanned, path_len); ``path_out[:path_len]``:
-    every cell of the path (unpadded flat indices), start first.
-    """
+
+#: whether the template below reads its jumps from a table (JPS+) or scans for them
+#: (JPS); each kernel binds its own value (:func:`._jit.bind_globals`)
+_PLUS = False
+
+
+def _jump_search(pg, rows, cols, dist, H, W, s, t, cc, g, cnt, parent, state, expanded,
+                 path_out, keys):
+    """JPS (``_PLUS`` False: jumps scanned on ``rows`` / ``cols``, ``dist`` unused) or
+    JPS+ (``_PLUS`` True: jumps read from the table ``dist``, ``rows`` / ``cols`` unused)
+    from ``s`` to ``t``: see :func:`jps` and :func:`jps_plus`."""
     Wp = W + 2
     mark = expanded.shape[0] > 0
     sR = s // W + 1
@@ -319,10 +340,7 @@ def jps(pg, rows, cols, H, W, s, t, cc, g, cnt, parent, state, expanded, path_ou
     tC = t - (tR - 1) * W + 1
     ps = sR * Wp + sC
     pt = tR * Wp + tC
-    op = begin_search(state)
-    closed = op + 1
-    state[ps] = op
-    g[ps] = 0.0
+    op, closed = open_start(state, g, ps)
     cnt[ps] = 0
     parent[ps] = -1
     size = 0
@@ -358,20 +376,29 @@ def jps(pg, rows, cols, H, W, s, t, cc, g, cnt, parent, state, expanded, path_ou
             dc = (C > pC) - (C < pC)
             dirs = _successor_dirs(pg, Wp, R, C, dr, dc, cc)
         cn = cnt[uidx(n)]
+        gr = (tR > R) - (tR < R)
+        gc = (tC > C) - (tC < C)
+        adr = abs(tR - R)
+        adc = abs(tC - C)
         while dirs:
             k = np.int64(trailing_zeros(np.uint64(dirs)))
             dirs &= dirs - 1
             dr = _DR[k]
             dc = _DC[k]
-            if k < 4:
-                m, steps, sc = _straight(rows, cols, Wp, R, C, dr, dc, cc, tR, tC)
-                cm = cn + steps * CNT_CARD
+            if _PLUS:
+                steps = _table_steps(dist, uidx(n), k, dr, dc, gr, gc, adr, adc)
+                if steps == 0:
+                    continue
+                m = n + steps * (dr * Wp + dc)
             else:
-                m, steps, sc = _diagonal(pg, rows, cols, Wp, R, C, dr, dc, cc, pt, tR, tC)
-                cm = cn + steps
-            scanned += sc
-            if m < 0:
-                continue
+                if k < 4:
+                    m, steps, sc = _straight(rows, cols, Wp, R, C, dr, dc, cc, tR, tC)
+                else:
+                    m, steps, sc = _diagonal(pg, rows, cols, Wp, R, C, dr, dc, cc, pt, tR, tC)
+                scanned += sc
+                if m < 0:
+                    continue
+            cm = cn + (steps * CNT_CARD if k < 4 else steps)
             um = uidx(m)
             st = state[um]
             if st == closed:
@@ -449,15 +476,15 @@ def _path(parent, pt, Wp, W, out):
     return total
 
 
-@njit(cache=True)
-def _append(paths, total, src, plen):
-    """Append ``src[:plen]`` to the growable ``paths``; returns (paths, new total)."""
-    if total + plen > paths.shape[0]:
-        bigger = np.empty(max(2 * paths.shape[0], total + plen), np.int64)
-        bigger[:total] = paths[:total]
-        paths = bigger
-    paths[total:total + plen] = src[:plen]
-    return paths, total + plen
+#: JPS from ``s`` to ``t`` (flat indices into the *unpadded* H x W grid) on the encoded
+#: grid ``pg`` / ``rows`` / ``cols`` (:func:`encode`); ``dist`` unused (any (0, 8) int32).
+#: ``cc``: corner cutting. ``g``, ``cnt``, ``parent``, ``state`` (stamps), ``keys`` (3-word
+#: heap, ``heap_capacity`` of the padded cells) and ``path_out`` (int64): buffers of at
+#: least (H + 2) * (W + 2) entries (``state`` one more). ``expanded``: bool, H*W to mark
+#: the expanded jump points, or size 0. Returns (found, cost, expansions, scanned,
+#: path_len); ``path_out[:path_len]``: every cell of the path (unpadded flat indices),
+#: start first.
+jps = njit(cache=True, _nrt=False)(bind_globals(_jump_search, "jps", _PLUS=False))
 
 
 @njit(cache=True)
@@ -469,25 +496,18 @@ def jps_batch(grids, gidx, H, W, starts, goals, cc, want_expanded, g, cnt, paren
     (found, cost, expansions, scanned, offsets, paths, expanded), task i's path in
     ``paths[offsets[i]:offsets[i + 1]]``."""
     N = gidx.shape[0]
-    found = np.zeros(N, np.bool_)
-    cost = np.empty(N, np.float64)
-    exps = np.empty(N, np.int64)
+    found, cost, exps, offsets, paths, expanded = batch_results(N, H * W, want_expanded)
     scans = np.empty(N, np.int64)
-    offsets = np.zeros(N + 1, np.int64)
-    paths = np.empty(1024, np.int64)
-    expanded = np.zeros((N, H * W if want_expanded else 0), np.bool_)
     for j in range(grids.shape[0]):
         encode(grids[j], H, W, pg[j], rows[j], cols[j])
+    no_table = np.zeros((0, 8), np.int32)
     total = 0
     for i in range(N):
         j = gidx[i]
-        fd, cst, ex, sc, plen = jps(pg[j], rows[j], cols[j], H, W, starts[i], goals[i], cc,
-                                    g, cnt, parent, state, expanded[i], path_tmp, keys)
-        found[i] = fd
-        cost[i] = cst
-        exps[i] = ex
-        scans[i] = sc
-        paths, total = _append(paths, total, path_tmp, plen)
+        found[i], cost[i], exps[i], scans[i], plen = jps(
+            pg[j], rows[j], cols[j], no_table, H, W, starts[i], goals[i], cc, g, cnt, parent,
+            state, expanded[i], path_tmp, keys)
+        paths, total = append_path(paths, total, path_tmp, plen)
         offsets[i + 1] = total
     return found, cost, exps, scans, offsets, paths[:total], expanded
 
@@ -554,117 +574,12 @@ def jump_table(pg, H, W, cc, dist):
                     dist[n, k] = d + 1 if d > 0 else d - 1
 
 
-@njit(cache=True, _nrt=False)
-def jps_plus(pg, dist, H, W, s, t, cc, g, cnt, parent, state, expanded, path_out, keys):
-    """JPS+ from ``s`` to ``t`` (unpadded flat): :func:`jps` with every jump read from
-    ``dist`` (:func:`jump_table` of the same rule) and the goal found on the way by its
-    position (a straight jump reaching it, or a diagonal one reaching its row or column
-    first, stops there). Buffers and results as :func:`jps` (scanned: 0)."""
-    Wp = W + 2
-    mark = expanded.shape[0] > 0
-    sR = s // W + 1
-    sC = s - (sR - 1) * W + 1
-    tR = t // W + 1
-    tC = t - (tR - 1) * W + 1
-    ps = sR * Wp + sC
-    pt = tR * Wp + tC
-    op = begin_search(state)
-    closed = op + 1
-    state[ps] = op
-    g[ps] = 0.0
-    cnt[ps] = 0
-    parent[ps] = -1
-    size = 0
-    counter = 0
-    eid = entry_id(counter, ps)
-    size = heap_push(keys, 3, size, fbits(_count_f(np.int64(0), sR, sC, tR, tC)), gbits(0.0),
-                     eid, eid)
-    counter += 1
-    found = False
-    expansions = 0
-    while size > 0:
-        n, gw = heap_top(keys, 3)
-        size = heap_pop(keys, 3, size)
-        if not is_live(state, g, n, gw, op):
-            continue
-        state[uidx(n)] = closed
-        expansions += 1
-        R = n // Wp
-        C = n - R * Wp
-        if mark:
-            expanded[(R - 1) * W + C - 1] = True
-        if n == pt:
-            found = True
-            break
-        p = parent[uidx(n)]
-        if p < 0:
-            dirs = 0xFF
-        else:
-            pR = p // Wp
-            pC = p - pR * Wp
-            dr = (R > pR) - (R < pR)
-            dc = (C > pC) - (C < pC)
-            dirs = _successor_dirs(pg, Wp, R, C, dr, dc, cc)
-        cn = cnt[uidx(n)]
-        gr = (tR > R) - (tR < R)
-        gc = (tC > C) - (tC < C)
-        adr = abs(tR - R)
-        adc = abs(tC - C)
-        while dirs:
-            k = np.int64(trailing_zeros(np.uint64(dirs)))
-            dirs &= dirs - 1
-            dr = _DR[k]
-            dc = _DC[k]
-            kd = np.int64(dist[uidx(n), k])
-            akd = abs(kd)
-            if k < 4:
-                if dr == 0:
-                    gd = adc if (gr == 0 and gc == dc) else 0
-                else:
-                    gd = adr if (gc == 0 and gr == dr) else 0
-                if gd > 0 and gd <= akd:
-                    steps = gd
-                elif kd > 0:
-                    steps = kd
-                else:
-                    continue
-                cm = cn + steps * CNT_CARD
-            else:
-                md = 0
-                if gr == dr and gc == dc:
-                    md = adr if adr < adc else adc
-                if md > 0 and md <= akd:
-                    steps = md
-                elif kd > 0:
-                    steps = kd
-                else:
-                    continue
-                cm = cn + steps
-            m = n + steps * (dr * Wp + dc)
-            um = uidx(m)
-            st = state[um]
-            if st == closed:
-                continue
-            gm = count_g(cm)
-            if st == op and not gm < g[um]:
-                continue
-            state[um] = op
-            g[um] = gm
-            cnt[um] = cm
-            parent[um] = n
-            if size == keys.shape[0]:
-                size = heap_compact(keys, 3, size, state, g, op)
-            mR = m // Wp
-            eid = entry_id(counter, m)
-            size = heap_push(keys, 3, size, fbits(_count_f(cm, mR, m - mR * Wp, tR, tC)),
-                             gbits(gm), eid, eid)
-            counter += 1
-    plen = 0
-    cost = np.inf
-    if found:
-        cost = count_g(cnt[pt])
-        plen = _path(parent, pt, Wp, W, path_out)
-    return found, cost, expansions, 0, plen
+#: JPS+ from ``s`` to ``t`` (unpadded flat): :func:`jps` with every jump read from ``dist``
+#: (:func:`jump_table` of the same rule, rows of the padded cells) and the goal found on
+#: the way by its position (a straight jump reaching it, or a diagonal one reaching its row
+#: or column first, stops there); ``rows`` / ``cols`` unused (any (0, 0) uint64). Buffers
+#: and results as :func:`jps` (scanned: 0).
+jps_plus = njit(cache=True, _nrt=False)(bind_globals(_jump_search, "jps_plus", _PLUS=True))
 
 
 @njit(cache=True)
@@ -674,21 +589,14 @@ def jps_plus_batch(pg, dist, gidx, H, W, starts, goals, cc, want_expanded, g, cn
     ((G, (H+2)*(W+2))) and their jump tables ``dist`` ((G, (H+2)*(W+2), 8) int32, filled by
     the caller); results as :func:`jps_batch`."""
     N = gidx.shape[0]
-    found = np.zeros(N, np.bool_)
-    cost = np.empty(N, np.float64)
-    exps = np.empty(N, np.int64)
-    scans = np.zeros(N, np.int64)
-    offsets = np.zeros(N + 1, np.int64)
-    paths = np.empty(1024, np.int64)
-    expanded = np.zeros((N, H * W if want_expanded else 0), np.bool_)
+    found, cost, exps, offsets, paths, expanded = batch_results(N, H * W, want_expanded)
+    no_lines = np.zeros((0, 0), np.uint64)
     total = 0
     for i in range(N):
         j = gidx[i]
-        fd, cst, ex, _, plen = jps_plus(pg[j], dist[j], H, W, starts[i], goals[i], cc, g, cnt,
-                                        parent, state, expanded[i], path_tmp, keys)
-        found[i] = fd
-        cost[i] = cst
-        exps[i] = ex
-        paths, total = _append(paths, total, path_tmp, plen)
+        found[i], cost[i], exps[i], _, plen = jps_plus(
+            pg[j], no_lines, no_lines, dist[j], H, W, starts[i], goals[i], cc, g, cnt, parent,
+            state, expanded[i], path_tmp, keys)
+        paths, total = append_path(paths, total, path_tmp, plen)
         offsets[i + 1] = total
-    return found, cost, exps, scans, offsets, paths[:total], expanded
+    return found, cost, exps, np.zeros(N, np.int64), offsets, paths[:total], expanded

@@ -261,6 +261,16 @@ def begin_search(state):
     return op
 
 
+
+@njit(cache=True, inline="always", _nrt=False)
+def open_start(state, g, s):
+    """:func:`begin_search`, then cell ``s`` opened with g 0: returns (OPEN, CLOSED)
+    stamps of this search."""
+    op = begin_search(state)
+    state[s] = op
+    g[s] = 0.0
+    return op, op + 1
+
 # The four heap operations below are NOT numba-inlined (``inline="always"``): inlined at
 # every call site they made each kernel variant's compile 3x longer (A* 18.1 s -> 6.9 s,
 # GBFS 19.2 s -> 6.0 s cold, first ``plan()`` 26.1 s -> 12.6 s) for 2% of A*'s and 6-13%
@@ -330,6 +340,25 @@ def heap_pop(keys, words, size):
 
 
 @njit(cache=True, _nrt=False)
+def _sift_down(keys, words, k, size):
+    """Move the entry at slot ``k`` down past the children (below ``size``) that order
+    before it."""
+    x0 = keys[k, 0]
+    x1 = keys[k, 1]
+    x2 = keys[k, 2]
+    x3 = keys[k, 3] if words == 4 else np.uint64(0)
+    c = 4 * k + 1
+    while c < size:
+        best = _min_child(keys, words, c, size)
+        if not _lt_row(keys, words, best, x0, x1, x2, x3):
+            break
+        _copy_row(keys, words, k, best)
+        k = best
+        c = 4 * k + 1
+    _set_row(keys, words, k, x0, x1, x2, x3)
+
+
+@njit(cache=True, _nrt=False)
 def heap_compact(keys, words, size, state, g, op, small_g=False):
     """Drop the stale entries (see :func:`is_live`, ``op`` the OPEN stamp; ``small_g``:
     entries whose g word is ``fbits(g)``, Theta*'s) and rebuild the heap; returns the
@@ -343,25 +372,8 @@ def heap_compact(keys, words, size, state, g, op, small_g=False):
             _copy_row(keys, words, j, i)
             j += 1
     # Floyd's heap construction: sift every inner node down
-    i = (j - 2) // 4
-    while i >= 0:
-        k = i
-        x0 = keys[k, 0]
-        x1 = keys[k, 1]
-        x2 = keys[k, 2]
-        x3 = keys[k, 3] if words == 4 else np.uint64(0)
-        while True:
-            c = 4 * k + 1
-            if c >= j:
-                break
-            best = _min_child(keys, words, c, j)
-            if _lt_row(keys, words, best, x0, x1, x2, x3):
-                _copy_row(keys, words, k, best)
-                k = best
-            else:
-                break
-        _set_row(keys, words, k, x0, x1, x2, x3)
-        i -= 1
+    for i in range((j - 2) // 4, -1, -1):
+        _sift_down(keys, words, i, j)
     return j
 
 
@@ -539,10 +551,7 @@ def _best_first_kernel(QM: int, HM: int):
         sc = 0
         counter = 0
 
-        op = begin_search(state)
-        closed = op + 1
-        state[s] = op
-        g[s] = 0.0
+        op, closed = open_start(state, g, s)
         cnt[s] = 0
         hval[s] = _heuristic(s, s // W, s % W, tr, tc, hmode, hweight, hmap, cf_floor)
         parent[s] = -1
@@ -701,7 +710,17 @@ def best_first_for(qmode: int, hmode: int):
 
 
 @njit(cache=True)
-def _append_path(paths, total, src, plen):
+def batch_results(N, HW, want_expanded):
+    """The result arrays of a batch kernel over ``N`` tasks of ``HW`` cells: (found,
+    cost, expansions, offsets, paths, expanded); ``paths`` grows with
+    :func:`append_path`, ``expanded`` has rows of ``HW`` if ``want_expanded`` else 0."""
+    return (np.zeros(N, np.bool_), np.empty(N, np.float64), np.empty(N, np.int64),
+            np.zeros(N + 1, np.int64), np.empty(1024, np.int64),
+            np.zeros((N, HW if want_expanded else 0), np.bool_))
+
+
+@njit(cache=True)
+def append_path(paths, total, src, plen):
     """Append ``src[:plen]`` to the growable ``paths``; returns (paths, new total)."""
     if total + plen > paths.shape[0]:
         bigger = np.empty(max(2 * paths.shape[0], total + plen), np.int64)
@@ -731,12 +750,7 @@ def _best_first_batch(grids, gidx, H, W, starts, goals, qmode, hmode, hweight, f
     ``paths[offsets[i]:offsets[i + 1]]``."""
     N = gidx.shape[0]
     HW = H * W
-    found = np.zeros(N, np.bool_)
-    cost = np.empty(N, np.float64)
-    exps = np.empty(N, np.int64)
-    offsets = np.zeros(N + 1, np.int64)
-    paths = np.empty(1024, np.int64)
-    expanded = np.zeros((N, HW if want_expanded else 0), np.bool_)
+    found, cost, exps, offsets, paths, expanded = batch_results(N, HW, want_expanded)
     use_h = hmaps.shape[1] == HW
     use_s = scores.shape[1] == HW
     use_b = budgets.shape[0] == N
@@ -746,14 +760,11 @@ def _best_first_batch(grids, gidx, H, W, starts, goals, qmode, hmode, hweight, f
     for i in range(N):
         hm = hmaps[i] if use_h else hmaps[0]
         sm = scores[i] if use_s else scores[0]
-        fd, cst, ex, plen = _variant(
+        found[i], cost[i], exps[i], plen = _variant(
             moves[gidx[i]], H, W, starts[i], goals[i], qmode, hmode, hweight, fw, hm, sm,
             cf_floor, reopen, g, hval, cnt, parent, state, expanded[i], path_tmp,
             ka, kb, kc, budgets[i] if use_b else np.int64(0), resume)
-        found[i] = fd
-        cost[i] = cst
-        exps[i] = ex
-        paths, total = _append_path(paths, total, path_tmp, plen)
+        paths, total = append_path(paths, total, path_tmp, plen)
         offsets[i + 1] = total
     return found, cost, exps, offsets, paths[:total], expanded
 
@@ -865,42 +876,51 @@ def dijkstra_batch(grids, gidx, H, W, sources, cc):
 
 
 # --------------------------------------------------------------------------- theta*
-@njit(cache=True, _nrt=False)
-def line_of_sight(grid, W, a, b, cc):
-    """Whether the segment between the centres of cells ``a`` and ``b`` (flat) is free.
-
-    Walks the cells whose interior the segment crosses (exact integer test). Where
-    it passes exactly through a cell corner, the two side cells must also be free
-    when ``cc`` (corner cutting) is False.
-    """
+@njit(cache=True, inline="always")
+def _segment_start(W, a, b):
+    """The walk from the centre of flat cell ``a`` towards that of ``b``: (row, col of
+    ``a``, |row step count|, |col step count|, row sign, col sign)."""
     r = a // W
     c = a - r * W
     r1 = b // W
     c1 = b - r1 * W
-    dr = abs(r1 - r)
-    dc = abs(c1 - c)
-    sr = 1 if r1 > r else -1
-    sc = 1 if c1 > c else -1
+    return r, c, abs(r1 - r), abs(c1 - c), 1 if r1 > r else -1, 1 if c1 > c else -1
+
+
+@njit(cache=True, inline="always")
+def _segment_step(r, c, ir, ic, dr, dc, sr, sc):
+    """One step of the walk (:func:`_segment_start`) into the next cell whose interior
+    the segment crosses (exact integer test, ``ir`` / ``ic`` the row / col steps taken);
+    returns (r, c, ir, ic, through a corner: both moved at once)."""
+    lhs = (1 + 2 * ic) * dr
+    rhs = (1 + 2 * ir) * dc
+    if lhs <= rhs:
+        c += sc
+        ic += 1
+    if lhs >= rhs:
+        r += sr
+        ir += 1
+    return r, c, ir, ic, lhs == rhs
+
+
+@njit(cache=True, _nrt=False)
+def line_of_sight(grid, W, a, b, cc):
+    """Whether the segment between the centres of cells ``a`` and ``b`` (flat) is free.
+
+    Walks the cells whose interior the segment crosses (:func:`_segment_step`). Where
+    it passes exactly through a cell corner, the two side cells must also be free
+    when ``cc`` (corner cutting) is False.
+    """
+    r, c, dr, dc, sr, sc = _segment_start(W, a, b)
     if grid[uidx(r * W + c)]:
         return False
     ir = 0
     ic = 0
     while ir < dr or ic < dc:
-        lhs = (1 + 2 * ic) * dr
-        rhs = (1 + 2 * ir) * dc
-        if lhs == rhs:
-            if not cc and (grid[uidx((r + sr) * W + c)] or grid[uidx(r * W + c + sc)]):
-                return False
-            r += sr
-            c += sc
-            ir += 1
-            ic += 1
-        elif lhs < rhs:
-            c += sc
-            ic += 1
-        else:
-            r += sr
-            ir += 1
+        r, c, ir, ic, corner = _segment_step(r, c, ir, ic, dr, dc, sr, sc)
+        # the two side cells of a corner, seen from the cell entered
+        if corner and not cc and (grid[uidx(r * W + c - sc)] or grid[uidx((r - sr) * W + c)]):
+            return False
         if grid[uidx(r * W + c)]:
             return False
     return True
@@ -911,30 +931,11 @@ def segment_cells(W, a, b, out, k):
     """Append to ``out`` (from index ``k``) the cells whose interior the segment from
     the centre of ``a`` to the centre of ``b`` crosses, ``a`` excluded; returns the
     new length."""
-    r = a // W
-    c = a - r * W
-    r1 = b // W
-    c1 = b - r1 * W
-    dr = abs(r1 - r)
-    dc = abs(c1 - c)
-    sr = 1 if r1 > r else -1
-    sc = 1 if c1 > c else -1
+    r, c, dr, dc, sr, sc = _segment_start(W, a, b)
     ir = 0
     ic = 0
     while ir < dr or ic < dc:
-        lhs = (1 + 2 * ic) * dr
-        rhs = (1 + 2 * ir) * dc
-        if lhs == rhs:
-            r += sr
-            c += sc
-            ir += 1
-            ic += 1
-        elif lhs < rhs:
-            c += sc
-            ic += 1
-        else:
-            r += sr
-            ir += 1
+        r, c, ir, ic, _ = _segment_step(r, c, ir, ic, dr, dc, sr, sc)
         out[k] = r * W + c
         k += 1
     return k
@@ -978,10 +979,7 @@ def theta_star(grid, moves, H, W, s, t, cc, limit, g, parent, state, expanded, p
             dist_out[i] = np.inf
     size = 0
     counter = 0
-    op = begin_search(state)
-    closed = op + 1
-    state[s] = op
-    g[s] = 0.0
+    op, closed = open_start(state, g, s)
     parent[s] = s
     eid = entry_id(counter, s)
     size = heap_push(keys, 3, size, fbits(0.0 if field else _euclid(s, t, W)), fbits(0.0),
@@ -1061,24 +1059,16 @@ def theta_star_batch(grids, gidx, H, W, starts, goals, cc, want_expanded, g, par
     expanded)."""
     N = gidx.shape[0]
     HW = H * W
-    found = np.zeros(N, np.bool_)
-    cost = np.empty(N, np.float64)
-    exps = np.empty(N, np.int64)
-    offsets = np.zeros(N + 1, np.int64)
-    paths = np.empty(1024, np.int64)
-    expanded = np.zeros((N, HW if want_expanded else 0), np.bool_)
+    found, cost, exps, offsets, paths, expanded = batch_results(N, HW, want_expanded)
     for j in range(grids.shape[0]):
         legal_moves(grids[j], H, W, cc, moves[j])
     no_dist = np.empty(0, np.float64)
     total = 0
     for i in range(N):
-        fd, cst, ex, plen = theta_star(grids[gidx[i]], moves[gidx[i]], H, W, starts[i],
-                                       goals[i], cc, np.inf, g, parent, state, expanded[i],
-                                       path_tmp, keys, no_dist)
-        found[i] = fd
-        cost[i] = cst
-        exps[i] = ex
-        paths, total = _append_path(paths, total, path_tmp, plen)
+        found[i], cost[i], exps[i], plen = theta_star(
+            grids[gidx[i]], moves[gidx[i]], H, W, starts[i], goals[i], cc, np.inf, g, parent,
+            state, expanded[i], path_tmp, keys, no_dist)
+        paths, total = append_path(paths, total, path_tmp, plen)
         offsets[i + 1] = total
     return found, cost, exps, offsets, paths[:total], expanded
 

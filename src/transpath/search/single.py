@@ -194,8 +194,8 @@ def jps(grid: np.ndarray, start: Cell, goal: Cell, *, corner_cutting: bool = Tru
     g, cnt, parent, state, path, keys = jps_buffers((h + 2) * (w + 2))
     expanded = np.zeros(h * w if return_expanded else 0, np.bool_)
     found, cost, exps, scanned, plen = J.jps(
-        pg, rows, cols, h, w, s[0] * w + s[1], t[0] * w + t[1], bool(corner_cutting), g, cnt,
-        parent, state, expanded, path, keys)
+        pg, rows, cols, np.zeros((0, 8), np.int32), h, w, s[0] * w + s[1], t[0] * w + t[1],
+        bool(corner_cutting), g, cnt, parent, state, expanded, path, keys)
     return make_result(found, cost, exps, path[:plen], w,
                    expanded.reshape(h, w) if return_expanded else None, scanned)
 
@@ -217,9 +217,10 @@ def jps_plus(grid: np.ndarray, start: Cell, goal: Cell, *, corner_cutting: bool 
     pg, dist = WORKSPACE.jump_table(grid.ravel(), h, w, bool(corner_cutting))
     g, cnt, parent, state, path, keys = jps_buffers((h + 2) * (w + 2))
     expanded = np.zeros(h * w if return_expanded else 0, np.bool_)
+    no_lines = np.zeros((0, 0), np.uint64)
     found, cost, exps, scanned, plen = J.jps_plus(
-        pg, dist, h, w, s[0] * w + s[1], t[0] * w + t[1], bool(corner_cutting), g, cnt,
-        parent, state, expanded, path, keys)
+        pg, no_lines, no_lines, dist, h, w, s[0] * w + s[1], t[0] * w + t[1],
+        bool(corner_cutting), g, cnt, parent, state, expanded, path, keys)
     return make_result(found, cost, exps, path[:plen], w,
                    expanded.reshape(h, w) if return_expanded else None, scanned)
 
