@@ -302,6 +302,57 @@ def test_wastar_ppm_is_astar_on_the_ppm_weighted_heuristic():
     assert cf.dtype == np.float32 and cf.tolist()[0] == pytest.approx([0.5, 1 / 1.5, 1, 1, 0.5])
 
 
+def test_focal_ppm_orders_by_the_ppm_then_the_detour():
+    """FS+PPM's secondary score is PPM - FOCAL_DETOUR * detour: the same search as
+    focal_search on that score map (and focal-ppm-paper, the paper's, on the PPM itself);
+    the detour is 0 on the straight route and matches its definition cell by cell; the
+    bound (w x optimal) holds whatever the score."""
+    from transpath.algorithms import FOCAL_DETOUR
+    from transpath.grid import octile
+    from transpath.planning.planners import detour, detour_score
+    from transpath.search import search_batch
+
+    d = detour((9, 13), (1, 2), (7, 11))
+    assert d.dtype == np.float32 and d.shape == (9, 13)
+    base = octile((1, 2), (7, 11))
+    for r, c in np.ndindex(9, 13):
+        want = (octile((1, 2), (r, c)) + octile((r, c), (7, 11)) - base) / base
+        assert d[r, c] == pytest.approx(want, abs=1e-5)
+    assert d[1, 2] == d[7, 11] == d[4, 5] == pytest.approx(0.0, abs=1e-6)  # on the route
+    assert d[8, 0] > d[6, 3] > 0
+    assert detour((3, 3), (1, 1), (1, 1)).max() == pytest.approx(2 * octile((1, 1), (0, 0)))
+    ppm = np.random.default_rng(0).random((9, 13)).astype(np.float32)
+    assert np.array_equal(detour_score(ppm, (1, 2), (7, 11), 0.0), ppm)
+    assert np.allclose(detour_score(ppm, (1, 2), (7, 11)), ppm - FOCAL_DETOUR * d, atol=1e-6)
+
+    grids, starts, goals = random_tasks(12, (40, 40), 0.3, seed=5)
+    rng = np.random.default_rng(2)
+    ppms = [rng.random(g.shape).astype(np.float32) ** 2 for g in grids]
+    opt = [astar(g, s, t).cost for g, s, t in zip(grids, starts, goals, strict=True)]
+    for name, maps in (("focal-ppm", [detour_score(m, s, t) for m, s, t
+                                      in zip(ppms, starts, goals, strict=True)]),
+                       ("focal-ppm-paper", ppms)):
+        p = Planner(name, tiny_model("ppm"), device="cpu", safeguard=False)
+        got = p.plan_batch(grids, starts, goals, maps=ppms)
+        ref = search_batch("focal_search", list(grids), starts, goals, maps, weight=2.0)
+        assert [r.expansions for r in got] == [r.expansions for r in ref]
+        assert all(np.array_equal(a.path, b.path) for a, b in zip(got, ref, strict=True))
+        assert all(o - 1e-9 <= r.cost <= 2 * o + 1e-9 for r, o in zip(got, opt, strict=True))
+    paper = Planner("focal-ppm-paper", tiny_model("ppm"), device="cpu", safeguard=False)
+    new = Planner("focal-ppm", tiny_model("ppm"), device="cpu", safeguard=False)
+    assert [r.expansions for r in paper.plan_batch(grids, starts, goals, maps=ppms)] != \
+        [r.expansions for r in new.plan_batch(grids, starts, goals, maps=ppms)]
+    assert "focal-ppm-paper" not in PLANNER_NAMES  # offered by name, not evaluated by default
+    # the pyramid's PPM (grids above the network's side) is searched as it is
+    from transpath.planning.planners import search_maps
+
+    spec = planner_spec("focal-ppm")
+    kept = search_maps(spec, ppms[:2], starts[:2], goals[:2], pyramid=[True, False])
+    assert kept[0] is ppms[0] and not np.array_equal(kept[1], ppms[1])
+    big = Planner("focal-ppm", tiny_model("ppm"), device="cpu")
+    assert big.uses_pyramid((200, 200)) and not big.uses_pyramid((64, 64))
+
+
 def test_astar_hl_weights_the_learned_h():
     """A*+HL searches f = g + w * h (w = 1.02 by default; astar-hl-w1: the plain one),
     exactly A* on the scaled map; its name keeps no bound (the learned h is not admissible)."""

@@ -33,6 +33,14 @@ DEFAULT_WEIGHT = 2.0
 #: lower on every class of the generalisation suite at up to +0.4 cost points.
 #: ``astar-hl-w1`` is the unweighted search.
 HL_WEIGHT = 1.02
+#: FS+PPM's secondary score: PPM - FOCAL_DETOUR x the cell's detour
+#: (:func:`transpath.planning.planners.detour`: 0 on the straight route between start and goal),
+#: so that among nodes of nearly the same PPM the straighter one goes first. Measured against
+#: the PPM alone (docs/results/current.md, sessions 15-16): fewer expansions on TMP and on every
+#: 64x64 class of the generalisation suite at the same cost; 0.01-0.5 all within about a point
+#: of 0.05. The cost bound is Focal Search's own (w). ``focal-ppm-paper`` is the paper's
+#: ordering, the PPM alone.
+FOCAL_DETOUR = 0.05
 
 
 @dataclass(frozen=True)
@@ -116,7 +124,7 @@ class PlannerKind:
     at most the weight; False for a learned heuristic, which has no bound);
     ``transform``: how the per-cell map becomes the search's map (None: as it is;
     ``'ppm-cf'``: :func:`transpath.planning.planners.ppm_cf` with the weight; ``'scale'``:
-    times the weight)."""
+    times the weight; ``'detour'``: :func:`transpath.planning.planners.detour_score`)."""
 
     algorithm: str
     map: str | None = None
@@ -141,7 +149,9 @@ PLANNERS: dict[str, PlannerKind] = {
     # WA*+PPM: f = g + octile * (w - (w - 1) * PPM), run as WA*+CF on cf = 1 / (w - (w-1) PPM)
     "wastar-ppm": PlannerKind("wastar_cf", "ppm", weighted=True, weight=DEFAULT_WEIGHT,
                               transform="ppm-cf"),
-    "focal-ppm": PlannerKind("focal_search", "ppm"),
+    "focal-ppm": PlannerKind("focal_search", "ppm", transform="detour"),
+    # the paper's FS+PPM: the PPM alone as Focal Search's secondary score
+    "focal-ppm-paper": PlannerKind("focal_search", "ppm", listed=False),
     "gbfs-ppm": PlannerKind("gbfs", "ppm"),
     "astar-hl": PlannerKind("astar_heuristic", "h", weighted=True, weight=HL_WEIGHT,
                             bounded=False, transform="scale"),

@@ -57,6 +57,7 @@ from typing import Any
 import numpy as np
 
 from transpath.algorithms import (  # noqa: F401 - the names' vocabulary, re-exported
+    FOCAL_DETOUR,
     OFFICIAL_PLANNERS,
     ORACLE_MAPS,
     PLANNER_NAMES,
@@ -66,6 +67,7 @@ from transpath.algorithms import (  # noqa: F401 - the names' vocabulary, re-exp
     planner_spec,
 )
 from transpath.errors import TranspathError, UnreachableGoalError
+from transpath.grid import SQRT2, octile
 from transpath.planning.network import (
     DEFAULT_PRECISION,
     INFERENCE_PRECISIONS,
@@ -150,13 +152,53 @@ def ppm_cf(ppm: np.ndarray, weight: float) -> np.ndarray:
     return (1.0 / (float(weight) - (float(weight) - 1.0) * p)).astype(np.float32)
 
 
-def search_maps(spec: PlannerSpec, maps: Sequence[np.ndarray]) -> list[np.ndarray]:
+def detour(shape: tuple[int, int], start: Sequence[int], goal: Sequence[int]) -> np.ndarray:
+    """How far each cell of a ``shape`` grid lies off the straight route from ``start`` to
+    ``goal`` (row, col), obstacles ignored: (octile(start, c) + octile(c, goal) -
+    octile(start, goal)) / max(octile(start, goal), 1). 0 on the cells of an octile-shortest
+    route between them, 2 on a cell as far again behind the start; float32 (H, W)."""
+    def octile32(cell: Sequence[int]) -> np.ndarray:
+        dr = np.abs(np.arange(shape[0], dtype=np.float32)[:, None] - np.float32(cell[0]))
+        dc = np.abs(np.arange(shape[1], dtype=np.float32)[None, :] - np.float32(cell[1]))
+        return np.maximum(dr, dc) + np.float32(SQRT2 - 1.0) * np.minimum(dr, dc)
+
+    base = np.float32(max(octile(start, goal), 1.0))
+    out = octile32(start)
+    out += octile32(goal)
+    out -= np.float32(octile(start, goal))
+    out /= base
+    return out
+
+
+def detour_score(ppm: np.ndarray, start: Sequence[int], goal: Sequence[int],
+                 weight: float = FOCAL_DETOUR) -> np.ndarray:
+    """FS+PPM's secondary score: ``ppm - weight * detour(ppm.shape, start, goal)``
+    (:data:`~transpath.algorithms.FOCAL_DETOUR`): the PPM decides, and among cells of nearly
+    the same PPM the one nearer the straight route goes first. ``ppm``: (H, W) float;
+    returns float32 (H, W)."""
+    out = detour(np.shape(ppm), start, goal)
+    out *= np.float32(-weight)
+    out += np.asarray(ppm, dtype=np.float32)
+    return out
+
+
+def search_maps(spec: PlannerSpec, maps: Sequence[np.ndarray], starts: np.ndarray,
+                goals: np.ndarray, pyramid: Sequence[bool] | None = None) -> list[np.ndarray]:
     """The maps the search of planner ``spec`` runs on, from its per-cell maps (the
-    network's or the ground truth's): :func:`ppm_cf` for WA*+PPM, the maps times the weight
-    for A*+HL (``PlannerKind.transform``), else the maps themselves."""
+    network's or the ground truth's) for the tasks ``starts`` / ``goals`` ((N, 2) row, col):
+    :func:`ppm_cf` for WA*+PPM, the maps times the weight for A*+HL, :func:`detour_score`
+    for FS+PPM (``PlannerKind.transform``), else the maps themselves. ``pyramid``: per task,
+    whether its PPM came from :mod:`~transpath.planning.pyramid`; FS+PPM keeps that one as
+    it is: the pyramid's PPM has plateaus (its tube, whole windows) along the coarse route,
+    which A*'s order inside FOCAL follows and the straight route would not (measured,
+    session 15: maze@128 77% of A*'s expansions with the PPM alone, 147% with the detour)."""
     kind = PLANNERS[spec.base]
     if kind.transform == "ppm-cf":
         return [ppm_cf(m, spec.weight) for m in maps]
+    if kind.transform == "detour":
+        plain = [False] * len(maps) if pyramid is None else list(pyramid)
+        return [m if p else detour_score(m, s, t)
+                for m, s, t, p in zip(maps, starts, goals, plain, strict=True)]
     if kind.transform == "scale" and spec.weight != 1.0:
         return [(np.asarray(m, dtype=np.float32) * np.float32(spec.weight)) for m in maps]
     return list(maps)
@@ -504,7 +546,8 @@ class Planner:
 
             budgets = safeguard_budgets(self.spec.base, self.spec.mode, glist, s, t, mlist)
             resume = self.spec.base in RESUMES
-        smaps = None if mlist is None else search_maps(self.spec, mlist)
+        pyr = [self.spec.learned and self.uses_pyramid(g.shape) for g in glist]
+        smaps = None if mlist is None else search_maps(self.spec, mlist, s, t, pyr)
         weight = self.spec.weight if self.spec.algorithm in WEIGHTED else None
         res = []
         for lo, hi in chunk_ranges([g.size for g in glist], SEARCH_CHUNK_CELLS):
