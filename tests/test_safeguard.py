@@ -63,6 +63,19 @@ def test_budget_rules():
     assert safeguard.budgets("neural-astar", "cost", [g, g], starts, goals, [ppm, ppm]) is None
 
 
+def test_every_learned_planner_has_a_budget_rule():
+    """A learned planner without a rule would run unguarded (the safeguard looks its rule up
+    by base name): every planner on a network map has one, Neural A* excepted (documented);
+    the variants of one search share its rule."""
+    from transpath.algorithms import PLANNERS
+
+    learned = {k for k, v in PLANNERS.items() if v.map in ("ppm", "cf", "h")}
+    assert learned - set(safeguard.RULES) == set()
+    assert set(safeguard.RULES) <= learned
+    assert safeguard.RULES["focal-ppm-paper"] == safeguard.RULES["focal-ppm"]
+    assert "neural-astar" not in safeguard.RULES
+
+
 def _pocket():
     """A U open towards the start, closed towards the goal, and a cf map that says the
     path runs through it."""

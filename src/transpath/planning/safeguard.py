@@ -58,6 +58,7 @@ RULES: dict[str, BudgetRule] = {
     "wastar-cf": BudgetRule("octile", 32.0),
     "gbfs-ppm": BudgetRule("estimate", 8.0),
     "focal-ppm": BudgetRule("estimate", 32.0),
+    "focal-ppm-paper": BudgetRule("estimate", 32.0),  # FS+PPM with the paper's score
     "wastar-ppm": BudgetRule("estimate", 32.0),
     "astar-hl": BudgetRule("estimate", 128.0),
 }
