@@ -29,7 +29,7 @@ def octile(shape, r, c):
 
 def score(P, S, G, k):
     out = []
-    for m, s, t in zip(P, S, G):
+    for m, s, t in zip(P, S, G, strict=True):
         x = detour_score(m, s, t)
         if k:
             ht = octile(m.shape, *t)
