@@ -220,3 +220,12 @@ def test_load_mp_errors(shared_mp: Path, tmp_path: Path) -> None:
         load_mp(bad, "train", classes=["mazes"])
     with pytest.raises(TranspathError, match="MP file missing"):
         mp_source_checksums(bad)
+
+
+def test_download_refuses_other_url_schemes(tmp_path: Path) -> None:
+    from transpath.io.download import download_verified
+
+    for url in ("file:///etc/hostname", "/etc/hostname", "gopher://x/y"):
+        with pytest.raises(TranspathError, match="expected an http"):
+            download_verified(url, tmp_path / "f.bin", "0" * 64, progress=False)
+    assert list(tmp_path.iterdir()) == []

@@ -1,10 +1,10 @@
-"""Verified, atomic file transfer: download (or copy) a file and check its sha256.
+"""Verified, atomic file transfer: download (with :mod:`pooch`) or copy a file and check
+its sha256.
 
-The bytes are streamed into a hidden temporary file next to the destination;
-only once the size and the sha256 match is it renamed (``os.replace``) onto the
-final name. An interrupted transfer or a checksum mismatch therefore never
-leaves a file that looks complete: the temporary file is removed and a
-:class:`~transpath.errors.TranspathError` names the file (and both hashes).
+The bytes go into a temporary file next to the destination; only once the size and the
+sha256 match is it moved onto the final name. An interrupted transfer or a checksum
+mismatch therefore never leaves a file that looks complete: the temporary file is removed
+and a :class:`~transpath.errors.TranspathError` names the file (and both hashes).
 """
 
 from __future__ import annotations
@@ -12,16 +12,13 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import os
+import re
 import tempfile
-import urllib.error
-import urllib.request
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Any, BinaryIO
+from typing import BinaryIO
 
 from transpath.errors import TranspathError
-
-_CHUNK = 1 << 16
 
 
 def sha256_file(path: str | Path) -> str:
@@ -70,48 +67,55 @@ def download_verified(url: str, dest: str | Path, sha256: str, *, progress: bool
                       timeout: float = 60.0) -> Path:
     """Download ``url`` to ``dest`` and verify its sha256; returns ``dest``.
 
-    The body is streamed into a temporary file in ``dest``'s folder, then renamed.
-    Raises :class:`TranspathError` (naming the file and URL) on a network error, a
-    body shorter than its ``Content-Length``, or a checksum mismatch; no file is
-    left under ``dest``'s name in those cases.
+    The transfer is :func:`pooch.retrieve` (streamed into a temporary file in ``dest``'s
+    folder, checked against ``sha256``, then moved onto ``dest``). Raises
+    :class:`TranspathError` (naming the file and URL) on a network error, a body shorter than
+    its ``Content-Length``, or a checksum mismatch; no file is left under ``dest``'s name,
+    nor a temporary one, in those cases.
     """
+    import logging
+
+    import pooch
+    import requests
+
     dest = Path(dest)
-    with _temp_next_to(dest) as (out, tmp):
-        h = hashlib.sha256()
-        received = 0
-        expected: int | None = None
-        try:
-            with urllib.request.urlopen(url, timeout=timeout) as resp:
-                length = resp.headers.get("Content-Length")
-                expected = int(length) if length and length.isdigit() else None
-                bar = _progress_bar(dest.name, expected, progress)
-                try:
-                    while True:
-                        block = resp.read(_CHUNK)
-                        if not block:
-                            break
-                        out.write(block)
-                        h.update(block)
-                        received += len(block)
-                        bar.update(len(block))
-                finally:
-                    bar.close()
-        except urllib.error.HTTPError as e:
-            raise TranspathError(f"{dest.name}: download failed: HTTP {e.code} {e.reason} "
-                                 f"for {url}") from None
-        except (urllib.error.URLError, OSError) as e:
-            reason = getattr(e, "reason", e)
-            raise TranspathError(f"{dest.name}: download failed for {url}: {reason} "
-                                 f"(received {received} bytes); nothing was saved") from None
-        if expected is not None and received != expected:
-            raise TranspathError(
-                f"{dest.name}: download from {url} was interrupted: received {received} of "
-                f"{expected} bytes; nothing was saved, run the command again"
-            )
-        out.flush()
-        os.fsync(out.fileno())
-        out.close()
-        _finish(tmp, dest, h.hexdigest(), sha256, url)
+    scheme = url.split("://", 1)[0].lower() if "://" in url else ""
+    if scheme not in ("http", "https", "ftp"):
+        raise TranspathError(f"{dest.name}: cannot download {url!r}: expected an http(s) or "
+                             f"ftp URL (for files already on disk, use the fetch command's local folder option)")
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    pooch.get_logger().setLevel(logging.WARNING)  # no "Downloading ..." lines of its own
+    downloader = pooch.HTTPDownloader(progressbar=progress, timeout=timeout)
+    before = set(dest.parent.iterdir())
+    try:
+        pooch.retrieve(url, known_hash=f"sha256:{sha256.lower()}", fname=dest.name,
+                       path=dest.parent, downloader=downloader)
+    except ValueError as e:  # pooch: the downloaded file's hash is not the known one
+        if "hash" not in str(e).lower():
+            raise TranspathError(f"{dest.name}: download failed for {url}: {e}") from None
+        got = re.search(r"got ([0-9a-f]{64})", str(e))
+        raise TranspathError(
+            f"{dest.name}: checksum mismatch for {url}: expected sha256 {sha256.lower()}, "
+            f"got {got.group(1) if got else 'another'}; the file was not saved") from None
+    except requests.HTTPError as e:
+        r = e.response
+        raise TranspathError(f"{dest.name}: download failed: HTTP {r.status_code} {r.reason} "
+                             f"for {url}") from None
+    except (requests.exceptions.ChunkedEncodingError,
+            requests.exceptions.ContentDecodingError) as e:
+        raise TranspathError(f"{dest.name}: download from {url} was interrupted ({e}); nothing "
+                             f"was saved, run the command again") from None
+    except (requests.RequestException, OSError) as e:
+        raise TranspathError(f"{dest.name}: download failed for {url}: {e}; nothing was "
+                             f"saved") from None
+    finally:
+        for left in set(dest.parent.iterdir()) - before - {dest}:
+            if left.name.startswith("tmp"):  # pooch's temporary file, if it survived
+                with contextlib.suppress(OSError):
+                    left.unlink()
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(dest, 0o666 & ~umask)  # pooch's temporary file was 0600
     return dest
 
 
@@ -135,22 +139,3 @@ def copy_verified(src: str | Path, dest: str | Path, sha256: str) -> Path:
         out.close()
         _finish(tmp, dest, h.hexdigest(), sha256, str(src))
     return dest
-
-
-class _NoBar:
-    """Stand-in for a tqdm bar when progress is off."""
-
-    def update(self, n: int) -> None:
-        pass
-
-    def close(self) -> None:
-        pass
-
-
-def _progress_bar(name: str, total: int | None, enabled: bool) -> Any:
-    if not enabled:
-        return _NoBar()
-    from tqdm.auto import tqdm
-
-    return tqdm(total=total, desc=name, unit="B", unit_scale=True, unit_divisor=1024,
-                leave=False)
