@@ -229,3 +229,31 @@ def test_download_refuses_other_url_schemes(tmp_path: Path) -> None:
         with pytest.raises(TranspathError, match="expected an http"):
             download_verified(url, tmp_path / "f.bin", "0" * 64, progress=False)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_one_user_cache_for_every_cached_file(tmp_path: Path,
+                                              monkeypatch: pytest.MonkeyPatch) -> None:
+    """The MP and MovingAI maps, the official weights and the compiled kernels share one cache
+    rule (`io.cache.user_cache_dir`); the per-kind variables still come first."""
+    from transpath.data.movingai import default_movingai_dir
+    from transpath.nn.official import cache_dir as weights_dir
+    from transpath.search._jit import cache_dir as kernels_dir
+
+    monkeypatch.delenv("TRANSPATH_MOVINGAI_DIR", raising=False)
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    monkeypatch.setenv("TRANSPATH_CACHE", str(tmp_path / "c"))
+    got = [default_mp_dir(), default_movingai_dir(), weights_dir()]
+    assert got == [tmp_path / "c" / k for k in ("mp", "movingai", "weights")]
+    monkeypatch.delenv("TRANSPATH_CACHE")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "x"))
+    assert default_mp_dir() == tmp_path / "x" / "transpath" / "mp"
+    assert weights_dir() == tmp_path / "x" / "transpath" / "weights"
+    monkeypatch.delenv("XDG_CACHE_HOME")
+    monkeypatch.setenv("HOME", str(tmp_path / "h"))
+    assert default_movingai_dir() == tmp_path / "h" / ".cache" / "transpath" / "movingai"
+    monkeypatch.setenv("TRANSPATH_DATA", str(tmp_path / "d"))
+    assert default_mp_dir() == tmp_path / "d"
+    from numba.core import config
+
+    if not config.CACHE_DIR:
+        assert kernels_dir() == tmp_path / "h" / ".cache" / "transpath" / "numba"

@@ -14,8 +14,9 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from transpath.errors import TranspathError
-from transpath.io.atomic import check_writable_folder, made_folder
-from transpath.io.download import copy_verified, download_verified, has_sha256
+from transpath.io.atomic import made_folder
+from transpath.io.cache import user_cache_dir
+from transpath.io.download import copy_verified, download_verified, fetch_folders, has_sha256
 
 #: Public origin: hog2 at a pinned commit; ``{path}`` is ``maps/<set>/<name>.map`` or
 #: ``scenarios/<set>/<name>.map.scen``.
@@ -69,9 +70,10 @@ PAPER_OOD_MAPS: tuple[str, ...] = ("Berlin_1_256", "maze512-32-0", "BigGameHunte
 
 
 def default_movingai_dir() -> Path:
-    """``$TRANSPATH_MOVINGAI_DIR`` or ``~/.cache/transpath/movingai``."""
+    """``$TRANSPATH_MOVINGAI_DIR``, else the user cache's ``movingai`` folder
+    (:func:`transpath.io.cache.user_cache_dir`: ``~/.cache/transpath/movingai`` by default)."""
     env = os.environ.get("TRANSPATH_MOVINGAI_DIR")
-    return Path(env).expanduser() if env else Path.home() / ".cache" / "transpath" / "movingai"
+    return Path(env).expanduser() if env else user_cache_dir("movingai")
 
 
 def fetch_movingai(names: Sequence[str] | None = None, dest: Path | str | None = None,
@@ -95,13 +97,7 @@ def fetch_movingai(names: Sequence[str] | None = None, dest: Path | str | None =
     if unknown:
         raise TranspathError(f"unknown MovingAI map(s) {', '.join(unknown)}; known: "
                              f"{', '.join(sorted(MOVINGAI_FILES))} (or 'all')")
-    out = Path(dest).expanduser() if dest is not None else default_movingai_dir()
-    if out.exists() and not out.is_dir():
-        raise TranspathError(f"{out}: destination exists and is not a folder")
-    src = Path(from_dir).expanduser() if from_dir is not None else None
-    if src is not None and not src.is_dir():
-        raise TranspathError(f"--from {src}: not a folder")
-    check_writable_folder(out, f"--dest {out}", missing_ok=True)
+    out, src = fetch_folders(dest, default_movingai_dir(), from_dir)
     pattern = base_url or os.environ.get("TRANSPATH_MOVINGAI_URL") or MOVINGAI_URL
     with made_folder(out, f"--dest {out}"):  # a failed first fetch leaves no empty folder
         for name in (n.removesuffix(".map") for n in wanted):

@@ -19,8 +19,15 @@ from pathlib import Path
 import numpy as np
 
 from transpath.errors import TranspathError
-from transpath.io.atomic import check_writable_folder, made_folder
-from transpath.io.download import copy_verified, download_verified, has_sha256, sha256_file
+from transpath.io.atomic import made_folder
+from transpath.io.cache import user_cache_dir
+from transpath.io.download import (
+    copy_verified,
+    download_verified,
+    fetch_folders,
+    has_sha256,
+    sha256_file,
+)
 
 #: The eight map classes, in a fixed order.
 MP_CLASSES: tuple[str, ...] = (
@@ -78,11 +85,10 @@ def mp_filename(cls: str) -> str:
 
 
 def default_mp_dir() -> Path:
-    """Where the MP files live by default: ``$TRANSPATH_DATA`` or ``~/.cache/transpath/mp``."""
+    """Where the MP files live by default: ``$TRANSPATH_DATA``, else the user cache's ``mp``
+    folder (:func:`transpath.io.cache.user_cache_dir`: ``~/.cache/transpath/mp`` by default)."""
     env = os.environ.get("TRANSPATH_DATA")
-    if env:
-        return Path(env).expanduser()
-    return Path.home() / ".cache" / "transpath" / "mp"
+    return Path(env).expanduser() if env else user_cache_dir("mp")
 
 
 def fetch_mp(dest: Path | str | None = None, from_dir: Path | str | None = None,
@@ -99,13 +105,7 @@ def fetch_mp(dest: Path | str | None = None, from_dir: Path | str | None = None,
     :class:`TranspathError` on a checksum mismatch (naming the file and both
     hashes) or a failed transfer.
     """
-    out = Path(dest).expanduser() if dest is not None else default_mp_dir()
-    if out.exists() and not out.is_dir():
-        raise TranspathError(f"{out}: destination exists and is not a folder")
-    src_dir = Path(from_dir).expanduser() if from_dir is not None else None
-    if src_dir is not None and not src_dir.is_dir():
-        raise TranspathError(f"{src_dir}: source folder (from_dir) is not a folder")
-    check_writable_folder(out, f"--dest {out}", missing_ok=True)
+    out, src_dir = fetch_folders(dest, default_mp_dir(), from_dir, "--from-dir")
     pattern = base_url or os.environ.get("TRANSPATH_MP_URL") or MP_URL
     if "{file}" not in pattern:
         pattern = pattern.rstrip("/") + "/{file}"

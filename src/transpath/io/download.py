@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import BinaryIO
 
 from transpath.errors import TranspathError
+from transpath.io.atomic import check_writable_folder
 
 
 def sha256_file(path: str | Path) -> str:
@@ -61,6 +62,23 @@ def _finish(tmp: Path, dest: Path, digest: str, sha256: str, origin: str) -> Non
     os.umask(umask)
     os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the usual file mode
     os.replace(tmp, dest)
+
+
+def fetch_folders(dest: str | os.PathLike[str] | None, default: Path,
+                  from_dir: str | os.PathLike[str] | None, from_flag: str = "--from"
+                  ) -> tuple[Path, Path | None]:
+    """A fetch command's destination and source folders, checked before any transfer:
+    ``dest`` (``default`` when None) is a folder or does not exist yet, and is writable;
+    ``from_dir``, when given, is a folder. Returns (destination, source or None); raises
+    :class:`TranspathError` naming the option (``--dest``, ``from_flag``)."""
+    out = Path(dest).expanduser() if dest is not None else default
+    src = Path(from_dir).expanduser() if from_dir is not None else None
+    if src is not None and not src.is_dir():
+        raise TranspathError(f"{from_flag} {src}: not a folder")
+    if out.exists() and not out.is_dir():
+        raise TranspathError(f"--dest {out}: exists and is not a folder")
+    check_writable_folder(out, f"--dest {out}", missing_ok=True)
+    return out, src
 
 
 def download_verified(url: str, dest: str | Path, sha256: str, *, progress: bool = True,

@@ -31,10 +31,11 @@ from pathlib import Path
 import torch
 
 from transpath.errors import TranspathError
-from transpath.io.atomic import check_writable_folder, made_folder
-from transpath.io.download import copy_verified, download_verified
+from transpath.io.atomic import made_folder
+from transpath.io.cache import user_cache_dir
+from transpath.io.download import copy_verified, download_verified, fetch_folders
 from transpath.nn.model import ModelConfig, TransPathNet, coordinate_grid
-from transpath.nn.weights import load_weights, save_weights
+from transpath.nn.weights import key_mismatch, load_weights, save_weights
 
 OFFICIAL_REPO = "AIRI-Institute/TransPath"
 OFFICIAL_COMMIT = "7e471c8981ac96996eb5806083b9539477c631a0"
@@ -51,12 +52,7 @@ _LICENSE = "MIT License, Copyright (c) 2024 AI Research (AIRI-Institute/TransPat
 
 def cache_dir() -> Path:
     """Folder holding the converted official weights (see the module docstring)."""
-    root = os.environ.get("TRANSPATH_CACHE")
-    if root:
-        return Path(root).expanduser() / "weights"
-    xdg = os.environ.get("XDG_CACHE_HOME")
-    base = Path(xdg).expanduser() if xdg else Path.home() / ".cache"
-    return base / "transpath" / "weights"
+    return user_cache_dir("weights")
 
 
 def official_weights_path(mode: str, dest: str | os.PathLike[str] | None = None) -> Path:
@@ -112,14 +108,9 @@ def convert_official_state_dict(
     expected = {k: tuple(v.shape) for k, v in model.state_dict().items()}
     for k in _GRID_KEYS:
         expected[k] = (1, 8, 8, 4)
-    missing = sorted(set(expected) - set(state))
-    extra = sorted(set(state) - set(expected))
-    if missing or extra:
-        raise TranspathError(
-            f"{name}: not the official TransPath architecture: missing keys {missing[:5]}"
-            f"{'...' if len(missing) > 5 else ''}, unexpected keys {extra[:5]}"
-            f"{'...' if len(extra) > 5 else ''}"
-        )
+    mismatch = key_mismatch(expected, state)
+    if mismatch:
+        raise TranspathError(f"{name}: not the official TransPath architecture: {mismatch}")
     for k, shape in expected.items():
         t = state[k]
         if tuple(t.shape) != shape:
@@ -155,13 +146,7 @@ def fetch_official(
     Both files are checked before either is written: on any failure nothing is
     written to ``dest``. Raises :class:`TranspathError` naming the file at fault.
     """
-    out_dir = Path(dest).expanduser() if dest is not None else cache_dir()
-    src_dir = Path(from_dir).expanduser() if from_dir is not None else None
-    if src_dir is not None and not src_dir.is_dir():
-        raise TranspathError(f"--from {src_dir}: not a folder")
-    if out_dir.exists() and not out_dir.is_dir():
-        raise TranspathError(f"--dest {out_dir}: exists and is not a folder")
-    check_writable_folder(out_dir, f"--dest {out_dir}", missing_ok=True)  # before the work
+    out_dir, src_dir = fetch_folders(dest, cache_dir(), from_dir)  # before the work
     models: dict[str, tuple[TransPathNet, str, str]] = {}
     with tempfile.TemporaryDirectory(prefix="transpath-official-") as tmp:
         for fname, (mode, sha) in OFFICIAL_FILES.items():

@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import math
 import os
+from collections.abc import Iterable
 from pathlib import Path
 
 import torch
@@ -143,6 +144,20 @@ def _meta_model(config: ModelConfig) -> TransPathNet:
         return TransPathNet(config)
 
 
+def key_mismatch(expected: Iterable[str], got: Iterable[str]) -> str | None:
+    """``'missing [...], unexpected [...]'`` (five names of each at most) when the key sets
+    ``expected`` and ``got`` differ, else None."""
+    missing = sorted(set(expected) - set(got))
+    extra = sorted(set(got) - set(expected))
+    if not (missing or extra):
+        return None
+
+    def few(names: list[str]) -> str:
+        return f"{names[:5]}{'...' if len(names) > 5 else ''}"
+
+    return f"missing {few(missing)}, unexpected {few(extra)}"
+
+
 def check_weights(path: str | os.PathLike[str]) -> tuple[ModelConfig, dict[str, str]]:
     """Check a weights file without building its network: ``(config, metadata)``.
 
@@ -168,15 +183,10 @@ def _checked(p: Path) -> tuple[ModelConfig, dict[str, str], TransPathNet]:
                              f"{MAX_PARAMETERS:,} are accepted)")
     try:
         with safe_open(str(p), framework="pt") as f:
-            keys = set(f.keys())
-            missing = sorted(set(expected) - keys)
-            extra = sorted(keys - set(expected))
-            if missing or extra:
-                raise TranspathError(
-                    f"{p}: tensors do not match the {config.name!r} config: "
-                    f"missing {missing[:5]}{'...' if len(missing) > 5 else ''}, "
-                    f"unexpected {extra[:5]}{'...' if len(extra) > 5 else ''}"
-                )
+            mismatch = key_mismatch(expected, f.keys())
+            if mismatch:
+                raise TranspathError(f"{p}: tensors do not match the {config.name!r} config: "
+                                     f"{mismatch}")
             for k, shape in expected.items():
                 got = tuple(f.get_slice(k).get_shape())
                 if got != shape:

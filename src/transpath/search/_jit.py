@@ -33,6 +33,8 @@ from typing import Any
 
 from numba.core import config, event
 
+from transpath.io.cache import user_cache_dir
+
 #: the rough cost of a cold compile, for the notice (one algorithm's kernels on a
 #: 2-core machine; measured, docs/results session 10)
 COMPILE_HINT = "first run only, ~5-15 s per algorithm"
@@ -62,12 +64,7 @@ def cache_dir() -> Path:
     numba's ``NUMBA_CACHE_DIR`` when set."""
     if config.CACHE_DIR:
         return Path(config.CACHE_DIR)
-    root = os.environ.get("TRANSPATH_CACHE")
-    if root:
-        return Path(root).expanduser() / "numba"
-    xdg = os.environ.get("XDG_CACHE_HOME")
-    base = Path(xdg).expanduser() if xdg else Path.home() / ".cache"
-    return base / "transpath" / "numba"
+    return user_cache_dir("numba")
 
 
 def _install_locator() -> bool:
