@@ -357,7 +357,8 @@ def test_planners_share_a_network_pass_only_with_the_same_pyramid():
     md = a.weights_metadata
     b = Planner("gbfs-ppm", a.model, weights_metadata=md)
     c = Planner("gbfs-ppm", a.model, weights_metadata=md, pyramid=PyramidConfig(tube=0.0))
-    d = Planner("focal-ppm", a.model, weights_metadata=md)  # keeps the pyramid above 64
-    assert _net_key(a) == _net_key(b)
+    d = Planner("focal-ppm-paper", a.model, weights_metadata=md)  # the pyramid above 64
+    e = Planner("focal-ppm", a.model, weights_metadata=md)  # whole maps up to 128, as GBFS
+    assert _net_key(a) == _net_key(b) == _net_key(e)
     assert _net_key(a) != _net_key(c)
     assert (a.native_side, d.native_side) == (128, 64) and _net_key(a) != _net_key(d)

@@ -94,7 +94,9 @@ def test_planner_names_and_bounds():
     assert (na.algorithm, na.mode, na.bound) == ("astar_costmap", "cost", None)
     w4 = planner_spec("focal-ppm-w4")
     assert (w4.name, w4.weight, w4.bound, w4.algorithm) == ("focal-ppm-w4", 4.0, 4.0,
-                                                             "focal_search")
+                                                             "focal_fhat")
+    p4 = planner_spec("focal-ppm-paper-w4")  # the paper's ablation row
+    assert (p4.weight, p4.bound, p4.algorithm) == (4.0, 4.0, "focal_search")
     assert planner_spec("focal-ppm", weight=4).name == "focal-ppm-w4"
     assert planner_spec("oracle-focal-ppm-w1.5").bound == 1.5
     assert planner_spec("wastar-w2").name == "wastar"
@@ -302,14 +304,22 @@ def test_wastar_ppm_is_astar_on_the_ppm_weighted_heuristic():
     assert cf.dtype == np.float32 and cf.tolist()[0] == pytest.approx([0.5, 1 / 1.5, 1, 1, 0.5])
 
 
-def test_focal_ppm_orders_by_the_ppm_then_the_detour():
-    """FS+PPM's secondary score is PPM - FOCAL_DETOUR * detour: the same search as
-    focal_search on that score map (and focal-ppm-paper, the paper's, on the PPM itself);
-    the detour is 0 on the straight route and matches its definition cell by cell; the
-    bound (w x optimal) holds whatever the score."""
-    from transpath.algorithms import FOCAL_DETOUR
+def test_focal_ppm_orders_focal_by_wastar_ppms_f():
+    """FS+PPM is Focal Search (bound w) whose FOCAL goes in the order of
+    g + octile x (w - (w - 1) PPM) - FOCAL_PPM x L x (PPM - FOCAL_DETOUR x detour): the map
+    and the detour match their definitions cell by cell; the planner is the focal_fhat search
+    on that map (focal-ppm-paper: focal_search on the PPM); focal_fhat with a zero map is A*
+    exactly; the bound (w x optimal) holds whatever the map; the pyramid's PPM is searched
+    in the paper's order."""
+    from transpath.algorithms import FOCAL_DETOUR, FOCAL_PPM
     from transpath.grid import octile
-    from transpath.planning.planners import detour, detour_score
+    from transpath.planning.planners import (
+        detour,
+        detour_score,
+        focal_fhat_map,
+        search_algorithms,
+        search_maps,
+    )
     from transpath.search import search_batch
 
     d = detour((9, 13), (1, 2), (7, 11))
@@ -324,31 +334,51 @@ def test_focal_ppm_orders_by_the_ppm_then_the_detour():
     ppm = np.random.default_rng(0).random((9, 13)).astype(np.float32)
     assert np.array_equal(detour_score(ppm, (1, 2), (7, 11), 0.0), ppm)
     assert np.allclose(detour_score(ppm, (1, 2), (7, 11)), ppm - FOCAL_DETOUR * d, atol=1e-6)
+    for w in (2.0, 3.0):  # f - map = WA*+PPM's f minus the near-tie term
+        m = focal_fhat_map(ppm, (1, 2), (7, 11), w)
+        assert m.dtype == np.float32 and m.shape == ppm.shape
+        for r, c in np.ndindex(9, 13):
+            h = octile((r, c), (7, 11))
+            want = -(w - 1) * (1 - ppm[r, c]) * h + FOCAL_PPM * base * (
+                ppm[r, c] - FOCAL_DETOUR * d[r, c])
+            assert m[r, c] == pytest.approx(want, abs=1e-4)
 
     grids, starts, goals = random_tasks(12, (40, 40), 0.3, seed=5)
+    zeros = [np.zeros(g.shape, np.float32) for g in grids]
+    a = search_batch("astar", list(grids), starts, goals)
+    z = search_batch("focal_fhat", list(grids), starts, goals, zeros, weight=2.0)
+    assert [r.expansions for r in z] == [r.expansions for r in a]
+    assert all(np.array_equal(x.path, y.path) for x, y in zip(z, a, strict=True))
     rng = np.random.default_rng(2)
     ppms = [rng.random(g.shape).astype(np.float32) ** 2 for g in grids]
-    opt = [astar(g, s, t).cost for g, s, t in zip(grids, starts, goals, strict=True)]
-    for name, maps in (("focal-ppm", [detour_score(m, s, t) for m, s, t
-                                      in zip(ppms, starts, goals, strict=True)]),
-                       ("focal-ppm-paper", ppms)):
+    opt = [r.cost for r in a]
+    for name, alg, w, maps in (
+            ("focal-ppm", "focal_fhat", 2.0,
+             [focal_fhat_map(m, s, t, 2.0) for m, s, t in zip(ppms, starts, goals, strict=True)]),
+            ("focal-ppm-w3", "focal_fhat", 3.0,
+             [focal_fhat_map(m, s, t, 3.0) for m, s, t in zip(ppms, starts, goals, strict=True)]),
+            ("focal-ppm-paper", "focal_search", 2.0, ppms)):
         p = Planner(name, tiny_model("ppm"), device="cpu", safeguard=False)
         got = p.plan_batch(grids, starts, goals, maps=ppms)
-        ref = search_batch("focal_search", list(grids), starts, goals, maps, weight=2.0)
+        ref = search_batch(alg, list(grids), starts, goals, maps, weight=w)
         assert [r.expansions for r in got] == [r.expansions for r in ref]
-        assert all(np.array_equal(a.path, b.path) for a, b in zip(got, ref, strict=True))
-        assert all(o - 1e-9 <= r.cost <= 2 * o + 1e-9 for r, o in zip(got, opt, strict=True))
+        assert all(np.array_equal(x.path, y.path) for x, y in zip(got, ref, strict=True))
+        assert all(o - 1e-9 <= r.cost <= w * o + 1e-9 for r, o in zip(got, opt, strict=True))
+    for scale in (-50.0, 50.0):  # a map that fights f: the bound still holds
+        wild = search_batch("focal_fhat", list(grids), starts, goals,
+                            [scale * m for m in ppms], weight=1.5)
+        assert all(o - 1e-9 <= r.cost <= 1.5 * o + 1e-9 for r, o in zip(wild, opt, strict=True))
     paper = Planner("focal-ppm-paper", tiny_model("ppm"), device="cpu", safeguard=False)
     new = Planner("focal-ppm", tiny_model("ppm"), device="cpu", safeguard=False)
     assert [r.expansions for r in paper.plan_batch(grids, starts, goals, maps=ppms)] != \
         [r.expansions for r in new.plan_batch(grids, starts, goals, maps=ppms)]
     assert "focal-ppm-paper" not in PLANNER_NAMES  # offered by name, not evaluated by default
-    # the pyramid's PPM (grids above the network's side) is searched as it is
-    from transpath.planning.planners import search_maps
-
+    # the pyramid's PPM (grids above the network's side) is searched as it is, in the paper's order
     spec = planner_spec("focal-ppm")
     kept = search_maps(spec, ppms[:2], starts[:2], goals[:2], pyramid=[True, False])
     assert kept[0] is ppms[0] and not np.array_equal(kept[1], ppms[1])
+    assert search_algorithms(spec, [True, False], 2) == ["focal_search", "focal_fhat"]
+    assert search_algorithms(planner_spec("gbfs-ppm"), [True], 1) == ["gbfs"]
     big = Planner("focal-ppm", tiny_model("ppm"), device="cpu")
     assert big.uses_pyramid((200, 200)) and not big.uses_pyramid((64, 64))
 
@@ -451,10 +481,19 @@ def test_plan_single_and_bad_input(weights_dir):
 def test_oracle_planners_beat_astar_on_bugtrap():
     g, s, t = bugtrap()
     ref = astar(g, s, t)
+    # FS+PPM's order hedges towards WA*+PPM's f (FOCAL_PPM), so a perfect PPM buys it less
+    # than the paper's order (measured here: 202 against 171 of A*'s 373; WA* 345)
+    share = {"oracle-focal-ppm": 0.6}
     for name in ("oracle-wastar-cf", "oracle-focal-ppm", "oracle-gbfs-ppm", "oracle-astar-hl"):
         r = Planner(name).plan(g, s, t)
         check_path(g, s, t, r)
-        assert r.expansions < ref.expansions / 2, (name, r.expansions, ref.expansions)
+        assert r.expansions < share.get(name, 0.5) * ref.expansions, (name, r.expansions,
+                                                                       ref.expansions)
+        if name == "oracle-focal-ppm":  # the paper's order on the same true PPM
+            paper = Planner("focal-ppm-paper", tiny_model("ppm"), device="cpu",
+                            safeguard=False).plan(g, s, t, r.predicted)
+            assert paper.expansions < ref.expansions / 2
+            assert paper.cost <= ref.cost * (1 + 1e-3) + 1e-9
         assert r.cost <= ref.cost * (1 + 1e-3) + 1e-9, name  # near-optimal with true maps
         assert r.predicted is not None and r.predicted.shape == g.shape
     # A*+HL with the true h* (a perfect heuristic) stays optimal

@@ -363,7 +363,8 @@ def test_native_side_follows_the_weights_training_sizes(ppm_planners):
     assert native_side(cfg) == 64 and native_side(cfg, {"train_map_sizes": "[64]"}) == 64
     assert native_side(cfg, {"train_map_sizes": "[64, 128]"}) == 128
     assert native_side(cfg, {"train_map_sizes": "[64, 128]"}, "gbfs-ppm") == 128
-    assert native_side(cfg, {"train_map_sizes": "[64, 128]"}, "focal-ppm") == 64  # measured
+    assert native_side(cfg, {"train_map_sizes": "[64, 128]"}, "focal-ppm") == 128
+    assert native_side(cfg, {"train_map_sizes": "[64, 128]"}, "focal-ppm-paper") == 64  # measured
     assert native_side(cfg, {"train_map_sizes": "not json"}) == 64
     assert native_side(PyramidConfig(native=96), {"train_map_sizes": "[64, 128]"}) == 96
     with pytest.raises(TranspathError, match="native"):
@@ -374,8 +375,8 @@ def test_native_side_follows_the_weights_training_sizes(ppm_planners):
     q = Planner("gbfs-ppm", p.model, weights_metadata={"train_map_sizes": "[64, 128]"})
     g = random_grid(128, 128, density=0.2, seed=3)
     assert p.uses_pyramid(g.shape) and not q.uses_pyramid(g.shape)
-    f = Planner("focal-ppm", p.model, weights_metadata={"train_map_sizes": "[64, 128]"})
-    assert f.uses_pyramid(g.shape)  # FS+PPM keeps the pyramid (pyramid.native_planners)
+    f = Planner("focal-ppm-paper", p.model, weights_metadata={"train_map_sizes": "[64, 128]"})
+    assert f.uses_pyramid(g.shape)  # the paper's FS+PPM keeps the pyramid (native_planners)
     assert q.uses_pyramid((129, 128))
     r = q.plan(g, (0, 0), (127, 127))  # the whole map in one network call
     assert r.found and r.guide_expansions == 0 and r.predicted.shape == (128, 128)

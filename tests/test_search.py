@@ -107,7 +107,8 @@ def ref_search(grid, s, t, *, cc, mode="f", hfun=None, hweight=1.0, score=None, 
     """Best-first search written from the package docstring's definitions.
 
     mode "f": smallest (f, -g, seq); "gbfs": (-score, f, -g, seq) with f = g + octile;
-    "focal": FOCAL recomputed from scratch each step. ``g`` is kept as the exact
+    "focal": FOCAL recomputed from scratch each step, smallest (-score, f, -g, seq);
+    "focal_f": the same, FOCAL smallest (float(f) - score, f, -g, seq). ``g`` is kept as the exact
     counts of cardinal and diagonal moves; without ``hfun`` (h = ``hweight`` * octile)
     f and g are compared exactly (:class:`Exact`), with ``hfun`` (a learned h) by
     the float ``a + b * SQRT2 + h``. Returns (found, path, exps).
@@ -142,13 +143,19 @@ def ref_search(grid, s, t, *, cc, mode="f", hfun=None, hweight=1.0, score=None, 
     hv[s] = hfun(s) if hfun is not None else None
     heap.append((key(s), s))
     exps = 0
+    def focal_key(n):
+        if mode == "focal_f":  # the kernels' float f: g from the counts, plus the octile
+            dr, dc = abs(n[0] - t[0]), abs(n[1] - t[1])
+            f = gval(n) + (max(dr, dc) - min(dr, dc)) + min(dr, dc) * SQRT2
+            return (f - score[n], fkey(n), -gkey(n), cur[n])
+        return (-score[n], fkey(n), -gkey(n), cur[n])
+
     while True:
-        if mode == "focal":
+        if mode in ("focal", "focal_f"):
             if not cur:
                 return False, None, exps
             fmin = min(fkey(n) for n in cur)
-            n = min((n for n in cur if fkey(n) <= fmin.scale(weight)),
-                    key=lambda n: (-score[n], fkey(n), -gkey(n), cur[n]))
+            n = min((n for n in cur if fkey(n) <= fmin.scale(weight)), key=focal_key)
             del cur[n]
         else:
             n = None
@@ -187,7 +194,7 @@ def ref_search(grid, s, t, *, cc, mode="f", hfun=None, hweight=1.0, score=None, 
             seq += 1
             cnt[m], par[m], cur[m] = cm, n, seq
             closed.discard(m)
-            if mode != "focal":
+            if mode not in ("focal", "focal_f"):
                 heapq.heappush(heap, (key(m), m))
             if stats is not None:  # heap rows (live + stale) and live open nodes
                 stats["heap"] = max(stats.get("heap", 0), len(heap))
@@ -364,6 +371,15 @@ def test_focal_and_gbfs_follow_documented_order(task, cc):
         np.testing.assert_array_equal(res.path, path)
     res = focal_search(grid, s, t, score, weight=2.0, corner_cutting=cc)
     found, path, exps = ref_search(grid, s, t, cc=cc, mode="focal", score=sc, weight=2.0)
+    assert (res.found, res.expansions) == (found, exps)
+    if found:
+        np.testing.assert_array_equal(res.path, path)
+    # FS+PPM's kernel: FOCAL in the order of f - score (scores of the size of f)
+    fscore = 4.0 * score - 2.0
+    fsc = {k: 4.0 * v - 2.0 for k, v in sc.items()}
+    res = search_batch("focal_fhat", [grid], np.array([s]), np.array([t]), [fscore],
+                       weight=2.0, corner_cutting=cc)[0]
+    found, path, exps = ref_search(grid, s, t, cc=cc, mode="focal_f", score=fsc, weight=2.0)
     assert (res.found, res.expansions) == (found, exps)
     if found:
         np.testing.assert_array_equal(res.path, path)
@@ -711,7 +727,8 @@ def test_heap_compaction_with_a_small_capacity(monkeypatch):
         score = rng.random(hw)
         for q, hm, hmap in ((K.Q_ASTAR, K.H_OCTILE, None), (K.Q_ASTAR, K.H_MAP, noisy),
                             (K.Q_ASTAR, K.H_CF, 0.05 + score), (K.Q_ASTAR, K.H_COST, noisy),
-                            (K.Q_FOCAL, K.H_OCTILE, None), (K.Q_GBFS, K.H_OCTILE, None)):
+                            (K.Q_FOCAL, K.H_OCTILE, None), (K.Q_FOCAL_F, K.H_OCTILE, None),
+                            (K.Q_GBFS, K.H_OCTILE, None)):
             cases.append((s, t, q, hm, np.zeros(1) if hmap is None else hmap, score))
     compacted = set()
     flat = grid.ravel()
@@ -756,7 +773,7 @@ def test_heap_compaction_with_a_small_capacity(monkeypatch):
     # every kernel (and every queue and heuristic mode) compacted at least once
     assert compacted == {(K.Q_ASTAR, K.H_OCTILE), (K.Q_ASTAR, K.H_MAP), (K.Q_ASTAR, K.H_CF),
                          (K.Q_ASTAR, K.H_COST), (K.Q_FOCAL, K.H_OCTILE),
-                         (K.Q_GBFS, K.H_OCTILE), "theta"}
+                         (K.Q_FOCAL_F, K.H_OCTILE), (K.Q_GBFS, K.H_OCTILE), "theta"}
 
 
 def test_specialised_kernels_match_the_generic_one():

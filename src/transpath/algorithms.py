@@ -33,14 +33,19 @@ DEFAULT_WEIGHT = 2.0
 #: lower on every class of the generalisation suite at up to +0.4 cost points.
 #: ``astar-hl-w1`` is the unweighted search.
 HL_WEIGHT = 1.02
-#: FS+PPM's secondary score: PPM - FOCAL_DETOUR x the cell's detour
-#: (:func:`transpath.planning.planners.detour`: 0 on the straight route between start and goal),
-#: so that among nodes of nearly the same PPM the straighter one goes first. Measured against
-#: the PPM alone (docs/results/current.md, sessions 15-16): fewer expansions on TMP and on every
-#: 64x64 class of the generalisation suite at the same cost; 0.01-0.5 all within about a point
-#: of 0.05. The cost bound is Focal Search's own (w). ``focal-ppm-paper`` is the paper's
+#: The near-tie term of FS+PPM's order (:data:`FOCAL_PPM`): PPM - FOCAL_DETOUR x the cell's
+#: detour (:func:`transpath.planning.planners.detour`: 0 on the straight route between start
+#: and goal), so that among nodes of nearly the same PPM the straighter one goes first
+#: (session 16's FS+PPM score, measured against the PPM alone: 0.01-0.5 all within about a
+#: point of 0.05; docs/results/archive, sessions 15-16). ``focal-ppm-paper`` is the paper's
 #: ordering, the PPM alone.
 FOCAL_DETOUR = 0.05
+#: FS+PPM's FOCAL order (``focal-ppm``, :func:`transpath.planning.planners.focal_fhat_map`):
+#: f-hat = g + octile x (w - (w - 1) x PPM) - FOCAL_PPM x L x (PPM - FOCAL_DETOUR x detour),
+#: L = octile(start, goal): WA*+PPM's f (the network's path keeps A*'s heuristic, the rest gets
+#: weighted A*'s), in which the PPM and the straight route break near-ties. The cost bound is
+#: Focal Search's (w) whatever the order. Measured (docs/results/current.md, session 17).
+FOCAL_PPM = 0.1
 
 
 @dataclass(frozen=True)
@@ -48,7 +53,7 @@ class Algorithm:
     """One search algorithm (a row of :data:`ALGORITHMS`).
 
     ``kernel``: ``'best_first'`` (the one best-first kernel, with ``queue`` ``'astar'`` /
-    ``'focal'`` / ``'gbfs'`` and ``heuristic`` ``'octile'`` / ``'map'`` / ``'cf'`` /
+    ``'focal'`` / ``'focal_f'`` (Focal Search, FOCAL in the order of f - score) / ``'gbfs'`` and ``heuristic`` ``'octile'`` / ``'map'`` / ``'cf'`` /
     ``'cost'``), ``'theta_star'``, ``'jps'``, ``'jps_plus'`` or ``'dijkstra'``. ``map``:
     the per-cell map it needs (``'h'``, ``'cf'``, ``'cost'``, ``'score'``) or None.
     ``weight``: its default weight; ``weighted``: it takes another one (A*'s heuristic
@@ -80,6 +85,9 @@ _ROWS = (
     Algorithm("wastar_cf", "best_first", "astar", "cf", "cf", reopen=True),
     Algorithm("astar_costmap", "best_first", "astar", "cost", "cost"),
     Algorithm("focal_search", "best_first", "focal", "octile", "score", weight=DEFAULT_WEIGHT,
+              weighted=True, reopen=True),
+    # Focal Search whose FOCAL goes in the order of an estimate f-hat = f - score (FS+PPM)
+    Algorithm("focal_fhat", "best_first", "focal_f", "octile", "score", weight=DEFAULT_WEIGHT,
               weighted=True, reopen=True),
     Algorithm("gbfs", "best_first", "gbfs", "octile", "score"),
     Algorithm("theta_star", "theta_star", bound=1.0),
@@ -124,7 +132,10 @@ class PlannerKind:
     at most the weight; False for a learned heuristic, which has no bound);
     ``transform``: how the per-cell map becomes the search's map (None: as it is;
     ``'ppm-cf'``: :func:`transpath.planning.planners.ppm_cf` with the weight; ``'scale'``:
-    times the weight; ``'detour'``: :func:`transpath.planning.planners.detour_score`)."""
+    times the weight; ``'fhat'``: :func:`transpath.planning.planners.focal_fhat_map` with the
+    weight); ``pyramid_algorithm``: the algorithm on a PPM from the pyramid
+    (:mod:`transpath.planning.pyramid`), searched as it is, untransformed (None: the same
+    algorithm and transform as elsewhere)."""
 
     algorithm: str
     map: str | None = None
@@ -133,6 +144,7 @@ class PlannerKind:
     weight: float | None = None
     bounded: bool = True
     transform: str | None = None
+    pyramid_algorithm: str | None = None
 
     @property
     def takes_weight(self) -> bool:
@@ -149,7 +161,9 @@ PLANNERS: dict[str, PlannerKind] = {
     # WA*+PPM: f = g + octile * (w - (w - 1) * PPM), run as WA*+CF on cf = 1 / (w - (w-1) PPM)
     "wastar-ppm": PlannerKind("wastar_cf", "ppm", weighted=True, weight=DEFAULT_WEIGHT,
                               transform="ppm-cf"),
-    "focal-ppm": PlannerKind("focal_search", "ppm", transform="detour"),
+    # FS+PPM: FOCAL in the order of WA*+PPM's f (FOCAL_PPM); on the pyramid's PPM, the paper's
+    "focal-ppm": PlannerKind("focal_fhat", "ppm", transform="fhat",
+                             pyramid_algorithm="focal_search"),
     # the paper's FS+PPM: the PPM alone as Focal Search's secondary score
     "focal-ppm-paper": PlannerKind("focal_search", "ppm", listed=False),
     "gbfs-ppm": PlannerKind("gbfs", "ppm"),

@@ -160,8 +160,8 @@ def evaluate(
         help="Folder with ppm.safetensors and cf/h.safetensors (or one field.safetensors for both) to use instead of the shipped weights."),
     ablation: bool = typer.Option(
         False, "--ablation",
-        help="Add the paper's ablation rows focal-ppm-w4 and oracle-focal-ppm-w4 "
-             "(Focal Search with w = 4). For transformer vs CNN use --min-hardness 1.5 "
+        help="Add the ablation rows focal-ppm-w4 and oracle-focal-ppm-w4 "
+             "(Focal Search with w = 4; focal-ppm-paper-w4 is the paper's own). For transformer vs CNN use --min-hardness 1.5 "
              "--planners focal-ppm@paper.safetensors,focal-ppm@cnn.safetensors."),
     corner_cutting: bool | None = typer.Option(
         None, "--corner-cutting/--no-corner-cutting",

@@ -13,7 +13,9 @@ name                   search                                   per-cell map bou
 ``wastar-ppm``         WA*+PPM, f = g + octile * (2 - PPM):     PPM          2x
                        A*'s heuristic on the predicted path,
                        WA*'s (w = 2) off it (:func:`ppm_cf`)
-``focal-ppm``          Focal Search w = 2, PPM as the secondary PPM          2x
+``focal-ppm``          Focal Search w = 2, FOCAL in the order   PPM          2x
+                       of WA*+PPM's f (:func:`focal_fhat_map`;
+                       ``focal-ppm-paper``: max PPM first)
 ``gbfs-ppm``           GBFS: max PPM first, smaller f on ties   PPM          --
 ``astar-hl``           A*+HL, f = g + 1.02 h (learned h*;       h*           --
                        ``astar-hl-w1``: f = g + h)
@@ -58,6 +60,7 @@ import numpy as np
 
 from transpath.algorithms import (  # noqa: F401 - the names' vocabulary, re-exported
     FOCAL_DETOUR,
+    FOCAL_PPM,
     OFFICIAL_PLANNERS,
     ORACLE_MAPS,
     PLANNER_NAMES,
@@ -152,19 +155,22 @@ def ppm_cf(ppm: np.ndarray, weight: float) -> np.ndarray:
     return (1.0 / (float(weight) - (float(weight) - 1.0) * p)).astype(np.float32)
 
 
+def octile_to(shape: tuple[int, int], cell: Sequence[int]) -> np.ndarray:
+    """The octile distance of every cell of a ``shape`` grid to ``cell`` (row, col),
+    obstacles ignored; float32 (H, W)."""
+    dr = np.abs(np.arange(shape[0], dtype=np.float32)[:, None] - np.float32(cell[0]))
+    dc = np.abs(np.arange(shape[1], dtype=np.float32)[None, :] - np.float32(cell[1]))
+    return np.maximum(dr, dc) + np.float32(SQRT2 - 1.0) * np.minimum(dr, dc)
+
+
 def detour(shape: tuple[int, int], start: Sequence[int], goal: Sequence[int]) -> np.ndarray:
     """How far each cell of a ``shape`` grid lies off the straight route from ``start`` to
     ``goal`` (row, col), obstacles ignored: (octile(start, c) + octile(c, goal) -
     octile(start, goal)) / max(octile(start, goal), 1). 0 on the cells of an octile-shortest
     route between them, 2 on a cell as far again behind the start; float32 (H, W)."""
-    def octile32(cell: Sequence[int]) -> np.ndarray:
-        dr = np.abs(np.arange(shape[0], dtype=np.float32)[:, None] - np.float32(cell[0]))
-        dc = np.abs(np.arange(shape[1], dtype=np.float32)[None, :] - np.float32(cell[1]))
-        return np.maximum(dr, dc) + np.float32(SQRT2 - 1.0) * np.minimum(dr, dc)
-
     base = np.float32(max(octile(start, goal), 1.0))
-    out = octile32(start)
-    out += octile32(goal)
+    out = octile_to(shape, start)
+    out += octile_to(shape, goal)
     out -= np.float32(octile(start, goal))
     out /= base
     return out
@@ -172,7 +178,7 @@ def detour(shape: tuple[int, int], start: Sequence[int], goal: Sequence[int]) ->
 
 def detour_score(ppm: np.ndarray, start: Sequence[int], goal: Sequence[int],
                  weight: float = FOCAL_DETOUR) -> np.ndarray:
-    """FS+PPM's secondary score: ``ppm - weight * detour(ppm.shape, start, goal)``
+    """``ppm - weight * detour(ppm.shape, start, goal)``, the near-tie term of FS+PPM's order
     (:data:`~transpath.algorithms.FOCAL_DETOUR`): the PPM decides, and among cells of nearly
     the same PPM the one nearer the straight route goes first. ``ppm``: (H, W) float;
     returns float32 (H, W)."""
@@ -182,26 +188,61 @@ def detour_score(ppm: np.ndarray, start: Sequence[int], goal: Sequence[int],
     return out
 
 
+def focal_fhat_map(ppm: np.ndarray, start: Sequence[int], goal: Sequence[int],
+                   weight: float, ppm_weight: float = FOCAL_PPM) -> np.ndarray:
+    """FS+PPM's FOCAL order as the ``score`` of the ``focal_fhat`` search (FOCAL in the order
+    of f - score, f = g + octile): f - score = g + octile x (w - (w - 1) x PPM) -
+    ``ppm_weight`` x L x :func:`detour_score`, L = octile(start, goal)
+    (:data:`~transpath.algorithms.FOCAL_PPM`). So FOCAL takes WA*+PPM's choice
+    (:func:`ppm_cf`: A*'s heuristic on the cells the network puts on the path, weighted A*'s
+    off them), the PPM and the straight route breaking near-ties; Focal Search's bound
+    (``weight``) holds whatever the order. ``ppm``: (H, W) float, clipped to [0, 1];
+    ``start`` / ``goal`` (row, col); returns float32 (H, W)."""
+    p = np.clip(np.asarray(ppm, dtype=np.float32), 0.0, 1.0)
+    out = detour_score(p, start, goal)
+    out *= np.float32(ppm_weight * max(octile(start, goal), 1.0))
+    out -= np.float32(float(weight) - 1.0) * (np.float32(1.0) - p) * octile_to(p.shape, goal)
+    return out
+
+
 def search_maps(spec: PlannerSpec, maps: Sequence[np.ndarray], starts: np.ndarray,
                 goals: np.ndarray, pyramid: Sequence[bool] | None = None) -> list[np.ndarray]:
     """The maps the search of planner ``spec`` runs on, from its per-cell maps (the
     network's or the ground truth's) for the tasks ``starts`` / ``goals`` ((N, 2) row, col):
-    :func:`ppm_cf` for WA*+PPM, the maps times the weight for A*+HL, :func:`detour_score`
+    :func:`ppm_cf` for WA*+PPM, the maps times the weight for A*+HL, :func:`focal_fhat_map`
     for FS+PPM (``PlannerKind.transform``), else the maps themselves. ``pyramid``: per task,
-    whether its PPM came from :mod:`~transpath.planning.pyramid`; FS+PPM keeps that one as
-    it is: the pyramid's PPM has plateaus (its tube, whole windows) along the coarse route,
-    which A*'s order inside FOCAL follows and the straight route would not (measured,
-    session 15: maze@128 77% of A*'s expansions with the PPM alone, 147% with the detour)."""
+    whether its PPM came from :mod:`~transpath.planning.pyramid`; a planner with a
+    ``pyramid_algorithm`` (FS+PPM) searches that one as it is (:func:`search_algorithms`)."""
     kind = PLANNERS[spec.base]
     if kind.transform == "ppm-cf":
         return [ppm_cf(m, spec.weight) for m in maps]
-    if kind.transform == "detour":
-        plain = [False] * len(maps) if pyramid is None else list(pyramid)
-        return [m if p else detour_score(m, s, t)
+    if kind.transform == "fhat":
+        plain = _pyramid_flags(spec, pyramid, len(maps))
+        return [m if p else focal_fhat_map(m, s, t, spec.weight)
                 for m, s, t, p in zip(maps, starts, goals, plain, strict=True)]
     if kind.transform == "scale" and spec.weight != 1.0:
         return [(np.asarray(m, dtype=np.float32) * np.float32(spec.weight)) for m in maps]
     return list(maps)
+
+
+def _pyramid_flags(spec: PlannerSpec, pyramid: Sequence[bool] | None, n: int) -> list[bool]:
+    """Per task, whether it searches with the planner's ``pyramid_algorithm``."""
+    if PLANNERS[spec.base].pyramid_algorithm is None or pyramid is None:
+        return [False] * n
+    return [bool(p) for p in pyramid]
+
+
+def search_algorithms(spec: PlannerSpec, pyramid: Sequence[bool] | None, n: int) -> list[str]:
+    """The algorithm each of ``n`` tasks of planner ``spec`` searches with: its own, or on a
+    PPM from the pyramid (``pyramid``: per task) its ``PlannerKind.pyramid_algorithm``. FS+PPM
+    searches the pyramid's PPM in the paper's order (the PPM first, then f): that PPM has
+    plateaus (its tube, whole windows) along the coarse route, which A*'s order inside FOCAL
+    follows and WA*+PPM's f would not (measured, session 17: on the suite's 128x128 classes,
+    the paper's order 77.2% of A*'s expansions on maze@128, WA*+PPM's f 119%; session 15, the
+    detour: 147%)."""
+    other = PLANNERS[spec.base].pyramid_algorithm
+    return [other if p else spec.algorithm  # type: ignore[misc]
+            for p in _pyramid_flags(spec, pyramid, n)]
 
 
 def ground_truth_map(mode: str, *, ppm: np.ndarray | None = None, cf: np.ndarray | None = None,
@@ -249,7 +290,7 @@ class Planner:
     CPU only, where it is ~1.4x faster; benchmarks/planner_inference.py).
     PPM planners (wastar-ppm, focal-ppm, gbfs-ppm) guide grids larger than
     :attr:`native_side` on a side (64; for the planners of ``pyramid.native_planners``,
-    gbfs-ppm and wastar-ppm, the largest map side the weights were trained on, at most 256)
+    gbfs-ppm, wastar-ppm and focal-ppm, the largest map side the weights were trained on, at most 256)
     through :mod:`transpath.planning.pyramid` (every network input 64x64, bounded memory);
     ``pyramid``: a :class:`~transpath.planning.pyramid.PyramidConfig` (None: the defaults).
     ``engine``: ``'torch'`` (default), ``'openvino'``, ``'onnxruntime'`` or ``'auto'`` (the
@@ -390,7 +431,7 @@ class Planner:
     def native_side(self) -> int:
         """The largest map side the PPM network guides whole (larger maps go through
         :mod:`transpath.planning.pyramid`): ``pyramid.native`` if set, else, for the
-        planners of ``pyramid.native_planners`` (GBFS+PPM), the largest map side the weights
+        planners of ``pyramid.native_planners`` (GBFS+PPM, WA*+PPM, FS+PPM), the largest map side the weights
         were trained on (their ``train_map_sizes`` metadata; 64 when they do not say),
         never less than ``pyramid.tile``."""
         from transpath.planning.pyramid import native_side
@@ -548,10 +589,11 @@ class Planner:
             resume = self.spec.base in RESUMES
         pyr = [self.spec.learned and self.uses_pyramid(g.shape) for g in glist]
         smaps = None if mlist is None else search_maps(self.spec, mlist, s, t, pyr)
+        algs = search_algorithms(self.spec, pyr, n)
         weight = self.spec.weight if self.spec.algorithm in WEIGHTED else None
         res = []
         for lo, hi in chunk_ranges([g.size for g in glist], SEARCH_CHUNK_CELLS):
-            res += self._search(self.spec.algorithm, glist[lo:hi], s[lo:hi], t[lo:hi],
+            res += self._search(algs[lo:hi], glist[lo:hi], s[lo:hi], t[lo:hi],
                                 None if smaps is None else smaps[lo:hi], want[lo:hi],
                                 weight, None if budgets is None else budgets[lo:hi], resume)
         fallback = np.zeros(n, dtype=bool)
@@ -561,8 +603,8 @@ class Planner:
             fallback = np.array([not r.found for r in res])
             if fallback.any():
                 idx = np.flatnonzero(fallback)
-                redo = self._search("astar", [glist[i] for i in idx], s[idx], t[idx], None,
-                                    want[idx])
+                redo = self._search(["astar"] * len(idx), [glist[i] for i in idx], s[idx],
+                                    t[idx], None, want[idx])
                 for i, a in zip(idx, redo, strict=True):
                     b = res[i]
                     exp = (a.expanded | b.expanded) if want[i] else None
@@ -578,21 +620,23 @@ class Planner:
                            guide_expansions=int(guide[i]), fallback=bool(fallback[i]))
                 for i, r in enumerate(res)]
 
-    def _search(self, algorithm: str, glist: list[np.ndarray], s: np.ndarray, t: np.ndarray,
-                mlist: list[np.ndarray] | None, want: np.ndarray, weight: float | None = None,
-                budgets: np.ndarray | None = None, resume: bool = False) -> list[SearchResult]:
-        """The compiled search of these tasks, one call per run of tasks that want (or
-        not) their expanded mask; ``budgets``: the safeguard's expansion limits or None
-        (``resume``: A* goes on from there, else the search stops)."""
+    def _search(self, algs: Sequence[str], glist: list[np.ndarray], s: np.ndarray,
+                t: np.ndarray, mlist: list[np.ndarray] | None, want: np.ndarray,
+                weight: float | None = None, budgets: np.ndarray | None = None,
+                resume: bool = False) -> list[SearchResult]:
+        """The compiled search of these tasks (``algs``: each one's algorithm), one call per
+        run of tasks of one algorithm that want (or not) their expanded mask; ``budgets``:
+        the safeguard's expansion limits or None (``resume``: A* goes on from there, else
+        the search stops)."""
         from transpath.search import search_batch
 
         out: list[SearchResult] = []
         a, n = 0, len(glist)
         while a < n:
             b = a + 1
-            while b < n and want[b] == want[a]:
+            while b < n and want[b] == want[a] and algs[b] == algs[a]:
                 b += 1
-            out += search_batch(algorithm, glist[a:b], s[a:b], t[a:b],
+            out += search_batch(algs[a], glist[a:b], s[a:b], t[a:b],
                                 None if mlist is None else mlist[a:b], weight=weight,
                                 corner_cutting=self.corner_cutting,
                                 return_expanded=bool(want[a]),

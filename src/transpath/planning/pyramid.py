@@ -112,9 +112,12 @@ class PyramidConfig:
     #: the planners that guide maps up to the weights' training size whole by default.
     #: Measured (docs/results, session 12; weights trained on 64 and 128, suite at 128):
     #: GBFS+PPM 67.9% -> 38.9% of A*'s expansions (cost 100.2% -> 105.0%); FS+PPM 76.1%
-    #: -> 79.0%, 120.3% on the held-out families, so it keeps the pyramid. WA*+PPM (session
-    #: 13, suite at 128): whole-map PPM 14-102% of A* where the pyramid's gives 74-123%
-    native_planners: tuple[str, ...] = ("gbfs-ppm", "wastar-ppm")
+    #: -> 79.0%, 120.3% on the held-out families with the paper's order (``focal-ppm-paper``
+    #: keeps the pyramid). WA*+PPM (session 13, suite at 128): whole-map PPM 14-102% of A*
+    #: where the pyramid's gives 74-123%. FS+PPM in WA*+PPM's order (session 17, suite at 128,
+    #: no safeguard): 53.2% whole against 76.4% through the pyramid (held-out families 62.4%
+    #: against 71.5%; movingai-random 87.1% against 172.6%), at 101.7% cost against 100.1%
+    native_planners: tuple[str, ...] = ("gbfs-ppm", "wastar-ppm", "focal-ppm")
 
     def __post_init__(self) -> None:
         if self.tile < 8 or self.tile % 8:

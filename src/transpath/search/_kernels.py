@@ -89,6 +89,8 @@ OCT = SQRT2 - 1.0
 Q_ASTAR = 0  # one heap in f-order
 Q_FOCAL = 1  # OPEN (f-order), NOT-IN-FOCAL (f-order) and FOCAL (score-order)
 Q_GBFS = 2  # one heap in score-order
+Q_FOCAL_F = 3  # as Q_FOCAL, but FOCAL in the order of f - score: an estimate f-hat of the
+               # path's cost, f plus a per-cell term (the bound stays Q_FOCAL's)
 
 #: heuristic modes of :func:`best_first`
 H_OCTILE = 0  # hweight * octile(n, goal)
@@ -517,10 +519,12 @@ def _best_first_kernel(QM: int, HM: int):
         """Generic best-first search from ``s`` to ``t`` (flat indices) on a grid given by
         its legal moves (``moves``, :func:`legal_moves`: the move rule is in there).
 
-        ``qmode``: Q_ASTAR, Q_FOCAL (bound factor ``fw``) or Q_GBFS. ``hmode``: H_OCTILE
+        ``qmode``: Q_ASTAR, Q_FOCAL (bound factor ``fw``), Q_FOCAL_F (the same, FOCAL in
+        the order of ``f - score``) or Q_GBFS. ``hmode``: H_OCTILE
         (times ``hweight``), H_MAP or H_CF (``hmap``, floor ``cf_floor``), or H_COST
         (octile h; g sums ``hmap`` over the entered cells instead of the move costs). ``score`` is
-        the secondary key of Q_FOCAL / Q_GBFS (higher first).
+        the secondary key of Q_FOCAL / Q_GBFS (higher first; Q_FOCAL_F: ``f - score``
+        lower first).
         ``g``, ``hval`` (float64) and ``cnt`` (int64, the move counts of g: see the module
         docstring; unused by H_COST) are per-node work buffers of H*W entries.
         ``reopen``: re-open closed nodes reached with a smaller g. ``expanded``: bool
@@ -542,7 +546,8 @@ def _best_first_kernel(QM: int, HM: int):
         cell_cost = hmode == H_COST
         octile_h = hmode == H_OCTILE or hmode == H_COST
         exact_f = hmode == H_OCTILE  # f from the move counts too (octile_f)
-        focal = qmode == Q_FOCAL
+        focal = qmode == Q_FOCAL or qmode == Q_FOCAL_F
+        fhat = 1.0 if qmode == Q_FOCAL_F else 0.0  # f's share in FOCAL's key
         by_score = qmode == Q_GBFS
         tr = t // W
         tc = t - tr * W
@@ -565,7 +570,7 @@ def _best_first_kernel(QM: int, HM: int):
         else:
             sa = heap_push(ka, wa, sa, fbits(fs), gbits(0.0), eid, eid)
         if focal:
-            sc = heap_push(kc, 4, sc, sbits(-score[s]), fbits(fs), gbits(0.0), eid)
+            sc = heap_push(kc, 4, sc, sbits(fhat * fs - score[s]), fbits(fs), gbits(0.0), eid)
         counter += 1
 
         found = False
@@ -680,7 +685,7 @@ def _best_first_kernel(QM: int, HM: int):
                     if is_live(state, g, x, gw, op):
                         if sc == kc.shape[0]:
                             sc = heap_compact(kc, 4, sc, state, g, op)
-                        sc = heap_push(kc, 4, sc, sbits(-score[x]), fx, ngx, eid)
+                        sc = heap_push(kc, 4, sc, sbits(fhat * bits_value(fx) - score[x]), fx, ngx, eid)
 
         plen = 0
         cost = np.inf
@@ -699,7 +704,7 @@ best_first = _best_first_kernel(-1, -1)
 #: the (queue, heuristic) mode pairs the search API uses; each gets a compiled variant of
 #: its own (and a batch kernel of its own, :func:`best_first_batch_for`)
 MODE_PAIRS = ((Q_ASTAR, H_OCTILE), (Q_ASTAR, H_MAP), (Q_ASTAR, H_CF), (Q_ASTAR, H_COST),
-              (Q_FOCAL, H_OCTILE), (Q_GBFS, H_OCTILE))
+              (Q_FOCAL, H_OCTILE), (Q_FOCAL_F, H_OCTILE), (Q_GBFS, H_OCTILE))
 _SPECIALIZED = {pair: _best_first_kernel(*pair) for pair in MODE_PAIRS}
 
 
@@ -742,7 +747,7 @@ def _best_first_batch(grids, gidx, H, W, starts, goals, qmode, hmode, hweight, f
 
     ``hmaps``/``scores``: (N, H*W), or (1, 1) when unused. Work buffers as for
     :func:`best_first` (at least H*W cells; ``state`` a stamp array; ``kb``/``kc`` of
-    one row unless Q_FOCAL) and ``moves`` ((G, H*W) uint8, overwritten with each
+    one row unless Q_FOCAL / Q_FOCAL_F) and ``moves`` ((G, H*W) uint8, overwritten with each
     grid's legal moves): passed in so that repeated batches reuse memory. ``budgets``:
     (N,) int64 expansion limits (:func:`best_first`'s ``budget``), or size 0;
     ``resume``: go on as A* at the budget (:func:`best_first`). Returns

@@ -14,7 +14,8 @@ from transpath.search import _kernels as K
 from transpath.search.workspace import NO_HEAP, NO_HEAP4, WORKSPACE
 
 #: Queue and heuristic names of :data:`transpath.algorithms.ALGORITHMS` -> kernel modes.
-QUEUE_MODES: dict[str, int] = {"astar": K.Q_ASTAR, "focal": K.Q_FOCAL, "gbfs": K.Q_GBFS}
+QUEUE_MODES: dict[str, int] = {"astar": K.Q_ASTAR, "focal": K.Q_FOCAL, "focal_f": K.Q_FOCAL_F,
+                               "gbfs": K.Q_GBFS}
 HEURISTIC_MODES: dict[str, int] = {"octile": K.H_OCTILE, "map": K.H_MAP, "cf": K.H_CF,
                                    "cost": K.H_COST}
 #: The maps that fill the kernel's heuristic-map argument (``score`` fills the other).
@@ -41,7 +42,7 @@ def kernel_args(row: Algorithm, weight: float, cells: int, cell_map: np.ndarray,
     """The best-first kernel's arguments for ``row`` run with ``weight`` on grids of
     ``cells`` cells; ``cell_map``: the validated map(s) (flat, or (N, cells)), ``dummy``
     the stand-in of the same rank for the slot it does not fill."""
-    focal = row.queue == "focal"
+    focal = row.queue in ("focal", "focal_f")
     heaps = (WORKSPACE.heap(cells, 4 if row.queue == "gbfs" else 3),
              WORKSPACE.heap(cells, 3, 1) if focal else NO_HEAP,
              WORKSPACE.heap(cells, 4, 2) if focal else NO_HEAP4)

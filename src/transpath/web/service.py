@@ -80,9 +80,13 @@ DESCRIPTIONS: dict[str, str] = {
     "wastar-ppm": "WA*+PPM: f = g + octile x (2 - PPM): A*'s heuristic on the cells the "
                   "network puts on the path, weighted A*'s (w = 2) off it; cost at most 2x "
                   "optimal.",
-    "focal-ppm": "Focal Search (TransPath): among the cells with f <= 2 x the best f, "
-                 "expands the one with the highest predicted path probability (PPM); "
-                 "cost at most 2x optimal.",
+    "focal-ppm": "Focal Search: among the cells with f <= 2 x the best f, expands the one "
+                 "WA*+PPM would (g + octile x (2 - PPM)), the PPM breaking near-ties; cost "
+                 "at most 2x optimal. Above 128 x 128: the paper's order (highest PPM first) "
+                 "on the pyramid's PPM.",
+    "focal-ppm-paper": "Focal Search (TransPath): among the cells with f <= 2 x the best f, "
+                       "expands the one with the highest predicted path probability (PPM); "
+                       "cost at most 2x optimal.",
     "gbfs-ppm": "Greedy best-first on the predicted path probability map (PPM): very few "
                 "expansions, no cost bound.",
     "astar-hl": "A*+HL: A* with the network's learned cost-to-go h* as the heuristic, "
