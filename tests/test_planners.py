@@ -306,17 +306,24 @@ def test_wastar_ppm_is_astar_on_the_ppm_weighted_heuristic():
 
 def test_focal_ppm_orders_focal_by_wastar_ppms_f():
     """FS+PPM is Focal Search (bound w) whose FOCAL goes in the order of
-    g + octile x (w - (w - 1) PPM) - FOCAL_PPM x L x (PPM - FOCAL_DETOUR x detour): the map
-    and the detour match their definitions cell by cell; the planner is the focal_fhat search
-    on that map (focal-ppm-paper: focal_search on the PPM); focal_fhat with a zero map is A*
-    exactly; the bound (w x optimal) holds whatever the map; the pyramid's PPM is searched
-    in the paper's order."""
-    from transpath.algorithms import FOCAL_DETOUR, FOCAL_PPM
+    g + octile x (w - (w - 1) PPM) - c x L x (PPM - FOCAL_DETOUR x detour), c by the PPM's
+    ambiguity: the map, the detour and the ambiguity match their definitions; the planner is
+    the focal_fhat search on that map (focal-ppm-paper: focal_search on the PPM); focal_fhat
+    with a zero map is A* exactly; the bound (w x optimal) holds whatever the map; the
+    pyramid's PPM is searched in the paper's order."""
+    from transpath.algorithms import (
+        FOCAL_DETOUR,
+        FOCAL_PPM,
+        FOCAL_PPM_SURE,
+        FOCAL_SURE_AMBIGUITY,
+    )
     from transpath.grid import octile
     from transpath.planning.planners import (
         detour,
         detour_score,
         focal_fhat_map,
+        focal_ppm_weight,
+        ppm_ambiguity,
         search_algorithms,
         search_maps,
     )
@@ -334,14 +341,25 @@ def test_focal_ppm_orders_focal_by_wastar_ppms_f():
     ppm = np.random.default_rng(0).random((9, 13)).astype(np.float32)
     assert np.array_equal(detour_score(ppm, (1, 2), (7, 11), 0.0), ppm)
     assert np.allclose(detour_score(ppm, (1, 2), (7, 11)), ppm - FOCAL_DETOUR * d, atol=1e-6)
-    for w in (2.0, 3.0):  # f - map = WA*+PPM's f minus the near-tie term
-        m = focal_fhat_map(ppm, (1, 2), (7, 11), w)
+    for w, cw in ((2.0, FOCAL_PPM), (3.0, FOCAL_PPM), (2.0, FOCAL_PPM_SURE)):
+        m = focal_fhat_map(ppm, (1, 2), (7, 11), w, cw)  # WA*+PPM's f minus the near-tie term
         assert m.dtype == np.float32 and m.shape == ppm.shape
         for r, c in np.ndindex(9, 13):
             h = octile((r, c), (7, 11))
-            want = -(w - 1) * (1 - ppm[r, c]) * h + FOCAL_PPM * base * (
+            want = -(w - 1) * (1 - ppm[r, c]) * h + cw * base * (
                 ppm[r, c] - FOCAL_DETOUR * d[r, c])
             assert m[r, c] == pytest.approx(want, abs=1e-4)
+    # c: trust a crisp PPM (few free cells strictly between 0.1 and 0.9), hedge a blurry one
+    blocked = np.zeros((10, 10), bool)
+    blocked[:, :5] = True
+    crisp = np.where(np.arange(100).reshape(10, 10) % 7 == 0, 1.0, 0.0).astype(np.float32)
+    crisp[0, 9] = 0.5  # one ambiguous free cell of 50
+    assert ppm_ambiguity(crisp, blocked) == pytest.approx(1 / 50)
+    assert ppm_ambiguity(crisp) == pytest.approx(1 / 100)
+    assert ppm_ambiguity(crisp, np.ones((10, 10), bool)) == 0.0
+    assert 1 / 50 <= FOCAL_SURE_AMBIGUITY < 0.5
+    assert focal_ppm_weight(crisp, blocked) == FOCAL_PPM_SURE
+    assert focal_ppm_weight(np.full((10, 10), 0.5, np.float32), blocked) == FOCAL_PPM
 
     grids, starts, goals = random_tasks(12, (40, 40), 0.3, seed=5)
     zeros = [np.zeros(g.shape, np.float32) for g in grids]
@@ -352,12 +370,17 @@ def test_focal_ppm_orders_focal_by_wastar_ppms_f():
     rng = np.random.default_rng(2)
     ppms = [rng.random(g.shape).astype(np.float32) ** 2 for g in grids]
     opt = [r.cost for r in a]
-    for name, alg, w, maps in (
-            ("focal-ppm", "focal_fhat", 2.0,
-             [focal_fhat_map(m, s, t, 2.0) for m, s, t in zip(ppms, starts, goals, strict=True)]),
-            ("focal-ppm-w3", "focal_fhat", 3.0,
-             [focal_fhat_map(m, s, t, 3.0) for m, s, t in zip(ppms, starts, goals, strict=True)]),
-            ("focal-ppm-paper", "focal_search", 2.0, ppms)):
+    ppms[0] = np.where(ppms[0] > 0.5, 1.0, 0.0).astype(np.float32)  # a crisp one: c = SURE
+    cws = [focal_ppm_weight(m, g) for m, g in zip(ppms, grids, strict=True)]
+    assert cws[0] == FOCAL_PPM_SURE and set(cws[1:]) == {FOCAL_PPM}
+
+    def fhat(w):
+        return [focal_fhat_map(m, s, t, w, c)
+                for m, s, t, c in zip(ppms, starts, goals, cws, strict=True)]
+
+    for name, alg, w, maps in (("focal-ppm", "focal_fhat", 2.0, fhat(2.0)),
+                               ("focal-ppm-w3", "focal_fhat", 3.0, fhat(3.0)),
+                               ("focal-ppm-paper", "focal_search", 2.0, ppms)):
         p = Planner(name, tiny_model("ppm"), device="cpu", safeguard=False)
         got = p.plan_batch(grids, starts, goals, maps=ppms)
         ref = search_batch(alg, list(grids), starts, goals, maps, weight=w)
@@ -481,19 +504,10 @@ def test_plan_single_and_bad_input(weights_dir):
 def test_oracle_planners_beat_astar_on_bugtrap():
     g, s, t = bugtrap()
     ref = astar(g, s, t)
-    # FS+PPM's order hedges towards WA*+PPM's f (FOCAL_PPM), so a perfect PPM buys it less
-    # than the paper's order (measured here: 202 against 171 of A*'s 373; WA* 345)
-    share = {"oracle-focal-ppm": 0.6}
     for name in ("oracle-wastar-cf", "oracle-focal-ppm", "oracle-gbfs-ppm", "oracle-astar-hl"):
         r = Planner(name).plan(g, s, t)
         check_path(g, s, t, r)
-        assert r.expansions < share.get(name, 0.5) * ref.expansions, (name, r.expansions,
-                                                                       ref.expansions)
-        if name == "oracle-focal-ppm":  # the paper's order on the same true PPM
-            paper = Planner("focal-ppm-paper", tiny_model("ppm"), device="cpu",
-                            safeguard=False).plan(g, s, t, r.predicted)
-            assert paper.expansions < ref.expansions / 2
-            assert paper.cost <= ref.cost * (1 + 1e-3) + 1e-9
+        assert r.expansions < ref.expansions / 2, (name, r.expansions, ref.expansions)
         assert r.cost <= ref.cost * (1 + 1e-3) + 1e-9, name  # near-optimal with true maps
         assert r.predicted is not None and r.predicted.shape == g.shape
     # A*+HL with the true h* (a perfect heuristic) stays optimal

@@ -144,9 +144,10 @@ def ref_search(grid, s, t, *, cc, mode="f", hfun=None, hweight=1.0, score=None, 
     heap.append((key(s), s))
     exps = 0
     def focal_key(n):
-        if mode == "focal_f":  # the kernels' float f: g from the counts, plus the octile
+        if mode == "focal_f":  # the kernels' float f (_kernels.octile_f), to the bit
             dr, dc = abs(n[0] - t[0]), abs(n[1] - t[1])
-            f = gval(n) + (max(dr, dc) - min(dr, dc)) + min(dr, dc) * SQRT2
+            a, b = cnt[n]
+            f = (float(a) + float(max(dr, dc) - min(dr, dc))) + (float(b) + float(min(dr, dc))) * SQRT2
             return (f - score[n], fkey(n), -gkey(n), cur[n])
         return (-score[n], fkey(n), -gkey(n), cur[n])
 

@@ -41,11 +41,20 @@ HL_WEIGHT = 1.02
 #: ordering, the PPM alone.
 FOCAL_DETOUR = 0.05
 #: FS+PPM's FOCAL order (``focal-ppm``, :func:`transpath.planning.planners.focal_fhat_map`):
-#: f-hat = g + octile x (w - (w - 1) x PPM) - FOCAL_PPM x L x (PPM - FOCAL_DETOUR x detour),
+#: f-hat = g + octile x (w - (w - 1) x PPM) - c x L x (PPM - FOCAL_DETOUR x detour),
 #: L = octile(start, goal): WA*+PPM's f (the network's path keeps A*'s heuristic, the rest gets
-#: weighted A*'s), in which the PPM and the straight route break near-ties. The cost bound is
-#: Focal Search's (w) whatever the order. Measured (docs/results/current.md, session 17).
+#: weighted A*'s), the PPM and the straight route breaking near-ties with the weight c. The
+#: cost bound is Focal Search's (w) whatever the order. c is FOCAL_PPM_SURE on a task whose
+#: PPM is as crisp as the training distribution's (its share of free cells with
+#: 0.1 < PPM < 0.9 at most FOCAL_SURE_AMBIGUITY: the median of the shipped ppm on 1,000 TMP
+#: validation tasks), FOCAL_PPM elsewhere: trust the network where it looks as it does on
+#: the maps it was trained on, hedge towards WA*+PPM where it does not. Measured
+#: (docs/results/current.md, session 17): c = 1 everywhere gives TMP 22.6% but is above WA*
+#: on two unseen classes; c = 0.1 everywhere is at or below WA* on every unseen class at 64
+#: but gives TMP 24.5%.
 FOCAL_PPM = 0.1
+FOCAL_PPM_SURE = 1.0
+FOCAL_SURE_AMBIGUITY = 0.0317
 
 
 @dataclass(frozen=True)

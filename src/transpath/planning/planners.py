@@ -61,6 +61,8 @@ import numpy as np
 from transpath.algorithms import (  # noqa: F401 - the names' vocabulary, re-exported
     FOCAL_DETOUR,
     FOCAL_PPM,
+    FOCAL_PPM_SURE,
+    FOCAL_SURE_AMBIGUITY,
     OFFICIAL_PLANNERS,
     ORACLE_MAPS,
     PLANNER_NAMES,
@@ -188,12 +190,32 @@ def detour_score(ppm: np.ndarray, start: Sequence[int], goal: Sequence[int],
     return out
 
 
+def ppm_ambiguity(ppm: np.ndarray, grid: np.ndarray | None = None) -> float:
+    """The share of ``grid``'s free cells (all cells when None) whose PPM is neither near 0
+    nor near 1 (0.1 < PPM < 0.9): small where the network is sure of its path. ``ppm``:
+    (H, W) float; ``grid``: (H, W) bool, True = blocked."""
+    p = np.asarray(ppm, dtype=np.float32)
+    if grid is not None:
+        p = p[~np.asarray(grid, dtype=bool)]
+    if p.size == 0:
+        return 0.0
+    return float(((p > 0.1) & (p < 0.9)).mean())
+
+
+def focal_ppm_weight(ppm: np.ndarray, grid: np.ndarray | None = None) -> float:
+    """The near-tie weight c of FS+PPM's order for one task
+    (:data:`~transpath.algorithms.FOCAL_PPM_SURE` where :func:`ppm_ambiguity` is at most
+    :data:`~transpath.algorithms.FOCAL_SURE_AMBIGUITY`, else
+    :data:`~transpath.algorithms.FOCAL_PPM`)."""
+    return FOCAL_PPM_SURE if ppm_ambiguity(ppm, grid) <= FOCAL_SURE_AMBIGUITY else FOCAL_PPM
+
+
 def focal_fhat_map(ppm: np.ndarray, start: Sequence[int], goal: Sequence[int],
                    weight: float, ppm_weight: float = FOCAL_PPM) -> np.ndarray:
     """FS+PPM's FOCAL order as the ``score`` of the ``focal_fhat`` search (FOCAL in the order
     of f - score, f = g + octile): f - score = g + octile x (w - (w - 1) x PPM) -
     ``ppm_weight`` x L x :func:`detour_score`, L = octile(start, goal)
-    (:data:`~transpath.algorithms.FOCAL_PPM`). So FOCAL takes WA*+PPM's choice
+    (:func:`focal_ppm_weight` picks it per task). So FOCAL takes WA*+PPM's choice
     (:func:`ppm_cf`: A*'s heuristic on the cells the network puts on the path, weighted A*'s
     off them), the PPM and the straight route breaking near-ties; Focal Search's bound
     (``weight``) holds whatever the order. ``ppm``: (H, W) float, clipped to [0, 1];
@@ -206,11 +228,13 @@ def focal_fhat_map(ppm: np.ndarray, start: Sequence[int], goal: Sequence[int],
 
 
 def search_maps(spec: PlannerSpec, maps: Sequence[np.ndarray], starts: np.ndarray,
-                goals: np.ndarray, pyramid: Sequence[bool] | None = None) -> list[np.ndarray]:
+                goals: np.ndarray, pyramid: Sequence[bool] | None = None,
+                grids: Sequence[np.ndarray] | None = None) -> list[np.ndarray]:
     """The maps the search of planner ``spec`` runs on, from its per-cell maps (the
     network's or the ground truth's) for the tasks ``starts`` / ``goals`` ((N, 2) row, col):
     :func:`ppm_cf` for WA*+PPM, the maps times the weight for A*+HL, :func:`focal_fhat_map`
-    for FS+PPM (``PlannerKind.transform``), else the maps themselves. ``pyramid``: per task,
+    for FS+PPM (``PlannerKind.transform``; its weight c per task from the PPM on ``grids``'
+    free cells, :func:`focal_ppm_weight`), else the maps themselves. ``pyramid``: per task,
     whether its PPM came from :mod:`~transpath.planning.pyramid`; a planner with a
     ``pyramid_algorithm`` (FS+PPM) searches that one as it is (:func:`search_algorithms`)."""
     kind = PLANNERS[spec.base]
@@ -218,8 +242,9 @@ def search_maps(spec: PlannerSpec, maps: Sequence[np.ndarray], starts: np.ndarra
         return [ppm_cf(m, spec.weight) for m in maps]
     if kind.transform == "fhat":
         plain = _pyramid_flags(spec, pyramid, len(maps))
-        return [m if p else focal_fhat_map(m, s, t, spec.weight)
-                for m, s, t, p in zip(maps, starts, goals, plain, strict=True)]
+        gl = [None] * len(maps) if grids is None else list(grids)
+        return [m if p else focal_fhat_map(m, s, t, spec.weight, focal_ppm_weight(m, g))
+                for m, s, t, p, g in zip(maps, starts, goals, plain, gl, strict=True)]
     if kind.transform == "scale" and spec.weight != 1.0:
         return [(np.asarray(m, dtype=np.float32) * np.float32(spec.weight)) for m in maps]
     return list(maps)
@@ -588,7 +613,7 @@ class Planner:
             budgets = safeguard_budgets(self.spec.base, self.spec.mode, glist, s, t, mlist)
             resume = self.spec.base in RESUMES
         pyr = [self.spec.learned and self.uses_pyramid(g.shape) for g in glist]
-        smaps = None if mlist is None else search_maps(self.spec, mlist, s, t, pyr)
+        smaps = None if mlist is None else search_maps(self.spec, mlist, s, t, pyr, glist)
         algs = search_algorithms(self.spec, pyr, n)
         weight = self.spec.weight if self.spec.algorithm in WEIGHTED else None
         res = []
