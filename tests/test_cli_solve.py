@@ -145,7 +145,7 @@ def test_dijkstra_counts_settled_cells() -> None:
         (["--start", "0,0", "--goal", "64,0"], "--goal (64, 0) is out of bounds"),
         (["--start", "3,3", "--goal", "1,1"], "--start (3, 3) is a blocked cell"),
         (["--start", "0,0"], "--start and --goal must be given together"),
-        (["--weight", "3"], "--weight applies to wastar, wastar-ppm, focal-ppm, focal-ppm-paper, astar-hl, focal"),
+        (["--weight", "3"], "--weight applies to wastar, wastar-cf, wastar-ppm, focal-ppm, focal-ppm-paper, astar-hl, focal"),
         (["-a", "wastar", "--weight", "0.5"], "must be a number >= 1"),
         (["--start", "0,0", "--goal", "1,1", "--limit", "2"], "--limit applies to --scen"),
         (["--plot", "out.xyz"], "unsupported image format"),

@@ -630,3 +630,59 @@ def test_every_entry_point_defaults_to_one_precision():
         defaults[f"cli.{f.__name__}"] = getattr(opt, "default", opt)
     defaults["PlaygroundConfig"] = PlaygroundConfig().precision
     assert set(defaults.values()) == {DEFAULT_PRECISION}, defaults
+
+
+def _constant_field(cf_bias: float, mode: str = "field") -> TransPathNet:
+    """A tiny network of ``mode`` whose cf head is the constant (tanh(cf_bias) + 1) / 2
+    everywhere (its last convolution zeroed, the bias set); the h head, if any, a constant."""
+    model = tiny_model(mode)
+    last = [m for m in model.decoder.modules() if isinstance(m, torch.nn.Conv2d)][-1]
+    with torch.no_grad():
+        last.weight.zero_()
+        last.bias.copy_(torch.tensor([cf_bias, 0.3][:last.bias.numel()]))
+    return model
+
+
+def test_wastar_cf_weights_its_heuristic_and_sends_hard_tasks_to_the_h_head():
+    """WA*+CF searches f = g + w * octile / cf (w = CF_WEIGHT by default; wastar-cf-w1: the
+    paper's), exactly wastar_cf on cf / w; a task whose cf[start] (the network's or a given
+    map's) says the path is more than CF_HARD x octile runs A*+HL's search on the same
+    network's h head instead (not with a network that has no h head)."""
+    from transpath.algorithms import CF_HARD, CF_WEIGHT, HL_WEIGHT
+    from transpath.planning.planners import cf_hard
+    from transpath.search import search_batch
+
+    assert planner_spec("wastar-cf").weight == CF_WEIGHT > 1.0
+    assert planner_spec("wastar-cf").bound is None and planner_spec("wastar-cf-w1").bound is None
+    assert planner_spec("wastar-cf-w1").name == "wastar-cf-w1"
+    assert CF_HARD == 2.0
+    assert cf_hard(np.full((3, 3), 0.49, np.float32), (1, 1))
+    assert not cf_hard(np.full((3, 3), 0.51, np.float32), (1, 1))
+    grids, starts, goals = random_tasks(8, (32, 32), 0.25, seed=5)
+    gl = list(grids)
+
+    def same(got, ref):
+        assert [r.expansions for r in got] == [r.expansions for r in ref]
+        assert [r.cost for r in got] == [r.cost for r in ref]
+
+    for bias, hard in ((-1.0, True), (1.0, False)):  # cf 0.12 / 0.88 everywhere
+        model = _constant_field(bias)
+        for name, w in (("wastar-cf", CF_WEIGHT), ("wastar-cf-w1", 1.0), ("wastar-cf-w1.6", 1.6)):
+            p = Planner(name, model, device="cpu", safeguard=False)
+            cf = p.predict(grids, starts, goals)
+            h = p.net.predict("h", grids, starts, goals)[0]
+            assert bool(np.all(cf < 0.5)) == hard
+            ref_cf = search_batch("wastar_cf", gl, starts, goals, [(m / np.float32(w)) for m in cf])
+            ref_h = search_batch("astar_heuristic", gl, starts, goals,
+                                 [m * np.float32(HL_WEIGHT) for m in h])
+            same(p.plan_batch(grids, starts, goals), ref_h if hard else ref_cf)
+            same(p.plan_batch(grids, starts, goals, maps=cf), ref_h if hard else ref_cf)
+            # given cf maps decide: a crisp given cf keeps every task on the cf search
+            same(p.plan_batch(grids, starts, goals, maps=[np.full_like(m, 0.9) for m in cf]),
+                 search_batch("wastar_cf", gl, starts, goals,
+                              [np.full_like(m, 0.9) / np.float32(w) for m in cf]))
+    # a cf-only network (the official weights' kind) has no h head: the cf search everywhere
+    p = Planner("wastar-cf", _constant_field(-1.0, "cf"), device="cpu", safeguard=False)
+    cf = p.predict(grids, starts, goals)
+    same(p.plan_batch(grids, starts, goals),
+         search_batch("wastar_cf", gl, starts, goals, [(m / np.float32(CF_WEIGHT)) for m in cf]))

@@ -86,6 +86,7 @@ def _pocket():
     g[149, 10:121] = True
     cf = np.full((n, n), 1e-3, np.float32)
     cf[11:149, 11:120] = 1.0
+    cf[80, 4] = 1.0  # the start: WA*+CF's hard-task rule (cf[start] < 0.5) does not apply
     return g, (80, 4), (80, 156), cf
 
 

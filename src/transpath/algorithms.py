@@ -33,6 +33,20 @@ DEFAULT_WEIGHT = 2.0
 #: lower on every class of the generalisation suite at up to +0.4 cost points.
 #: ``astar-hl-w1`` is the unweighted search.
 HL_WEIGHT = 1.02
+#: WA*+CF's default weight on its heuristic (f = g + w * octile / cf). Unweighted (the paper's
+#: WA*+CF, ``wastar-cf-w1``) the search floods near-ties wherever the cf is slightly off: on
+#: open maps the weights never saw it expanded 2-3x plain WA*'s nodes. Chosen (session 18,
+#: docs/results/archive) as the smallest of 1.1 / 1.2 / 1.3 / 1.5 at which WA*+CF is at or
+#: below WA*'s expansions on every unseen class of the development maps (the suite's maps with
+#: seed 1, not the benchmark's): TMP validation 44.8% -> 20.5% of A*'s expansions at 100.16% ->
+#: 100.86% cost.
+CF_WEIGHT = 1.3
+#: WA*+CF's hard-task rule: where the cf says the path is more than CF_HARD x the octile
+#: distance (1 / cf[start] > CF_HARD), the cf is least precise (cf <= 0.5: a small error in
+#: cf is a large one in h*), and the search uses the same network's other head, A*+HL's
+#: learned h* (f = g + HL_WEIGHT x h). Measured (session 18): on mazes WA*+CF expanded 110-250%
+#: of A*'s nodes at any weight, A*+HL 80-89%.
+CF_HARD = 2.0
 #: The near-tie term of FS+PPM's order (:data:`FOCAL_PPM`): PPM - FOCAL_DETOUR x the cell's
 #: detour (:func:`transpath.planning.planners.detour`: 0 on the straight route between start
 #: and goal), so that among nodes of nearly the same PPM the straighter one goes first
@@ -141,7 +155,8 @@ class PlannerKind:
     at most the weight; False for a learned heuristic, which has no bound);
     ``transform``: how the per-cell map becomes the search's map (None: as it is;
     ``'ppm-cf'``: :func:`transpath.planning.planners.ppm_cf` with the weight; ``'scale'``:
-    times the weight; ``'fhat'``: :func:`transpath.planning.planners.focal_fhat_map` with the
+    times the weight; ``'cf-scale'``: divided by the weight (a cf map: the heuristic octile / cf
+    times the weight); ``'fhat'``: :func:`transpath.planning.planners.focal_fhat_map` with the
     weight); ``pyramid_algorithm``: the algorithm on a PPM from the pyramid
     (:mod:`transpath.planning.pyramid`), searched as it is, untransformed (None: the same
     algorithm and transform as elsewhere)."""
@@ -166,7 +181,9 @@ PLANNERS: dict[str, PlannerKind] = {
     "astar": PlannerKind("astar", weighted=False),
     "jps": PlannerKind("jps"),
     "wastar": PlannerKind("wastar"),
-    "wastar-cf": PlannerKind("wastar_cf", "cf"),
+    # WA*+CF: f = g + w * octile / cf (CF_WEIGHT); hard tasks (CF_HARD) on the h head
+    "wastar-cf": PlannerKind("wastar_cf", "cf", weighted=True, weight=CF_WEIGHT,
+                             bounded=False, transform="cf-scale"),
     # WA*+PPM: f = g + octile * (w - (w - 1) * PPM), run as WA*+CF on cf = 1 / (w - (w-1) PPM)
     "wastar-ppm": PlannerKind("wastar_cf", "ppm", weighted=True, weight=DEFAULT_WEIGHT,
                               transform="ppm-cf"),

@@ -308,7 +308,9 @@ def _plan_batch_all(batch: Sequence[Any], planners: Mapping[str, Planner], ref: 
                     stored = p.ground_truth(glist, st, gl)
                 gts[p.mode] = stored
             maps = gts[p.mode]
-        out[label] = (p.plan_batch(glist, st, gl, maps, guide_expansions=guide), spent)
+        res = p.plan_batch(glist, st, gl, maps, guide_expansions=guide)
+        # network time spent inside plan_batch (WA*+CF's hard tasks on the h head)
+        out[label] = (res, spent + sum(r.network_ms for r in res) / 1000.0)
     return ref_res, out
 
 

@@ -9,7 +9,11 @@ name                   search                                   per-cell map bou
 ``jps``                Jump Point Search (expansions: jump      --           1x
                        points; the cost of A*)
 ``wastar``             weighted A*, f = g + 2 * octile          --           2x
-``wastar-cf``          WA*+CF, f = g + octile / cf              cf (network) --
+``wastar-cf``          WA*+CF, f = g + 1.3 octile / cf (where   cf (network) --
+                       the cf says the path winds more than 2x
+                       the octile distance, A*+HL's search on
+                       the same network's h*: :func:`cf_hard`;
+                       ``wastar-cf-w1``: f = g + octile / cf)
 ``wastar-ppm``         WA*+PPM, f = g + octile * (2 - PPM):     PPM          2x
                        A*'s heuristic on the predicted path,
                        WA*'s (w = 2) off it (:func:`ppm_cf`)
@@ -31,8 +35,8 @@ name                   search                                   per-cell map bou
 =====================  =======================================  ===========  ========
 
 The last four rows are the other classic algorithms of ``transpath solve`` (not among
-:data:`PLANNER_NAMES`, the planners evaluated by default). ``wastar``, ``wastar-ppm``, ``focal-ppm``, ``astar-hl``,
-their ``oracle-`` rows and ``focal`` take a ``-w<weight>`` suffix (``focal-ppm-w4`` is
+:data:`PLANNER_NAMES`, the planners evaluated by default). ``wastar``, ``wastar-cf``, ``wastar-ppm``, ``focal-ppm``,
+``astar-hl``, their ``oracle-`` rows and ``focal`` take a ``-w<weight>`` suffix (``focal-ppm-w4`` is
 Focal Search with w = 4, the paper's ablation); the bound is then that weight. Names,
 weights and the ``official-`` / ``@FILE`` forms are parsed by
 :mod:`transpath.algorithms` (:func:`planner_spec`, :class:`PlannerName`). Grids are 2-D
@@ -59,10 +63,13 @@ from typing import Any
 import numpy as np
 
 from transpath.algorithms import (  # noqa: F401 - the names' vocabulary, re-exported
+    CF_HARD,
+    CF_WEIGHT,
     FOCAL_DETOUR,
     FOCAL_PPM,
     FOCAL_PPM_SURE,
     FOCAL_SURE_AMBIGUITY,
+    HL_WEIGHT,
     OFFICIAL_PLANNERS,
     ORACLE_MAPS,
     PLANNER_NAMES,
@@ -227,12 +234,21 @@ def focal_fhat_map(ppm: np.ndarray, start: Sequence[int], goal: Sequence[int],
     return out
 
 
+def cf_hard(cf: np.ndarray, start: Sequence[int]) -> bool:
+    """WA*+CF's hard-task rule (:data:`transpath.algorithms.CF_HARD`): whether the ``cf``
+    map ((H, W) float, h / h* in (0, 1]) says the path from ``start`` (row, col) is more
+    than ``CF_HARD`` times the octile distance (1 / cf[start] > CF_HARD). There the cf is
+    least precise and WA*+CF searches on the network's h head instead."""
+    return float(cf[int(start[0]), int(start[1])]) * CF_HARD < 1.0
+
+
 def search_maps(spec: PlannerSpec, maps: Sequence[np.ndarray], starts: np.ndarray,
                 goals: np.ndarray, pyramid: Sequence[bool] | None = None,
                 grids: Sequence[np.ndarray] | None = None) -> list[np.ndarray]:
     """The maps the search of planner ``spec`` runs on, from its per-cell maps (the
     network's or the ground truth's) for the tasks ``starts`` / ``goals`` ((N, 2) row, col):
-    :func:`ppm_cf` for WA*+PPM, the maps times the weight for A*+HL, :func:`focal_fhat_map`
+    :func:`ppm_cf` for WA*+PPM, the maps times the weight for A*+HL (divided by it for
+    WA*+CF's cf), :func:`focal_fhat_map`
     for FS+PPM (``PlannerKind.transform``; its weight c per task from the PPM on ``grids``'
     free cells, :func:`focal_ppm_weight`), else the maps themselves. ``pyramid``: per task,
     whether its PPM came from :mod:`~transpath.planning.pyramid`; a planner with a
@@ -247,6 +263,8 @@ def search_maps(spec: PlannerSpec, maps: Sequence[np.ndarray], starts: np.ndarra
                 for m, s, t, p, g in zip(maps, starts, goals, plain, gl, strict=True)]
     if kind.transform == "scale" and spec.weight != 1.0:
         return [(np.asarray(m, dtype=np.float32) * np.float32(spec.weight)) for m in maps]
+    if kind.transform == "cf-scale" and spec.weight != 1.0:
+        return [(np.asarray(m, dtype=np.float32) / np.float32(spec.weight)) for m in maps]
     return list(maps)
 
 
@@ -568,7 +586,8 @@ class Planner:
         differ); ``starts``/``goals``: (N, 2) int (row, col). ``maps``: optional
         per-task maps in the planner's domain (PPM, cf, or h* in cost units) used
         instead of the network's prediction (learned planners) or of the computed
-        ground truth (oracle planners); ``guide_expansions``: the coarse-route expansions
+        ground truth (oracle planners; WA*+CF's hard tasks, :func:`cf_hard` on the cf maps,
+        still take the network's h head); ``guide_expansions``: the coarse-route expansions
         that produced those maps (added to each result's expansions). ``return_expanded``:
         fill each result's expanded mask, or, given one flag per task, only those
         tasks'. Returns one :class:`PlanResult` per task (``predicted``: None for the
@@ -603,6 +622,10 @@ class Planner:
             mlist, net_s, guide = self.predict_timed(glist, s, t)
         else:  # an unreachable goal: no path found, as with the other planners
             mlist = self.ground_truth(glist, s, t, unreachable_ok=True)
+        hard: dict[int, np.ndarray] = {}  # WA*+CF's hard tasks: the network's h maps
+        if self.spec.base == "wastar-cf" and self.spec.learned and mlist is not None:
+            hard, sec = self._hard_cf_tasks(glist, s, t, mlist)  # type: ignore[arg-type]
+            net_s += sec
         t0 = time.process_time()
         budgets = None
         resume = False
@@ -612,9 +635,15 @@ class Planner:
 
             budgets = safeguard_budgets(self.spec.base, self.spec.mode, glist, s, t, mlist)
             resume = self.spec.base in RESUMES
+            for i, h in hard.items():  # A*+HL's rule (it resumes as well)
+                budgets[i] = safeguard_budgets("astar-hl", "h", [glist[i]], s[i:i + 1],
+                                               t[i:i + 1], [h])[0]
         pyr = [self.spec.learned and self.uses_pyramid(g.shape) for g in glist]
         smaps = None if mlist is None else search_maps(self.spec, mlist, s, t, pyr, glist)
         algs = search_algorithms(self.spec, pyr, n)
+        for i, h in hard.items():
+            algs[i] = "astar_heuristic"
+            smaps[i] = h * np.float32(HL_WEIGHT)  # type: ignore[index]
         weight = self.spec.weight if self.spec.algorithm in WEIGHTED else None
         res = []
         for lo, hi in chunk_ranges([g.size for g in glist], SEARCH_CHUNK_CELLS):
@@ -644,6 +673,25 @@ class Planner:
                            network_ms=net_ms, search_ms=search_ms,
                            guide_expansions=int(guide[i]), fallback=bool(fallback[i]))
                 for i, r in enumerate(res)]
+
+    def _hard_cf_tasks(self, glist: list[np.ndarray], s: np.ndarray, t: np.ndarray,
+                       cf: list[np.ndarray]) -> tuple[dict[int, np.ndarray], float]:
+        """WA*+CF's hard tasks (:func:`cf_hard`) and the network's h map of each (task index
+        -> (H, W) float32 h* in cells), with the network seconds they took; none when the
+        network has no h head (e.g. the official cf weights)."""
+        idx = [i for i in range(len(glist)) if cf_hard(cf[i], s[i])]
+        if not idx or self.net is None or not serves_mode(self.net.model.config.mode, "h"):
+            return {}, 0.0
+        groups: dict[tuple[int, int], list[int]] = {}
+        for i in idx:
+            groups.setdefault(glist[i].shape, []).append(i)
+        out: dict[int, np.ndarray] = {}
+        seconds = 0.0
+        for sub in groups.values():
+            m, sec = self.net.predict("h", np.stack([glist[i] for i in sub]), s[sub], t[sub])
+            seconds += sec
+            out.update(zip(sub, m, strict=True))
+        return out, seconds
 
     def _search(self, algs: Sequence[str], glist: list[np.ndarray], s: np.ndarray,
                 t: np.ndarray, mlist: list[np.ndarray] | None, want: np.ndarray,
