@@ -24,6 +24,9 @@ The budget is ``B = max(MIN_BUDGET, factor * X)``, per planner (:data:`RULES`), 
   path (:func:`path_estimate`): the summed PPM of the free cells for the PPM planners
   (the expected number of path cells), the predicted h*(start) for A*+HL.
 
+WA*+CF's hard tasks (:func:`transpath.planning.planners.cf_hard`), which run A*+HL's search
+on the field network's h head, get A*+HL's rule.
+
 The rules were chosen by simulation from per-task expansions on the generalisation
 suite and the TMP test split (``benchmarks/safeguard_sim.py``; docs/results, session 10):
 a budget that trips where the learned search is merely slower than hoped costs ``B`` +
