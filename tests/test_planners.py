@@ -644,12 +644,14 @@ def _constant_field(cf_bias: float, mode: str = "field") -> TransPathNet:
 
 
 def test_wastar_cf_weights_its_heuristic_and_sends_hard_tasks_to_the_h_head():
-    """WA*+CF searches f = g + w * octile / cf (w = CF_WEIGHT by default; wastar-cf-w1: the
-    paper's), exactly wastar_cf on cf / w; a task whose cf[start] (the network's or a given
-    map's) says the path is more than CF_HARD x octile runs A*+HL's search on the same
-    network's h head instead (not with a network that has no h head)."""
+    """WA*+CF searches f = g + w * octile / cf (w = CF_WEIGHT by default; wastar-cf-w1:
+    unweighted). On a network with the h head too (the shipped field), a task whose cf[start]
+    (the network's or a given map's) says the path is more than CF_HARD x octile runs A*+HL's
+    search on the h head, the others search on w x the mean of both heads' h* (cf_h_map);
+    on a cf-only network (the official weights' kind) it is wastar_cf on cf / w exactly."""
     from transpath.algorithms import CF_HARD, CF_WEIGHT, HL_WEIGHT
-    from transpath.planning.planners import cf_hard
+    from transpath.grid import octile_map
+    from transpath.planning.planners import cf_h_map, cf_hard
     from transpath.search import search_batch
 
     assert planner_spec("wastar-cf").weight == CF_WEIGHT > 1.0
@@ -658,6 +660,13 @@ def test_wastar_cf_weights_its_heuristic_and_sends_hard_tasks_to_the_h_head():
     assert CF_HARD == 2.0
     assert cf_hard(np.full((3, 3), 0.49, np.float32), (1, 1))
     assert not cf_hard(np.full((3, 3), 0.51, np.float32), (1, 1))
+    # the mean of the two estimates, times the weight
+    cf0 = np.full((5, 5), 0.5, np.float32)
+    h0 = np.full((5, 5), 3.0, np.float32)
+    got = cf_h_map(cf0, h0, (0, 0), 1.5)
+    np.testing.assert_allclose(got, 1.5 * 0.5 * (2 * octile_map((5, 5), (0, 0)) + 3.0),
+                               rtol=1e-6)
+    assert got.dtype == np.float32
     grids, starts, goals = random_tasks(8, (32, 32), 0.25, seed=5)
     gl = list(grids)
 
@@ -669,20 +678,27 @@ def test_wastar_cf_weights_its_heuristic_and_sends_hard_tasks_to_the_h_head():
         model = _constant_field(bias)
         for name, w in (("wastar-cf", CF_WEIGHT), ("wastar-cf-w1", 1.0), ("wastar-cf-w1.6", 1.6)):
             p = Planner(name, model, device="cpu", safeguard=False)
+            assert p.two_heads
             cf = p.predict(grids, starts, goals)
             h = p.net.predict("h", grids, starts, goals)[0]
+            heads, _ = p.net.predict_heads(("cf", "h"), grids, starts, goals)
+            np.testing.assert_array_equal(heads["cf"], cf)  # one pass gives both heads
+            np.testing.assert_array_equal(heads["h"], h)
             assert bool(np.all(cf < 0.5)) == hard
-            ref_cf = search_batch("wastar_cf", gl, starts, goals, [(m / np.float32(w)) for m in cf])
             ref_h = search_batch("astar_heuristic", gl, starts, goals,
                                  [m * np.float32(HL_WEIGHT) for m in h])
-            same(p.plan_batch(grids, starts, goals), ref_h if hard else ref_cf)
-            same(p.plan_batch(grids, starts, goals, maps=cf), ref_h if hard else ref_cf)
-            # given cf maps decide: a crisp given cf keeps every task on the cf search
-            same(p.plan_batch(grids, starts, goals, maps=[np.full_like(m, 0.9) for m in cf]),
-                 search_batch("wastar_cf", gl, starts, goals,
-                              [np.full_like(m, 0.9) / np.float32(w) for m in cf]))
+            ref_both = search_batch("astar_heuristic", gl, starts, goals,
+                                    [cf_h_map(c, m, g, w) for c, m, g in zip(cf, h, goals)])
+            same(p.plan_batch(grids, starts, goals), ref_h if hard else ref_both)
+            same(p.plan_batch(grids, starts, goals, maps=cf), ref_h if hard else ref_both)
+            # given cf maps decide: a crisp given cf keeps every task off the hard rule
+            crisp = [np.full_like(m, 0.9) for m in cf]
+            same(p.plan_batch(grids, starts, goals, maps=crisp),
+                 search_batch("astar_heuristic", gl, starts, goals,
+                              [cf_h_map(c, m, g, w) for c, m, g in zip(crisp, h, goals)]))
     # a cf-only network (the official weights' kind) has no h head: the cf search everywhere
     p = Planner("wastar-cf", _constant_field(-1.0, "cf"), device="cpu", safeguard=False)
+    assert not p.two_heads
     cf = p.predict(grids, starts, goals)
     same(p.plan_batch(grids, starts, goals),
          search_batch("wastar_cf", gl, starts, goals, [(m / np.float32(CF_WEIGHT)) for m in cf]))

@@ -296,7 +296,7 @@ def _plan_batch_all(batch: Sequence[Any], planners: Mapping[str, Planner], ref: 
             out[label] = (ref_res, 0.0)
             continue
         maps, spent, guide = None, 0.0, None
-        if p.spec.learned:
+        if p.spec.learned and not p.two_heads:  # (two heads: one pass inside plan_batch)
             k = _net_key(p)
             if k not in preds:
                 preds[k] = p.predict_timed(glist, st, gl)
@@ -309,7 +309,7 @@ def _plan_batch_all(batch: Sequence[Any], planners: Mapping[str, Planner], ref: 
                 gts[p.mode] = stored
             maps = gts[p.mode]
         res = p.plan_batch(glist, st, gl, maps, guide_expansions=guide)
-        # network time spent inside plan_batch (WA*+CF's hard tasks on the h head)
+        # network time spent inside plan_batch (WA*+CF on both heads of a field network)
         out[label] = (res, spent + sum(r.network_ms for r in res) / 1000.0)
     return ref_res, out
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import time
+from collections.abc import Sequence
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -224,6 +225,14 @@ class NetworkRunner:
         """The ``mode`` head for (N, H, W) grids of one shape and (N, 2) starts / goals:
         ((N, H, W) float32 maps, network seconds). h is returned in cells (the residual
         head plus the octile distance)."""
+        maps, seconds = self.predict_heads((mode,), grids, starts, goals)
+        return maps[mode], seconds
+
+    def predict_heads(self, modes: Sequence[str], grids: np.ndarray, starts: np.ndarray,
+                      goals: np.ndarray) -> tuple[dict[str, np.ndarray], float]:
+        """Several heads of one network from one forward pass (e.g. a ``field`` network's
+        ``('cf', 'h')``): ({mode: (N, H, W) float32 maps}, network seconds); as
+        :meth:`predict` otherwise."""
         import torch
 
         from transpath.grid import octile_map
@@ -233,16 +242,16 @@ class NetworkRunner:
         div = int(self.model.config.divisor)
         net_mode = self.model.config.mode
         residual = h_is_residual(net_mode)  # the h head is a residual over octile
-        channel = heads(net_mode).index(mode)
+        channels = [heads(net_mode).index(m) for m in modes]
         ph, pw = -(-h // div) * div, -(-w // div) * div
         if (ph, pw) != (h, w):
             padded = np.ones((n, ph, pw), dtype=bool)
             padded[:, :h, :w] = grids
         else:
             padded = grids
-        out = np.empty((n, h, w), dtype=np.float32)
+        out = {m: np.empty((n, h, w), dtype=np.float32) for m in modes}
         seconds = 0.0
-        scale = (residual_scale if residual else h_scale)(ph, pw) if mode == "h" else 1.0
+        scale = (residual_scale if residual else h_scale)(ph, pw)
         # keep a call's activations bounded: at most batch_size 64x64 grids' worth of cells
         step = max(1, min(self.batch_size, (self.batch_size * 64 * 64) // (ph * pw)))
         check_network_memory(self.model.config, ph, pw, step)
@@ -254,17 +263,19 @@ class NetworkRunner:
             if self.channels_last and self.engine == "torch":
                 x = x.contiguous(memory_format=torch.channels_last)
             if self.engine != "torch":
-                y = self.engine_runner()(x.numpy())[:, channel, :h, :w]
+                y = self.engine_runner()(x.numpy())[:, :, :h, :w]
             else:
                 # no_grad, not inference_mode: the model caches tensors (coordinate grids)
                 # that must stay usable by later autograd (training) calls
                 with torch.no_grad(), self.autocast():
                     y = self.model(x)
-                y = y.float().cpu().numpy()[:, channel, :h, :w]
+                y = y.float().cpu().numpy()[:, :, :h, :w]
             seconds += time.perf_counter() - t0
-            if mode == "h":
-                y = y * scale
-                if residual:  # a residual over the octile distance
-                    y += np.stack([octile_map((h, w), g) for g in goals[lo:hi]])
-            out[lo:hi] = y
+            for m, c in zip(modes, channels, strict=True):
+                ym = y[:, c]
+                if m == "h":
+                    ym = ym * scale
+                    if residual:  # a residual over the octile distance
+                        ym += np.stack([octile_map((h, w), g) for g in goals[lo:hi]])
+                out[m][lo:hi] = ym
         return out, seconds

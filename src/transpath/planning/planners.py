@@ -242,6 +242,20 @@ def cf_hard(cf: np.ndarray, start: Sequence[int]) -> bool:
     return float(cf[int(start[0]), int(start[1])]) * CF_HARD < 1.0
 
 
+def cf_h_map(cf: np.ndarray, h: np.ndarray, goal: Sequence[int], weight: float) -> np.ndarray:
+    """WA*+CF's heuristic from both heads of the field network, for the ``astar_heuristic``
+    search: ``weight`` x the mean of the cf head's estimate of h*, octile / cf (``cf``
+    floored at :data:`transpath.search.CF_FLOOR`), and the h head's ``h`` (cells); float32,
+    the shape of ``cf``. The two heads' errors partly cancel (measured, session 18: TMP
+    validation 20.5% -> 20.0% of A*'s expansions at 100.86% -> 100.67% cost)."""
+    from transpath.grid import octile_map
+    from transpath.search import CF_FLOOR
+
+    oc = octile_map(cf.shape, goal)
+    est = oc / np.maximum(np.asarray(cf, np.float64), CF_FLOOR)
+    return (float(weight) * 0.5 * (est + np.asarray(h, np.float64))).astype(np.float32)
+
+
 def search_maps(spec: PlannerSpec, maps: Sequence[np.ndarray], starts: np.ndarray,
                 goals: np.ndarray, pyramid: Sequence[bool] | None = None,
                 grids: Sequence[np.ndarray] | None = None) -> list[np.ndarray]:
@@ -610,6 +624,7 @@ class Planner:
                                      f"{len(guide_expansions)}")
             guide = np.asarray(guide_expansions, dtype=np.int64)
         shown = self.mode != "goal"  # a computed map is not returned as a prediction
+        hlist: list[np.ndarray] = []  # WA*+CF on a field network: the h head's maps
         if self.mode is None:
             mlist = None
         elif maps is not None:
@@ -618,14 +633,23 @@ class Planner:
             mlist = [np.asarray(m, dtype=np.float32) for m in maps]
         elif self.mode == "goal":
             mlist = [goal_closeness(g.shape, t[i]) for i, g in enumerate(glist)]
+        elif self.two_heads:  # WA*+CF on a field network: cf and h from one pass
+            mlist, hlist, net_s = self._cf_and_h(glist, s, t)
         elif self.spec.learned:
             mlist, net_s, guide = self.predict_timed(glist, s, t)
         else:  # an unreachable goal: no path found, as with the other planners
             mlist = self.ground_truth(glist, s, t, unreachable_ok=True)
-        hard: dict[int, np.ndarray] = {}  # WA*+CF's hard tasks: the network's h maps
-        if self.spec.base == "wastar-cf" and self.spec.learned and mlist is not None:
-            hard, sec = self._hard_cf_tasks(glist, s, t, mlist)  # type: ignore[arg-type]
+        if self.two_heads and maps is not None:  # given cf maps: the h head still runs
+            hlist, sec = self._cf_and_h(glist, s, t, heads=("h",))[1:]
             net_s += sec
+        hard: dict[int, np.ndarray] = {}  # WA*+CF's hard tasks (cf_hard): their h maps
+        both: dict[int, np.ndarray] = {}  # its other tasks: the two heads' mean (cf_h_map)
+        if self.two_heads:
+            for i in range(n):
+                if cf_hard(mlist[i], s[i]):  # type: ignore[index]
+                    hard[i] = hlist[i]
+                else:
+                    both[i] = cf_h_map(mlist[i], hlist[i], t[i], self.spec.weight)  # type: ignore[index]
         t0 = time.process_time()
         budgets = None
         resume = False
@@ -644,6 +668,9 @@ class Planner:
         for i, h in hard.items():
             algs[i] = "astar_heuristic"
             smaps[i] = h * np.float32(HL_WEIGHT)  # type: ignore[index]
+        for i, h in both.items():
+            algs[i] = "astar_heuristic"
+            smaps[i] = h  # type: ignore[index]
         weight = self.spec.weight if self.spec.algorithm in WEIGHTED else None
         res = []
         for lo, hi in chunk_ranges([g.size for g in glist], SEARCH_CHUNK_CELLS):
@@ -674,24 +701,33 @@ class Planner:
                            guide_expansions=int(guide[i]), fallback=bool(fallback[i]))
                 for i, r in enumerate(res)]
 
-    def _hard_cf_tasks(self, glist: list[np.ndarray], s: np.ndarray, t: np.ndarray,
-                       cf: list[np.ndarray]) -> tuple[dict[int, np.ndarray], float]:
-        """WA*+CF's hard tasks (:func:`cf_hard`) and the network's h map of each (task index
-        -> (H, W) float32 h* in cells), with the network seconds they took; none when the
-        network has no h head (e.g. the official cf weights)."""
-        idx = [i for i in range(len(glist)) if cf_hard(cf[i], s[i])]
-        if not idx or self.net is None or not serves_mode(self.net.model.config.mode, "h"):
-            return {}, 0.0
+    @property
+    def two_heads(self) -> bool:
+        """Whether this is WA*+CF on a network that also has the h head (the shipped
+        ``field``): it searches on both heads (:func:`cf_h_map`, :func:`cf_hard`) and gets
+        both from one forward pass, so evaluations do not share its prediction."""
+        return (self.spec.base == "wastar-cf" and self.spec.learned and self.net is not None
+                and serves_mode(self.net.model.config.mode, "h"))
+
+    def _cf_and_h(self, glist: list[np.ndarray], s: np.ndarray, t: np.ndarray,
+                  heads: tuple[str, ...] = ("cf", "h")
+                  ) -> tuple[list[np.ndarray] | None, list[np.ndarray], float]:
+        """The field network's cf and h maps of N tasks (one forward pass per grid shape;
+        ``heads=('h',)``: h alone, cf None): (cf maps, h maps in cells, network seconds)."""
+        assert self.net is not None
         groups: dict[tuple[int, int], list[int]] = {}
-        for i in idx:
-            groups.setdefault(glist[i].shape, []).append(i)
-        out: dict[int, np.ndarray] = {}
+        for i, g in enumerate(glist):
+            groups.setdefault(g.shape, []).append(i)
+        out: dict[str, list[Any]] = {k: [None] * len(glist) for k in heads}
         seconds = 0.0
-        for sub in groups.values():
-            m, sec = self.net.predict("h", np.stack([glist[i] for i in sub]), s[sub], t[sub])
+        for idx in groups.values():
+            m, sec = self.net.predict_heads(heads, np.stack([glist[i] for i in idx]), s[idx],
+                                            t[idx])
             seconds += sec
-            out.update(zip(sub, m, strict=True))
-        return out, seconds
+            for k in heads:
+                for j, i in enumerate(idx):
+                    out[k][i] = m[k][j]
+        return out.get("cf"), out["h"], seconds
 
     def _search(self, algs: Sequence[str], glist: list[np.ndarray], s: np.ndarray,
                 t: np.ndarray, mlist: list[np.ndarray] | None, want: np.ndarray,
