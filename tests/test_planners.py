@@ -688,14 +688,14 @@ def test_wastar_cf_weights_its_heuristic_and_sends_hard_tasks_to_the_h_head():
             ref_h = search_batch("astar_heuristic", gl, starts, goals,
                                  [m * np.float32(HL_WEIGHT) for m in h])
             ref_both = search_batch("astar_heuristic", gl, starts, goals,
-                                    [cf_h_map(c, m, g, w) for c, m, g in zip(cf, h, goals)])
+                                    [cf_h_map(c, m, g, w) for c, m, g in zip(cf, h, goals, strict=True)])
             same(p.plan_batch(grids, starts, goals), ref_h if hard else ref_both)
             same(p.plan_batch(grids, starts, goals, maps=cf), ref_h if hard else ref_both)
             # given cf maps decide: a crisp given cf keeps every task off the hard rule
             crisp = [np.full_like(m, 0.9) for m in cf]
             same(p.plan_batch(grids, starts, goals, maps=crisp),
                  search_batch("astar_heuristic", gl, starts, goals,
-                              [cf_h_map(c, m, g, w) for c, m, g in zip(crisp, h, goals)]))
+                              [cf_h_map(c, m, g, w) for c, m, g in zip(crisp, h, goals, strict=True)]))
     # a cf-only network (the official weights' kind) has no h head: the cf search everywhere
     p = Planner("wastar-cf", _constant_field(-1.0, "cf"), device="cpu", safeguard=False)
     assert not p.two_heads
