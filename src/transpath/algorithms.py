@@ -39,7 +39,9 @@ HL_WEIGHT = 1.02
 #: docs/results/archive) as the smallest of 1.1 / 1.2 / 1.3 / 1.5 at which WA*+CF is at or
 #: below WA*'s expansions on every unseen class of the development maps (the suite's maps with
 #: seed 1, not the benchmark's): TMP validation 44.8% -> 20.5% of A*'s expansions at 100.16% ->
-#: 100.86% cost.
+#: 100.86% cost. On a network that also has the h head (the shipped ``field``) the heuristic
+#: is the weight times the mean of both heads' estimates of h*, octile / cf and h
+#: (:func:`transpath.planning.planners.cf_h_map`; TMP validation 20.0% at 100.67%).
 CF_WEIGHT = 1.3
 #: WA*+CF's hard-task rule: where the cf says the path is more than CF_HARD x the octile
 #: distance (1 / cf[start] > CF_HARD), the cf is least precise (cf <= 0.5: a small error in
@@ -181,7 +183,8 @@ PLANNERS: dict[str, PlannerKind] = {
     "astar": PlannerKind("astar", weighted=False),
     "jps": PlannerKind("jps"),
     "wastar": PlannerKind("wastar"),
-    # WA*+CF: f = g + w * octile / cf (CF_WEIGHT); hard tasks (CF_HARD) on the h head
+    # WA*+CF: f = g + w * octile / cf (CF_WEIGHT); on a field network the mean of both
+    # heads' h*, and hard tasks (CF_HARD) on the h head alone
     "wastar-cf": PlannerKind("wastar_cf", "cf", weighted=True, weight=CF_WEIGHT,
                              bounded=False, transform="cf-scale"),
     # WA*+PPM: f = g + octile * (w - (w - 1) * PPM), run as WA*+CF on cf = 1 / (w - (w-1) PPM)

@@ -9,11 +9,14 @@ name                   search                                   per-cell map bou
 ``jps``                Jump Point Search (expansions: jump      --           1x
                        points; the cost of A*)
 ``wastar``             weighted A*, f = g + 2 * octile          --           2x
-``wastar-cf``          WA*+CF, f = g + 1.3 octile / cf (where   cf (network) --
-                       the cf says the path winds more than 2x
-                       the octile distance, A*+HL's search on
-                       the same network's h*: :func:`cf_hard`;
-                       ``wastar-cf-w1``: f = g + octile / cf)
+``wastar-cf``          WA*+CF, f = g + 1.3 octile / cf; on the  cf (network) --
+                       shipped field network f = g + 1.3 x the
+                       mean of octile / cf and the h head
+                       (:func:`cf_h_map`), and where the cf says
+                       the path winds more than 2x the octile
+                       distance A*+HL's search on the h head
+                       (:func:`cf_hard`); ``wastar-cf-w1``:
+                       unweighted
 ``wastar-ppm``         WA*+PPM, f = g + octile * (2 - PPM):     PPM          2x
                        A*'s heuristic on the predicted path,
                        WA*'s (w = 2) off it (:func:`ppm_cf`)

@@ -76,9 +76,9 @@ DESCRIPTIONS: dict[str, str] = {
            "along straight and diagonal lines between them); much faster on open maps.",
     "wastar": "Weighted A*: f = g + 2 x octile; fewer expansions, cost at most 2x optimal.",
     "wastar-cf": "WA*+CF (TransPath): f = g + 1.3 x octile / cf, with the correction factor "
-                 "cf = octile / h* predicted by the network; where the cf says the path is "
-                 "more than twice the straight distance, A*+HL's search on the same "
-                 "network's h*. No cost bound.",
+                 "cf = octile / h* predicted by the network, averaged with the same "
+                 "network's h* head; where the cf says the path is more than twice the "
+                 "straight distance, A*+HL's search on that h*. No cost bound.",
     "wastar-ppm": "WA*+PPM: f = g + octile x (2 - PPM): A*'s heuristic on the cells the "
                   "network puts on the path, weighted A*'s (w = 2) off it; cost at most 2x "
                   "optimal.",
