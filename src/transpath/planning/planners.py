@@ -645,14 +645,9 @@ class Planner:
         if self.two_heads and maps is not None:  # given cf maps: the h head still runs
             hlist, sec = self._cf_and_h(glist, s, t, heads=("h",))[1:]
             net_s += sec
-        hard: dict[int, np.ndarray] = {}  # WA*+CF's hard tasks (cf_hard): their h maps
-        both: dict[int, np.ndarray] = {}  # its other tasks: the two heads' mean (cf_h_map)
-        if self.two_heads:
-            for i in range(n):
-                if cf_hard(mlist[i], s[i]):  # type: ignore[index]
-                    hard[i] = hlist[i]
-                else:
-                    both[i] = cf_h_map(mlist[i], hlist[i], t[i], self.spec.weight)  # type: ignore[index]
+        # WA*+CF on a field network: its hard tasks (cf_hard) search on the h head alone
+        hard = ({i for i in range(n) if cf_hard(mlist[i], s[i])}  # type: ignore[index]
+                if self.two_heads else set())
         t0 = time.process_time()
         budgets = None
         resume = False
@@ -662,18 +657,18 @@ class Planner:
 
             budgets = safeguard_budgets(self.spec.base, self.spec.mode, glist, s, t, mlist)
             resume = self.spec.base in RESUMES
-            for i, h in hard.items():  # A*+HL's rule (it resumes as well)
+            for i in hard:  # A*+HL's rule (it resumes as well)
                 budgets[i] = safeguard_budgets("astar-hl", "h", [glist[i]], s[i:i + 1],
-                                               t[i:i + 1], [h])[0]
+                                               t[i:i + 1], [hlist[i]])[0]
         pyr = [self.spec.learned and self.uses_pyramid(g.shape) for g in glist]
-        smaps = None if mlist is None else search_maps(self.spec, mlist, s, t, pyr, glist)
-        algs = search_algorithms(self.spec, pyr, n)
-        for i, h in hard.items():
-            algs[i] = "astar_heuristic"
-            smaps[i] = h * np.float32(HL_WEIGHT)  # type: ignore[index]
-        for i, h in both.items():
-            algs[i] = "astar_heuristic"
-            smaps[i] = h  # type: ignore[index]
+        if self.two_heads:  # every task: A*'s queue on an h map, the hard ones A*+HL's
+            algs = ["astar_heuristic"] * n
+            smaps = [hlist[i] * np.float32(HL_WEIGHT) if i in hard else
+                     cf_h_map(mlist[i], hlist[i], t[i], self.spec.weight)  # type: ignore[index]
+                     for i in range(n)]
+        else:
+            smaps = None if mlist is None else search_maps(self.spec, mlist, s, t, pyr, glist)
+            algs = search_algorithms(self.spec, pyr, n)
         weight = self.spec.weight if self.spec.algorithm in WEIGHTED else None
         res = []
         for lo, hi in chunk_ranges([g.size for g in glist], SEARCH_CHUNK_CELLS):
